@@ -1,0 +1,85 @@
+"""The environment section of a config: counts, radii, sensing, rewards, backend."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+from mjswarm.typedconfig import require
+from mjswarm.envs.mujoco_config import MujocoConfig
+from mjswarm.layout import LayoutConfig
+
+
+@dataclass
+class EnvConfig:
+    """Swarm exploration environment (defaults: thesis Table 1)."""
+
+    backend: Literal["kinematic", "mujoco"] = "kinematic"
+    """kinematic: the thesis model, vectorised; mujoco: MJCF physics with a low-level controller."""
+    num_envs: int = 8
+    """Environments stepped together (the batch dimension E)."""
+    num_agents: int = 7
+    """Rovers per environment (N)."""
+    rover_radius: float = 1.05
+    """Rover disc radius (collision radius / 2 in the thesis)."""
+    collision_radius: float = 2.1
+    """Two rovers whose centres are this close or closer are in collision."""
+    target_radius: float = 1.0
+    """A target is collected when a rover ends a step closer than this to it."""
+    max_action: float = 2.0
+    """Guidance actions (dx, dy) are clipped to [-max_action, max_action] per axis."""
+    max_steps: int = 100
+    """Episode length; reaching it truncates the episode."""
+    lidar_beams: int = 36
+    """Beams evenly spaced over 360 degrees, the first along +x, counter-clockwise."""
+    lidar_range: float = 20.0
+    """Beam length; readings are divided by it (1.0 = nothing in range)."""
+    lidar_occlusion: bool = False
+    """If true a beam stops at its first hit of any class: farther channels read 1.0."""
+    lidar_noise: float = 0.0
+    """Std of Gaussian noise added to normalised LIDAR readings (clipped to [0, 1])."""
+    occupancy_grid: bool = True
+    """Compute the critic's shared occupancy grid (MAPPO needs it; IPPO does not)."""
+    grid_cells: tuple[int, int] = (100, 100)
+    """Occupancy grid size (W, H) in cells."""
+    occupancy: Literal["raster", "rendered"] = "raster"
+    """raster: analytic; rendered: MuJoCo off-screen segmentation (mujoco backend only)."""
+    reward_type: Literal["local", "mixed", "global"] = "local"
+    """Thesis Eq. 7: own targets, own + mixed_weight * team, or team targets."""
+    collision_weight: float = 1.0 / 7.0
+    """Penalty per step in collision (always individual)."""
+    mixed_weight: float = 0.2
+    """Weight of the team's targets in the mixed reward."""
+    layout: LayoutConfig = field(default_factory=LayoutConfig)
+    """How layouts are generated."""
+    mujoco: MujocoConfig = field(default_factory=MujocoConfig)
+    """Physics settings (mujoco backend only)."""
+
+    def validate(self) -> None:
+        require(self.num_envs >= 1, "env.num_envs", f"must be >= 1, got {self.num_envs}")
+        require(self.num_agents >= 1, "env.num_agents", f"must be >= 1, got {self.num_agents}")
+        for name in ("rover_radius", "collision_radius", "target_radius", "max_action", "lidar_range"):
+            value = getattr(self, name)
+            require(value > 0, f"env.{name}", f"must be > 0, got {value}")
+        require(self.max_steps >= 1, "env.max_steps", f"must be >= 1, got {self.max_steps}")
+        require(self.lidar_beams >= 1, "env.lidar_beams", f"must be >= 1, got {self.lidar_beams}")
+        require(self.lidar_noise >= 0, "env.lidar_noise", f"must be >= 0, got {self.lidar_noise}")
+        require(self.collision_weight >= 0, "env.collision_weight", f"must be >= 0, got {self.collision_weight}")
+        require(self.mixed_weight >= 0, "env.mixed_weight", f"must be >= 0, got {self.mixed_weight}")
+        require(min(self.grid_cells) >= 1, "env.grid_cells", f"must be >= 1, got {list(self.grid_cells)}")
+        require(
+            self.occupancy == "raster" or self.backend == "mujoco",
+            "env.occupancy",
+            "'rendered' needs env.backend=mujoco; allowed with kinematic: ['raster']",
+        )
+        w, h = self.layout.map_size
+        require(
+            2 * self.rover_radius < min(w, h),
+            "env.rover_radius",
+            f"a rover of radius {self.rover_radius} does not fit a {w} x {h} map",
+        )
+        self.layout.check_ring(self.num_agents, self.collision_radius)
+
+    @property
+    def obs_dim(self) -> int:
+        return 3 * self.lidar_beams

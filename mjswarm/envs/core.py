@@ -1,0 +1,288 @@
+"""The batched swarm-exploration environment: state, rules and episode bookkeeping.
+
+``SwarmEnv`` holds everything both backends share - layouts, targets, rewards, metrics,
+termination and auto-reset - and leaves three hooks to a backend, named after when they run:
+``_initialize_episodes`` (after new layouts are loaded), ``_apply_guidance`` (move the rovers
+for one guidance step) and ``_scan_lidar`` / ``_observe_grid`` (sense the current state).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from mjswarm.envs import rules
+from mjswarm.envs.config import EnvConfig
+from mjswarm.layout import Layout, LayoutGenerator
+from mjswarm.sensing.lidar import encode_lidar, lidar_scan
+from mjswarm.sensing.occupancy import OccupancyRaster
+
+EPISODE_KEYS = (
+    "return", "length", "targets_explored", "reachable_targets", "total_targets",
+    "agent_collisions", "obstacle_collisions", "physics_resets",
+)
+
+
+@dataclass
+class Observation:
+    """What the learner sees: per-rover LIDAR, positions and the shared occupancy grid."""
+
+    lidar: np.ndarray
+    """[E, N, 3 * B] float32 in [0, 1]: agents | targets | obstacles, 1.0 = nothing in range."""
+    positions: np.ndarray
+    """[E, N, 2] float32 rover centres in metres."""
+    grid: np.ndarray | None
+    """[E, 3, H, W] uint8 occupancy (agents, targets, rocks), or None when not computed."""
+
+    def copy(self) -> Observation:
+        return Observation(self.lidar.copy(), self.positions.copy(), None if self.grid is None else self.grid.copy())
+
+    def take(self, mask: np.ndarray, source: Observation) -> None:
+        """Overwrite the environments selected by ``mask`` with those of ``source``."""
+        self.lidar[mask] = source.lidar[mask]
+        self.positions[mask] = source.positions[mask]
+        if self.grid is not None and source.grid is not None:
+            self.grid[mask] = source.grid[mask]
+
+
+@dataclass
+class GuidanceOutcome:
+    """What a backend reports after moving the rovers for one guidance step."""
+
+    positions: np.ndarray
+    """[E, N, 2] rover centres at the end of the step."""
+    obstacle_contact: np.ndarray
+    """[E, N] bool: the rover hit a rock or a wall (its move was cancelled, or a contact occurred)."""
+    agent_contact: np.ndarray | None = None
+    """[E, N] bool rover-rover contact, or None to use the centre-distance rule."""
+    agent_pairs: np.ndarray | None = None
+    """[E] touching pairs this step, or None to use the centre-distance rule."""
+    unstable: np.ndarray | None = None
+    """[E] bool: the physics of this environment diverged; it is reset and flagged."""
+
+
+@dataclass
+class StepResult:
+    """One batched step. ``obs`` already belongs to the next episode where ``done``."""
+
+    obs: Observation
+    rewards: np.ndarray
+    """[E, N] float32."""
+    terminated: np.ndarray
+    """[E] bool: every reachable target was collected."""
+    truncated: np.ndarray
+    """[E] bool: the step limit was reached (or the physics was reset)."""
+    info: dict = field(default_factory=dict)
+    """found [E, N], collided [E, N], agent_collisions [E], obstacle_collisions [E],
+    physics_reset [E], final_obs (Observation, valid where done) and episode (stats, valid where done)."""
+
+    @property
+    def done(self) -> np.ndarray:
+        return self.terminated | self.truncated
+
+
+class SwarmEnv:
+    """E environments x N rovers in arrays; subclasses provide the motion and may replace sensing."""
+
+    backend = "base"
+
+    def __init__(self, cfg: EnvConfig, autoreset: bool = True) -> None:
+        cfg.validate()
+        self.cfg = cfg
+        self.autoreset = autoreset
+        self.num_envs = cfg.num_envs
+        self.num_agents = cfg.num_agents
+        self.obs_dim = cfg.obs_dim
+        self.map_size = tuple(float(v) for v in cfg.layout.map_size)
+        self.generators = [LayoutGenerator(cfg.layout, cfg.num_agents, cfg.rover_radius) for _ in range(self.num_envs)]
+        num_targets, num_obstacles = self.generators[0].capacity()
+        e, n = self.num_envs, self.num_agents
+        self.positions = np.zeros((e, n, 2))
+        self.targets = np.zeros((e, num_targets, 2))
+        self.targets_valid = np.zeros((e, num_targets), dtype=bool)
+        self.targets_alive = np.zeros((e, num_targets), dtype=bool)
+        self.targets_reachable = np.zeros((e, num_targets), dtype=bool)
+        self.obstacles = np.zeros((e, num_obstacles, 4))
+        self.obstacles_valid = np.zeros((e, num_obstacles), dtype=bool)
+        self.step_count = np.zeros(e, dtype=np.int64)
+        self.layouts: list[Layout | None] = [None] * e
+        self.raster = OccupancyRaster(self.map_size, cfg.grid_cells) if cfg.occupancy_grid else None
+        self._rock_grid = None if self.raster is None else np.zeros((e, *self.raster.shape), dtype=np.uint8)
+        self._target_count = None if self.raster is None else np.zeros((e, *self.raster.shape), dtype=np.uint8)
+        self._stats = {k: np.zeros(e) for k in EPISODE_KEYS}
+        self._rngs = [np.random.default_rng(s) for s in np.random.SeedSequence().spawn(e)]
+        self._noise_rng = np.random.default_rng()
+        self._started = False
+
+    # ----------------------------------------------------------------- public API
+    @property
+    def grid_shape(self) -> tuple[int, int, int] | None:
+        return None if self.raster is None else (3, *self.raster.shape)
+
+    def reset(self, seed: int | None = None) -> Observation:
+        """Start a new episode in every environment; the same seed gives the same rollouts."""
+        seq = np.random.SeedSequence(seed)
+        children = seq.spawn(self.num_envs + 1)
+        self._rngs = [np.random.default_rng(s) for s in children[:-1]]
+        self._noise_rng = np.random.default_rng(children[-1])
+        self._start_episodes(np.arange(self.num_envs))
+        self._started = True
+        return self.observe()
+
+    def step(self, actions: np.ndarray) -> StepResult:
+        """Apply guidance actions [E, N, 2] (clipped to +-max_action) and advance one step."""
+        if not self._started:
+            raise RuntimeError("call reset() before step()")
+        actions = self._check_actions(actions)
+        clipped = np.clip(actions, -self.cfg.max_action, self.cfg.max_action)
+        previous = self.positions.copy()
+        outcome = self._apply_guidance(clipped)
+        e = self.num_envs
+        unstable = np.zeros(e, dtype=bool) if outcome.unstable is None else outcome.unstable.astype(bool)
+        positions = np.where(unstable[:, None, None], previous, outcome.positions)
+        self.positions = positions
+        obstacle_flag = outcome.obstacle_contact.astype(bool) & ~unstable[:, None]
+
+        if outcome.agent_contact is None or outcome.agent_pairs is None:
+            agent_flag, pairs = rules.agent_contacts(positions, self.cfg.collision_radius)
+        else:
+            agent_flag, pairs = outcome.agent_contact.astype(bool), outcome.agent_pairs
+        agent_flag = agent_flag & ~unstable[:, None]
+        pairs = np.where(unstable, 0, pairs)
+
+        found, collected = rules.collect_targets(positions, self.targets, self.targets_alive, self.cfg.target_radius)
+        found[unstable] = 0
+        collected[unstable] = False
+        if collected.any():
+            self.targets_alive &= ~collected
+            if self._target_count is not None:
+                self.raster.add_discs(self._target_count, self.targets, collected, self.cfg.target_radius, -1)
+            self._on_targets_collected(collected)
+        collided = obstacle_flag | agent_flag
+        reward = rules.rewards(found, collided, self.cfg.reward_type, self.cfg.collision_weight, self.cfg.mixed_weight)
+        reward[unstable] = 0.0
+
+        self.step_count += 1
+        s = self._stats
+        s["return"] += reward.sum(axis=1)
+        s["length"] += 1
+        s["targets_explored"] += found.sum(axis=1)
+        s["agent_collisions"] += pairs
+        s["obstacle_collisions"] += obstacle_flag.sum(axis=1)
+        s["physics_resets"] += unstable
+        terminated = ~(self.targets_alive & self.targets_reachable).any(axis=1) & ~unstable
+        truncated = ((self.step_count >= self.cfg.max_steps) & ~terminated) | unstable
+
+        obs = self.observe()
+        done = terminated | truncated
+        info = {
+            "found": found,
+            "collided": collided,
+            "agent_collisions": pairs,
+            "obstacle_collisions": obstacle_flag.sum(axis=1),
+            "physics_reset": unstable,
+            "final_obs": None,
+            "episode": None,
+        }
+        if done.any():
+            info["episode"] = {k: v.copy() for k, v in s.items()}
+            info["episode"]["done"] = done.copy()
+            if self.autoreset:
+                info["final_obs"] = obs.copy()
+                self._start_episodes(np.flatnonzero(done))
+                obs.take(done, self.observe())
+        return StepResult(obs, reward, terminated, truncated, info)
+
+    def observe(self) -> Observation:
+        """Sense the current state of every environment."""
+        scan = self._scan_lidar()
+        lidar = encode_lidar(scan, self.cfg.lidar_range, self.cfg.lidar_occlusion)
+        if self.cfg.lidar_noise > 0:
+            lidar += self._noise_rng.normal(0.0, self.cfg.lidar_noise, lidar.shape).astype(np.float32)
+            np.clip(lidar, 0.0, 1.0, out=lidar)
+        grid = self._observe_grid() if self.raster is not None else None
+        return Observation(lidar, self.positions.astype(np.float32), grid)
+
+    def close(self) -> None:
+        """Release backend resources (nothing for the kinematic backend)."""
+
+    # ----------------------------------------------------------------- episodes
+    def _start_episodes(self, env_ids: np.ndarray, layouts: list[Layout] | None = None) -> None:
+        for j, i in enumerate(env_ids):
+            layout = layouts[j] if layouts is not None else self.generators[i].sample(self._rngs[i])
+            self._load_layout(int(i), layout)
+        for k in self._stats:
+            self._stats[k][env_ids] = 0.0
+        self.step_count[env_ids] = 0
+        self._stats["reachable_targets"][env_ids] = self.targets_reachable[env_ids].sum(axis=1)
+        self._stats["total_targets"][env_ids] = self.targets_valid[env_ids].sum(axis=1)
+        if self.raster is not None:
+            ids = np.asarray(env_ids)
+            self._rock_grid[ids] = self.raster.rects(self.obstacles[ids], self.obstacles_valid[ids])
+            self._target_count[ids] = self.raster.discs(self.targets[ids], self.targets_alive[ids], self.cfg.target_radius)
+        self._initialize_episodes(np.asarray(env_ids))
+
+    def _load_layout(self, i: int, layout: Layout) -> None:
+        n_t, n_k = len(layout.targets), len(layout.obstacles)
+        if n_t > self.targets.shape[1] or n_k > self.obstacles.shape[1]:
+            raise ValueError(
+                f"layout has {n_t} targets and {n_k} rocks; this environment holds at most "
+                f"{self.targets.shape[1]} and {self.obstacles.shape[1]}"
+            )
+        if len(layout.agents) != self.num_agents:
+            raise ValueError(f"layout has {len(layout.agents)} rovers, env.num_agents is {self.num_agents}")
+        self.layouts[i] = layout
+        self.positions[i] = layout.agents
+        self.targets[i] = 0.0
+        self.targets[i, :n_t] = layout.targets
+        self.targets_valid[i] = False
+        self.targets_valid[i, :n_t] = True
+        self.targets_alive[i] = self.targets_valid[i]
+        self.targets_reachable[i] = False
+        self.targets_reachable[i, :n_t] = layout.reachable(self.cfg.rover_radius, self.cfg.target_radius)
+        self.obstacles[i] = 0.0
+        self.obstacles[i, :n_k] = layout.obstacles
+        self.obstacles_valid[i] = False
+        self.obstacles_valid[i, :n_k] = True
+
+    def set_layout(self, i: int, layout: Layout) -> None:
+        """Start environment ``i`` on a given layout (tests, inspection, cross-backend replays)."""
+        self._start_episodes(np.array([i]), [layout])
+        self._started = True
+
+    def _check_actions(self, actions: np.ndarray) -> np.ndarray:
+        actions = np.asarray(actions, dtype=np.float64)
+        expected = (self.num_envs, self.num_agents, 2)
+        if actions.shape != expected:
+            raise ValueError(f"actions must have shape {expected} (envs, agents, dx/dy), got {actions.shape}")
+        if not np.isfinite(actions).all():
+            raise ValueError("actions contain NaN or inf")
+        return actions
+
+    # ----------------------------------------------------------------- backend hooks
+    def _initialize_episodes(self, env_ids: np.ndarray) -> None:
+        """Called after new layouts are loaded into the arrays for ``env_ids``."""
+
+    def _apply_guidance(self, actions: np.ndarray) -> GuidanceOutcome:
+        """Move every rover for one guidance step; ``actions`` are already clipped."""
+        raise NotImplementedError
+
+    def _on_targets_collected(self, collected: np.ndarray) -> None:
+        """Called with [E, T] bool after targets were collected (e.g. to hide markers)."""
+
+    def _scan_lidar(self) -> np.ndarray:
+        """Hit distances [E, N, 3, B]; analytic by default."""
+        return lidar_scan(
+            self.positions, self.targets, self.targets_alive, self.obstacles, self.obstacles_valid,
+            self.map_size, self.cfg.rover_radius, self.cfg.target_radius, self.cfg.lidar_beams, self.cfg.lidar_range,
+        )
+
+    def _observe_grid(self) -> np.ndarray:
+        """Occupancy [E, 3, H, W] uint8; analytic raster by default."""
+        e = self.num_envs
+        grid = np.zeros((e, 3, *self.raster.shape), dtype=np.uint8)
+        grid[:, 0] = self.raster.discs(self.positions, np.ones((e, self.num_agents), dtype=bool), self.cfg.rover_radius) > 0
+        grid[:, 1] = self._target_count > 0
+        grid[:, 2] = self._rock_grid
+        return grid

@@ -1,0 +1,86 @@
+"""The critic's occupancy grid, rasterised analytically.
+
+A cell is occupied by a shape when the shape overlaps the cell (not only its centre), so a
+target of radius 1 never vanishes on a 1 m grid. Grids are ``[E, 3, H, W]`` uint8 with
+channels (agents, targets, rocks), row index growing with y and column with x. The
+agent-specific "self" channel is made on demand from positions.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+class OccupancyRaster:
+    """Rasterises discs and rectangles onto a W x H cell grid covering the map."""
+
+    def __init__(self, map_size: tuple[float, float], grid_cells: tuple[int, int]) -> None:
+        self.map_size = (float(map_size[0]), float(map_size[1]))
+        self.width, self.height = int(grid_cells[0]), int(grid_cells[1])
+        self.cell = (self.map_size[0] / self.width, self.map_size[1] / self.height)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.height, self.width
+
+    def disc_cells(self, centres: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Cells overlapped by discs: returns (disc index, row, col) of every covered cell.
+
+        centres [M, 2]. Each disc is tested against the fixed window of cells its bounding box
+        can touch, so the work is M x window, with no loop over discs.
+        """
+        cx, cy = self.cell
+        wx = int(math.ceil(2 * radius / cx)) + 1
+        wy = int(math.ceil(2 * radius / cy)) + 1
+        x0 = np.floor((centres[:, 0] - radius) / cx).astype(np.int64)
+        y0 = np.floor((centres[:, 1] - radius) / cy).astype(np.int64)
+        ix = x0[:, None, None] + np.arange(wx)[None, None, :]  # [M, 1, wx]
+        iy = y0[:, None, None] + np.arange(wy)[None, :, None]  # [M, wy, 1]
+        qx = np.clip(centres[:, 0, None, None], ix * cx, (ix + 1) * cx)
+        qy = np.clip(centres[:, 1, None, None], iy * cy, (iy + 1) * cy)
+        inside = (qx - centres[:, 0, None, None]) ** 2 + (qy - centres[:, 1, None, None]) ** 2 < radius * radius
+        inside &= (ix >= 0) & (ix < self.width) & (iy >= 0) & (iy < self.height)
+        m, r, c = np.nonzero(inside)
+        return m, iy[m, r, 0], ix[m, 0, c]
+
+    def discs(self, centres: np.ndarray, valid: np.ndarray, radius: float) -> np.ndarray:
+        """[E, H, W] uint8 count of discs covering each cell; centres [E, M, 2], valid [E, M]."""
+        e, m = valid.shape
+        out = np.zeros((e, self.height, self.width), dtype=np.uint8)
+        self.add_discs(out, centres, valid, radius, +1)
+        return out
+
+    def add_discs(self, counts: np.ndarray, centres: np.ndarray, valid: np.ndarray, radius: float, sign: int) -> None:
+        """Add (sign=+1) or remove (-1) the footprints of the valid discs to per-cell counts."""
+        env_idx, disc_idx = np.nonzero(valid)
+        if env_idx.size == 0:
+            return
+        k, row, col = self.disc_cells(centres[env_idx, disc_idx], radius)
+        flat = counts.reshape(-1)
+        index = (env_idx[k] * self.height + row) * self.width + col
+        if sign > 0:
+            np.add.at(flat, index, 1)
+        else:
+            np.subtract.at(flat, index, 1)
+
+    def rects(self, rects: np.ndarray, valid: np.ndarray) -> np.ndarray:
+        """[E, H, W] uint8 mask of cells overlapped by rectangles; rects [E, K, 4], valid [E, K]."""
+        cx, cy = self.cell
+        xs = np.arange(self.width) * cx
+        ys = np.arange(self.height) * cy
+        # Open overlap: cell [x, x + cx) meets (xmin, xmax).
+        col = (xs[None, None, :] + cx > rects[..., 0:1]) & (xs[None, None, :] < rects[..., 2:3])
+        row = (ys[None, None, :] + cy > rects[..., 1:2]) & (ys[None, None, :] < rects[..., 3:4])
+        row &= valid[..., None]
+        return (np.einsum("ekh,ekw->ehw", row.astype(np.int32), col.astype(np.int32)) > 0).astype(np.uint8)
+
+
+def self_channel(raster: OccupancyRaster, positions: np.ndarray, radius: float) -> np.ndarray:
+    """[E, N, H, W] uint8: each rover's own disc, the agent-specific critic channel."""
+    e, n, _ = positions.shape
+    out = np.zeros((e * n, raster.height, raster.width), dtype=np.uint8)
+    k, row, col = raster.disc_cells(positions.reshape(-1, 2), radius)
+    out[k, row, col] = 1
+    return out.reshape(e, n, raster.height, raster.width)
