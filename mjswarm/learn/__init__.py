@@ -1,0 +1,1 @@
+"""Learner: networks, rollout storage, MAPPO/IPPO update, evaluation."""
