@@ -5,9 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal
 
-from mjswarm.typedconfig import require
 from mjswarm.envs.mujoco_config import MujocoConfig
 from mjswarm.layout import LayoutConfig
+from mjswarm.typedconfig import require
 
 
 @dataclass

@@ -220,7 +220,8 @@ class SwarmEnv:
         if self.raster is not None:
             ids = np.asarray(env_ids)
             self._rock_grid[ids] = self.raster.rects(self.obstacles[ids], self.obstacles_valid[ids])
-            self._target_count[ids] = self.raster.discs(self.targets[ids], self.targets_alive[ids], self.cfg.target_radius)
+            radius = self.cfg.target_radius
+            self._target_count[ids] = self.raster.discs(self.targets[ids], self.targets_alive[ids], radius)
         self._initialize_episodes(np.asarray(env_ids))
 
     def _load_layout(self, i: int, layout: Layout) -> None:
@@ -282,7 +283,8 @@ class SwarmEnv:
         """Occupancy [E, 3, H, W] uint8; analytic raster by default."""
         e = self.num_envs
         grid = np.zeros((e, 3, *self.raster.shape), dtype=np.uint8)
-        grid[:, 0] = self.raster.discs(self.positions, np.ones((e, self.num_agents), dtype=bool), self.cfg.rover_radius) > 0
+        everyone = np.ones((e, self.num_agents), dtype=bool)
+        grid[:, 0] = self.raster.discs(self.positions, everyone, self.cfg.rover_radius) > 0
         grid[:, 1] = self._target_count > 0
         grid[:, 2] = self._rock_grid
         return grid

@@ -24,7 +24,9 @@ def collect_targets(
     found = np.zeros((e, n), dtype=np.int64)
     if targets.shape[1] == 0:
         return found, np.zeros_like(alive)
-    d2 = (positions[:, :, None, 0] - targets[:, None, :, 0]) ** 2 + (positions[:, :, None, 1] - targets[:, None, :, 1]) ** 2
+    dx = positions[:, :, None, 0] - targets[:, None, :, 0]
+    dy = positions[:, :, None, 1] - targets[:, None, :, 1]
+    d2 = dx * dx + dy * dy  # [E, N, T]
     within = (d2 < radius * radius) & alive[:, None, :]
     collected = within.any(axis=1)
     winner = np.argmin(np.where(within, d2, np.inf), axis=1)  # first minimum = lowest index

@@ -1,0 +1,72 @@
+"""Gymnasium view of one swarm: observations (N, 3B), actions (N, 2), team reward.
+
+The batched ``SwarmEnv`` is the source of truth; this adapter runs one environment of it
+without auto-reset so that Gymnasium tools (``check_env``, wrappers) work unchanged.
+Per-rover rewards, the positions and, when computed, the occupancy grid are in ``info``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from mjswarm.envs import make_env
+from mjswarm.envs.config import EnvConfig
+from mjswarm.typedconfig import from_dict, validate_tree
+
+ENV_ID = "mjswarm/Exploration-v0"
+
+
+class ExplorationEnv(gym.Env):
+    """One swarm-exploration episode at a time. Reward: the sum of the rovers' rewards."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, config: EnvConfig | dict[str, Any] | None = None, **fields: Any) -> None:
+        if config is None or isinstance(config, dict):
+            config = from_dict(EnvConfig, {**(config or {}), **fields}, "env")
+        elif fields:
+            raise ValueError("pass either an EnvConfig or field overrides, not both")
+        config.num_envs = 1
+        validate_tree(config)
+        self.cfg = config
+        self.swarm = make_env(config, autoreset=False)
+        n, d = config.num_agents, config.obs_dim
+        self.observation_space = gym.spaces.Box(0.0, 1.0, shape=(n, d), dtype=np.float32)
+        self.action_space = gym.spaces.Box(-config.max_action, config.max_action, shape=(n, 2), dtype=np.float32)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
+        super().reset(seed=seed)
+        if seed is None:
+            seed = int(self.np_random.integers(2**31))
+        obs = self.swarm.reset(seed)
+        return obs.lidar[0].copy(), self._info(obs)
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
+        result = self.swarm.step(np.asarray(action, dtype=np.float64)[None])
+        info = self._info(result.obs)
+        info["rewards"] = result.rewards[0].copy()
+        info["found"] = result.info["found"][0].copy()
+        info["collided"] = result.info["collided"][0].copy()
+        if result.info["episode"] is not None:
+            info["episode"] = {k: float(v[0]) for k, v in result.info["episode"].items()}
+        return (result.obs.lidar[0].copy(), float(result.rewards[0].sum()),
+                bool(result.terminated[0]), bool(result.truncated[0]), info)
+
+    @staticmethod
+    def _info(obs: Any) -> dict:
+        info = {"positions": obs.positions[0].copy()}
+        if obs.grid is not None:
+            info["grid"] = obs.grid[0].copy()
+        return info
+
+    def close(self) -> None:
+        self.swarm.close()
+
+
+def register() -> None:
+    """Register ``mjswarm/Exploration-v0`` with Gymnasium (idempotent)."""
+    if ENV_ID not in gym.registry:
+        gym.register(id=ENV_ID, entry_point="mjswarm.envs.gym_env:ExplorationEnv")
