@@ -24,9 +24,9 @@ stamp=".venv/.mjswarm-$(cat requirements.lock pyproject.toml | sha1sum | cut -c1
 if [ ! -f "$stamp" ]; then
   echo "[setup] creating .venv with $("$py" --version) and the pinned packages"
   [ -x .venv/bin/python ] || "$py" -m venv .venv
-  .venv/bin/python -m pip install -q --upgrade pip >/dev/null 2>&1 || true
-  .venv/bin/python -m pip install -q -c requirements.lock -r requirements.lock
-  .venv/bin/python -m pip install -q --no-deps --no-build-isolation -e .
+  quiet() { "$@" 2> >(grep -v -e "is ignored: it is neither" -e "WheelFile" -e "with strategy" >&2); }
+  quiet .venv/bin/python -m pip install -q -c requirements.lock -r requirements.lock
+  quiet .venv/bin/python -m pip install -q --no-deps --no-build-isolation -e .
   rm -f .venv/.mjswarm-*
   touch "$stamp"
 fi
