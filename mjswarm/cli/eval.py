@@ -1,0 +1,92 @@
+"""mjswarm-eval: run a trained policy deterministically and report exploration and collisions.
+
+mjswarm-eval RUN_DIR|CHECKPOINT [--episodes K] [--agents N] [--targets M] [--steps T]
+             [--layout fixed|rich] [--seed S] [--backend kinematic|mujoco] [--json OUT] [--trace PNG]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+from pathlib import Path
+
+from mjswarm.config import ConfigError
+from mjswarm.learn.checkpoint import CheckpointError
+from mjswarm.learn.evaluate import METRICS, evaluate
+from mjswarm.learn.policy import load_policy
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="mjswarm-eval", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    p.add_argument("path", help="run directory (final.pt, else best.pt, else last.pt) or checkpoint file")
+    p.add_argument("--episodes", type=int, default=10)
+    p.add_argument("--agents", type=int, help="rovers (default: as trained)")
+    p.add_argument("--targets", type=int, help="targets per layout (default: as trained)")
+    p.add_argument("--steps", type=int, help="episode length (default: as trained)")
+    p.add_argument("--layout", choices=["fixed", "rich"], help="layout mode (default: as trained)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--backend", choices=["kinematic", "mujoco"], help="env.backend (default: as trained)")
+    p.add_argument("--json", help="write per-episode records and the summary here")
+    p.add_argument("--trace", help="draw the first episode's trajectories to this PNG")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        if args.episodes < 1:
+            raise ConfigError(f"--episodes must be >= 1, got {args.episodes}")
+        policy = load_policy(args.path)
+        env = policy.config.env
+        layout = env.layout
+        if args.targets is not None:
+            layout = dataclasses.replace(layout, num_targets=args.targets)
+        if args.layout is not None:
+            layout = dataclasses.replace(layout, mode=args.layout)
+        changes = {"layout": layout}
+        for key, value in (("num_agents", args.agents), ("max_steps", args.steps), ("backend", args.backend)):
+            if value is not None:
+                changes[key] = value
+        env = dataclasses.replace(env, **changes)
+        layout.validate()
+        env.validate()
+        result = evaluate(policy, env, args.episodes, seed=args.seed, trajectories=args.trace is not None)
+    except (ConfigError, CheckpointError, ValueError) as exc:
+        print(f"mjswarm-eval: error: {exc}", file=sys.stderr)
+        return 2
+    summary = result.summary()
+    print(f"{'episode':>7} " + " ".join(f"{k:>19}" for k in METRICS))
+    for r in result.records:
+        print(f"{r['episode']:>7} " + " ".join(f"{r[k]:>19.2f}" for k in METRICS))
+    print(f"{'mean':>7} " + " ".join(f"{summary[k]['mean']:>19.2f}" for k in METRICS))
+    print(f"{'ci95':>7} " + " ".join(f"{summary[k]['ci95']:>19.2f}" for k in METRICS))
+    print(
+        f"{env.num_agents} rovers, {args.episodes} episodes, {env.max_steps} steps, layout {env.layout.mode}, "
+        f"targets explored {summary['targets_explored']['mean']:.1f} +- {summary['targets_explored']['ci95']:.1f} "
+        f"of {summary['total_targets']['mean']:.0f} ({summary['reachable_targets']['mean']:.0f} reachable)"
+    )
+    if args.json:
+        meta = {
+            "checkpoint": str(args.path),
+            "agents": env.num_agents,
+            "steps": env.max_steps,
+            "layout": env.layout.mode,
+            "backend": env.backend,
+            "seed": args.seed,
+            "episodes": args.episodes,
+        }
+        Path(args.json).write_text(json.dumps({"meta": meta, "summary": summary, "records": result.records}, indent=1))
+    if args.trace:
+        from mjswarm.record.plots import plot_trajectories
+
+        plot_trajectories(result.trajectories[0], args.trace)
+        print(f"trace: {args.trace}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,187 @@
+"""Actor and critics, all shared by every rover.
+
+Every critic takes the same batch - ``lidar [B, N, 108]``, ``positions [B, N, 2]`` and the shared
+``grid [B, 3, H, W]`` (uint8, or None for IPPO) - and returns values ``[B, N]``, where B counts
+env steps. That lets the thesis's per-agent CNN and the cheaper shared-trunk critic be swapped
+without the PPO update knowing which one runs.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from mjswarm.learn.config import AlgoConfig
+
+ACTIVATIONS = {"relu": nn.ReLU, "tanh": nn.Tanh}
+
+
+def mlp(sizes: list[int], activation: str, last_activation: bool = False) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for i in range(len(sizes) - 1):
+        layers.append(nn.Linear(sizes[i], sizes[i + 1]))
+        if i < len(sizes) - 2 or last_activation:
+            layers.append(ACTIVATIONS[activation]())
+    return nn.Sequential(*layers)
+
+
+def orthogonal_init(module: nn.Module, head: nn.Linear | None, head_gain: float) -> None:
+    """Orthogonal weights (gain sqrt(2)) and zero biases; ``head`` gets ``head_gain``."""
+    for m in module.modules():
+        if isinstance(m, (nn.Linear, nn.Conv2d)):
+            nn.init.orthogonal_(m.weight, math.sqrt(2))
+            nn.init.zeros_(m.bias)
+    if head is not None:
+        nn.init.orthogonal_(head.weight, head_gain)
+        nn.init.zeros_(head.bias)
+
+
+def count_parameters(module: nn.Module) -> int:
+    return sum(p.numel() for p in module.parameters())
+
+
+class Actor(nn.Module):
+    """LIDAR -> mean of a diagonal Gaussian over (dx, dy); the mean is the deployed action."""
+
+    def __init__(self, obs_dim: int, cfg: AlgoConfig) -> None:
+        super().__init__()
+        self.net = mlp([obs_dim, *cfg.actor_hidden, 2], cfg.activation)
+        log_std = torch.full((2,), 0.5 * math.log(cfg.action_var))
+        if cfg.learn_log_std:
+            self.log_std = nn.Parameter(log_std)
+        else:
+            self.register_buffer("log_std", log_std)
+        if cfg.ortho_init:
+            orthogonal_init(self.net, self.net[-1], 0.01)
+
+    def forward(self, lidar: torch.Tensor) -> torch.Tensor:
+        return self.net(lidar)
+
+    def dist(self, lidar: torch.Tensor) -> torch.distributions.Normal:
+        mean = self.net(lidar)
+        return torch.distributions.Normal(mean, self.log_std.exp().expand_as(mean))
+
+
+class LidarCritic(nn.Module):
+    """IPPO: V(o) on the rover's own LIDAR (108-64-64-1)."""
+
+    def __init__(self, obs_dim: int, cfg: AlgoConfig) -> None:
+        super().__init__()
+        self.net = mlp([obs_dim, *cfg.lidar_critic_hidden, 1], cfg.activation)
+        if cfg.ortho_init:
+            orthogonal_init(self.net, self.net[-1], 1.0)
+
+    def forward(self, lidar: torch.Tensor, positions: torch.Tensor, grid: torch.Tensor | None) -> torch.Tensor:
+        return self.net(lidar).squeeze(-1)
+
+
+def self_channel(
+    positions: torch.Tensor, grid_hw: tuple[int, int], map_size: tuple[float, float], radius: float
+) -> torch.Tensor:
+    """[M, H, W] float: 1 on the cells a rover's disc overlaps (as ``sensing.occupancy.self_channel``)."""
+    h, w = grid_hw
+    cx, cy = map_size[0] / w, map_size[1] / h
+    xs = torch.arange(w, device=positions.device, dtype=positions.dtype) * cx
+    ys = torch.arange(h, device=positions.device, dtype=positions.dtype) * cy
+    px, py = positions[:, 0, None], positions[:, 1, None]
+    dx = torch.clamp(px, xs, xs + cx) - px  # nearest point of each column's span
+    dy = torch.clamp(py, ys, ys + cy) - py
+    return ((dy[:, :, None] ** 2 + dx[:, None, :] ** 2) < radius * radius).float()
+
+
+class ThesisCNNCritic(nn.Module):
+    """MAPPO critic of Table A.2: per agent-sample, a 4 x H x W tensor (agents, targets, rocks, self)
+    through five 3x3 convs (16..256, stride 1, no padding, ReLU, max-pool kernel 1 stride 2), FC 100-30-1."""
+
+    def __init__(
+        self, grid_hw: tuple[int, int], map_size: tuple[float, float], rover_radius: float, cfg: AlgoConfig
+    ) -> None:
+        super().__init__()
+        self.grid_hw = grid_hw
+        self.map_size = map_size
+        self.rover_radius = rover_radius
+        layers: list[nn.Module] = []
+        c_in = 4
+        for c_out in (16, 32, 64, 128, 256):
+            layers += [nn.Conv2d(c_in, c_out, 3), nn.ReLU(), nn.MaxPool2d(kernel_size=1, stride=2)]
+            c_in = c_out
+        self.conv = nn.Sequential(*layers)
+        with torch.no_grad():
+            flat = self.conv(torch.zeros(1, 4, *grid_hw)).numel()
+        self.fc = nn.Sequential(
+            nn.Flatten(), nn.Linear(flat, 100), nn.ReLU(), nn.Linear(100, 30), nn.ReLU(), nn.Linear(30, 1)
+        )
+        if cfg.ortho_init:
+            orthogonal_init(self, self.fc[-1], 1.0)
+
+    def forward(self, lidar: torch.Tensor, positions: torch.Tensor, grid: torch.Tensor | None) -> torch.Tensor:
+        b, n, _ = positions.shape
+        shared = grid.float()[:, None].expand(b, n, *grid.shape[1:])  # [B, N, 3, H, W] view
+        own = self_channel(positions.reshape(b * n, 2), self.grid_hw, self.map_size, self.rover_radius)
+        x = torch.cat([shared.reshape(b * n, *grid.shape[1:]), own[:, None]], dim=1)  # the thesis tensor
+        return self.fc(self.conv(x)).view(b, n)
+
+
+class SharedGridCritic(nn.Module):
+    """MAPPO critic that encodes the shared [3, H, W] grid once per env step.
+
+    A conv trunk (a patchify stem, then stride-2 3x3 convs) turns the grid into a feature map and
+    a global embedding; each rover then adds cheap agent-specific features: the feature-map cell
+    under it (bilinear), its normalised position and, optionally, its own LIDAR.
+    Conv work is per env step, not per agent.
+    """
+
+    def __init__(self, obs_dim: int, grid_hw: tuple[int, int], map_size: tuple[float, float], cfg: AlgoConfig) -> None:
+        super().__init__()
+        self.map_size = map_size
+        self.use_lidar = cfg.critic_agent_lidar
+        act = ACTIVATIONS[cfg.activation]
+        layers: list[nn.Module] = []
+        c_in = 3
+        for i, c_out in enumerate(cfg.shared_critic_channels):
+            if i == 0:  # patchify stem: kernel = stride, sees every cell once
+                conv = nn.Conv2d(c_in, c_out, cfg.shared_critic_stem, stride=cfg.shared_critic_stem)
+            else:
+                conv = nn.Conv2d(c_in, c_out, 3, stride=2, padding=1)
+            layers += [conv, act()]
+            c_in = c_out
+        self.trunk = nn.Sequential(*layers)
+        with torch.no_grad():
+            fmap = self.trunk(torch.zeros(1, 3, *grid_hw))
+        hid = cfg.shared_critic_hidden
+        self.global_fc = nn.Sequential(nn.Flatten(), nn.Linear(fmap.numel(), hid), act())
+        agent_in = c_in + 2 + (obs_dim if self.use_lidar else 0)
+        self.agent_fc = nn.Sequential(nn.Linear(agent_in, hid), act())
+        self.head = mlp([2 * hid, hid, 1], cfg.activation)
+        if cfg.ortho_init:
+            orthogonal_init(self, self.head[-1], 1.0)
+
+    def forward(self, lidar: torch.Tensor, positions: torch.Tensor, grid: torch.Tensor | None) -> torch.Tensor:
+        b, n, _ = positions.shape
+        fmap = self.trunk(grid.float())  # [B, C, h, w], once per env step
+        glob = self.global_fc(fmap)  # [B, hid]
+        # grid row index grows with y, column with x; grid_sample wants (x, y) in [-1, 1]
+        w, h = self.map_size
+        uv = torch.stack([positions[..., 0] / w, positions[..., 1] / h], dim=-1)
+        local = F.grid_sample(fmap, (2 * uv - 1)[:, :, None, :], align_corners=False).squeeze(-1)  # [B, C, N]
+        feats = [local.transpose(1, 2), uv]
+        if self.use_lidar:
+            feats.append(lidar)
+        agent = self.agent_fc(torch.cat(feats, dim=-1))  # [B, N, hid]
+        joint = torch.cat([glob[:, None].expand(b, n, -1), agent], dim=-1)
+        return self.head(joint).squeeze(-1)
+
+
+def build_critic(
+    cfg: AlgoConfig, obs_dim: int, grid_hw: tuple[int, int] | None, map_size: tuple[float, float], rover_radius: float
+) -> nn.Module:
+    if cfg.name == "ippo":
+        return LidarCritic(obs_dim, cfg)
+    if grid_hw is None:
+        raise ValueError("algo.name=mappo needs the occupancy grid (env.occupancy_grid=true)")
+    if cfg.critic == "per_agent":
+        return ThesisCNNCritic(grid_hw, map_size, rover_radius, cfg)
+    return SharedGridCritic(obs_dim, grid_hw, map_size, cfg)

@@ -1,0 +1,62 @@
+"""A deployable policy: the shared actor alone, loaded from a checkpoint.
+
+policy = load_policy("runs/x")          # run dir or .pt file
+actions = policy.act(obs, deterministic=True)   # [E, N, 2] for any E and N
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from mjswarm.config import Config, config_from_dict
+from mjswarm.envs.core import Observation
+from mjswarm.learn.checkpoint import CheckpointError, checkpoint_config, load_checkpoint, resolve_checkpoint
+from mjswarm.learn.networks import Actor
+
+
+class Policy:
+    """The shared per-rover actor; works with any number of rovers and environments."""
+
+    def __init__(
+        self, actor: Actor, config: Config | None = None, device: str | torch.device = "cpu", seed: int = 0
+    ) -> None:
+        self.actor = actor.to(device).eval()
+        self.config = config
+        self.device = torch.device(device)
+        self.gen = torch.Generator().manual_seed(seed)
+
+    @torch.no_grad()
+    def act(self, obs: Observation, deterministic: bool = True) -> np.ndarray:
+        """Actions [E, N, 2]: the Gaussian mean (deployment) or a sample from it."""
+        dist = self.actor.dist(torch.as_tensor(obs.lidar, device=self.device))
+        if deterministic:
+            return dist.mean.cpu().numpy()
+        noise = torch.randn(dist.mean.shape, generator=self.gen).to(self.device)
+        return (dist.mean + dist.stddev * noise).cpu().numpy()
+
+
+class RandomPolicy:
+    """Uniform random guidance in [-max_action, max_action]^2 (the baseline)."""
+
+    def __init__(self, max_action: float = 2.0, seed: int = 0) -> None:
+        self.max_action = max_action
+        self.rng = np.random.default_rng(seed)
+
+    def act(self, obs: Observation, deterministic: bool = True) -> np.ndarray:
+        e, n = obs.lidar.shape[:2]
+        return self.rng.uniform(-self.max_action, self.max_action, (e, n, 2)).astype(np.float32)
+
+
+def load_policy(path: str | Path, device: str | torch.device = "cpu") -> Policy:
+    """Policy from a checkpoint file or a run directory (final.pt, else best.pt, else last.pt)."""
+    data = load_checkpoint(resolve_checkpoint(path), map_location=device)
+    cfg = config_from_dict(checkpoint_config(data))
+    actor = Actor(cfg.env.obs_dim, cfg.algo)
+    try:
+        actor.load_state_dict(data["learner"]["actor"])
+    except (RuntimeError, KeyError) as exc:
+        raise CheckpointError(f"checkpoint {str(path)!r}: actor weights do not match its config: {exc}") from exc
+    return Policy(actor, cfg, device)

@@ -1,0 +1,237 @@
+"""MAPPO / IPPO with PPO-clip, top to bottom: collect, estimate advantages, update.
+
+One actor and one critic are shared by all rovers, and every rover's experience goes into one
+buffer (the thesis's experience-based parallelisation). IPPO and MAPPO differ only in what the
+critic sees (``networks.build_critic``). Every improvement over Algorithm 1 is an
+``AlgoConfig`` switch; the thesis preset turns them all off.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import torch
+from torch import nn
+
+from mjswarm.envs.config import EnvConfig
+from mjswarm.envs.core import Observation, SwarmEnv
+from mjswarm.learn.buffer import RolloutBuffer, gae, rewards_to_go
+from mjswarm.learn.config import AlgoConfig
+from mjswarm.learn.networks import Actor, build_critic
+from mjswarm.learn.normalizer import ValueNormalizer
+
+
+class NonFiniteLossError(RuntimeError):
+    """A loss or gradient became NaN / inf; the update was not applied."""
+
+
+def resolve_device(name: str) -> torch.device:
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    if name == "cuda" and not torch.cuda.is_available():
+        raise RuntimeError("train.device=cuda but no CUDA device is available (use cpu or auto)")
+    return torch.device(name)
+
+
+class PPO:
+    """Networks, optimisers, value normaliser and sampling RNG of one MAPPO / IPPO learner."""
+
+    def __init__(self, cfg: AlgoConfig, env_cfg: EnvConfig, device: torch.device | str = "cpu", seed: int = 0) -> None:
+        self.cfg = cfg
+        self.device = torch.device(device)
+        torch.manual_seed(seed)
+        grid_hw = (env_cfg.grid_cells[1], env_cfg.grid_cells[0]) if env_cfg.occupancy_grid else None
+        self.uses_grid = cfg.name == "mappo"
+        self.actor = Actor(env_cfg.obs_dim, cfg).to(self.device)
+        map_size = tuple(float(v) for v in env_cfg.layout.map_size)
+        self.critic = build_critic(cfg, env_cfg.obs_dim, grid_hw, map_size, env_cfg.rover_radius).to(self.device)
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.actor_lr)
+        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.critic_lr)
+        self.value_norm = ValueNormalizer(cfg.value_norm)
+        self.gen = torch.Generator(device="cpu").manual_seed(seed + 1)
+        self.np_rng = np.random.default_rng(seed + 2)
+
+    # ------------------------------------------------------------------ acting
+    def _t(self, x: np.ndarray) -> torch.Tensor:
+        return torch.as_tensor(x, device=self.device)
+
+    @torch.no_grad()
+    def act(self, obs: Observation, deterministic: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """Actions [E, N, 2] and their log-probabilities [E, N] under the current policy."""
+        dist = self.actor.dist(self._t(obs.lidar))
+        if deterministic:
+            action = dist.mean
+        else:
+            noise = torch.randn(dist.mean.shape, generator=self.gen).to(self.device)
+            action = dist.mean + dist.stddev * noise
+        return action.cpu().numpy(), dist.log_prob(action).sum(-1).cpu().numpy()
+
+    @torch.no_grad()
+    def values(self, lidar: np.ndarray, positions: np.ndarray, grid: np.ndarray | None) -> np.ndarray:
+        """V [B, N] in return units for B env steps, computed in chunks."""
+        b, n = lidar.shape[:2]
+        step = max(1, self.cfg.chunk_size // n)
+        out = []
+        for s in range(0, b, step):
+            g = None if grid is None or not self.uses_grid else self._t(grid[s : s + step])
+            v = self.critic(self._t(lidar[s : s + step]), self._t(positions[s : s + step]), g)
+            out.append(self.value_norm.denormalize(v).cpu().numpy())
+        return np.concatenate(out).astype(np.float32)
+
+    # ------------------------------------------------------------------ collection
+    def collect(self, env: SwarmEnv, obs: Observation, steps: int) -> tuple[RolloutBuffer, Observation, list[dict]]:
+        """Run the stochastic policy for ``steps`` env steps; returns (buffer, next obs, finished episodes)."""
+        grid_shape = env.grid_shape if self.uses_grid else None
+        buf = RolloutBuffer(steps, env.num_envs, env.num_agents, env.obs_dim, grid_shape)
+        episodes: list[dict] = []
+        for _ in range(steps):
+            actions, logp = self.act(obs)
+            res = env.step(actions)
+            final = res.info["final_obs"] if self.cfg.bootstrap_truncation else None
+            buf.add(obs, actions, logp, res.rewards, res.terminated, res.truncated, final)
+            ep = res.info["episode"]
+            if ep is not None:
+                for e in np.flatnonzero(ep["done"]):
+                    episodes.append({k: float(v[e]) for k, v in ep.items() if k != "done"})
+            obs = res.obs
+        buf.last_obs = obs
+        return buf, obs, episodes
+
+    # ------------------------------------------------------------------ advantages
+    def advantages(self, buf: RolloutBuffer) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(advantages, returns, values), each [T, E, N]; advantages z-scored if configured."""
+        t, e, n = buf.rewards.shape
+        flat = lambda x: None if x is None else x.reshape(t * e, *x.shape[2:])  # noqa: E731
+        values = self.values(flat(buf.lidar), flat(buf.positions), flat(buf.grid)).reshape(t, e, n)
+        last = buf.last_obs
+        last_value = self.values(last.lidar, last.positions, last.grid if self.uses_grid else None)
+        bootstrap = np.zeros((t, e, n), dtype=np.float32)
+        if self.cfg.bootstrap_truncation and buf.final_obs:
+            fo = buf.final_obs
+            grid = np.concatenate([o.grid for o in fo]) if self.uses_grid else None
+            v = self.values(np.concatenate([o.lidar for o in fo]), np.concatenate([o.positions for o in fo]), grid)
+            for (ti, ei), vi in zip(buf.final_index, v, strict=True):
+                bootstrap[ti, ei] = vi
+        dones = np.broadcast_to(buf.dones[:, :, None], (t, e, n))
+        if self.cfg.advantage == "gae":
+            adv, returns = gae(buf.rewards, values, dones, bootstrap, last_value, self.cfg.gamma, self.cfg.gae_lambda)
+        else:  # thesis: rewards-to-go, advantage = R - V
+            returns = rewards_to_go(buf.rewards, dones, bootstrap, last_value, self.cfg.gamma)
+            adv = returns - values
+        if self.cfg.normalize_advantage:
+            adv = (adv - adv.mean()) / (adv.std() + 1e-8)
+        return adv.astype(np.float32), returns, values
+
+    # ------------------------------------------------------------------ update
+    def set_progress(self, fraction_done: float) -> None:
+        """Linear learning-rate annealing (no-op unless algo.lr_anneal)."""
+        if not self.cfg.lr_anneal:
+            return
+        frac = max(0.0, 1.0 - fraction_done)
+        for opt, lr in ((self.actor_opt, self.cfg.actor_lr), (self.critic_opt, self.cfg.critic_lr)):
+            for group in opt.param_groups:
+                group["lr"] = lr * frac
+
+    def update(self, buf: RolloutBuffer) -> dict[str, float]:
+        """Estimate advantages, then ``epochs`` x ``minibatches`` PPO-clip steps on actor and critic."""
+        cfg = self.cfg
+        adv, returns, values = self.advantages(buf)
+        self.value_norm.update(torch.as_tensor(returns))
+        t, e, n = buf.rewards.shape
+        steps = t * e  # minibatches split env steps, so each grid is encoded once with all its rovers
+
+        def flat(x: np.ndarray | None) -> torch.Tensor | None:
+            return None if x is None else self._t(x.reshape(steps, *x.shape[2:]))
+
+        lidar, positions, grid = flat(buf.lidar), flat(buf.positions), flat(buf.grid) if self.uses_grid else None
+        actions, old_logp = flat(buf.actions), flat(buf.logp)
+        adv_t = flat(adv)
+        target = self.value_norm.normalize(flat(returns))
+        chunk = max(1, cfg.chunk_size // n)
+
+        stats: dict[str, list[float]] = {k: [] for k in ("actor_loss", "critic_loss", "approx_kl", "clip_frac")}
+        for _epoch in range(cfg.epochs):
+            order = self.np_rng.permutation(steps) if cfg.minibatches > 1 else np.arange(steps)
+            for mb in np.array_split(order, cfg.minibatches):
+                mb = torch.as_tensor(mb, device=self.device)
+                count = len(mb) * n
+
+                # actor: maximise min(ratio * A, clip(ratio, 1 - eps, 1 + eps) * A)
+                self.actor_opt.zero_grad(set_to_none=True)
+                actor_loss = kl = clipped = 0.0
+                for idx in mb.split(chunk):
+                    dist = self.actor.dist(lidar[idx])
+                    logp = dist.log_prob(actions[idx]).sum(-1)
+                    log_ratio = logp - old_logp[idx]
+                    ratio = log_ratio.exp()
+                    a = adv_t[idx]
+                    surrogate = torch.min(ratio * a, torch.clamp(ratio, 1 - cfg.clip, 1 + cfg.clip) * a)
+                    loss = -surrogate.sum() / count
+                    loss.backward()
+                    actor_loss += loss.item()
+                    with torch.no_grad():
+                        kl += ((ratio - 1) - log_ratio).sum().item() / count
+                        clipped += ((ratio - 1).abs() > cfg.clip).float().sum().item() / count
+                self._step(self.actor, self.actor_opt, actor_loss, "actor")
+
+                # critic: MSE to the (normalised) returns
+                self.critic_opt.zero_grad(set_to_none=True)
+                critic_loss = 0.0
+                for idx in mb.split(chunk):
+                    v = self.critic(lidar[idx], positions[idx], None if grid is None else grid[idx])
+                    loss = ((v - target[idx]) ** 2).sum() / count
+                    loss.backward()
+                    critic_loss += loss.item()
+                self._step(self.critic, self.critic_opt, critic_loss, "critic")
+
+                stats["actor_loss"].append(actor_loss)
+                stats["critic_loss"].append(critic_loss)
+                stats["approx_kl"].append(kl)
+                stats["clip_frac"].append(clipped)
+
+        var_r = float(np.var(returns))
+        explained = float("nan") if var_r == 0 else 1.0 - float(np.var(returns - values)) / var_r
+        out = {k: float(np.mean(v)) for k, v in stats.items()}
+        out.update(
+            explained_variance=explained,
+            value_mean=float(values.mean()),
+            return_mean=float(returns.mean()),
+            action_std=float(self.actor.log_std.detach().exp().mean()),
+            actor_lr=self.actor_opt.param_groups[0]["lr"],
+        )
+        return out
+
+    def _step(self, net: nn.Module, opt: torch.optim.Optimizer, loss: float, name: str) -> None:
+        grad_norm = nn.utils.clip_grad_norm_(net.parameters(), self.cfg.max_grad_norm)
+        if not (math.isfinite(loss) and torch.isfinite(grad_norm)):
+            raise NonFiniteLossError(f"{name} loss is {loss}, gradient norm {float(grad_norm)}; update not applied")
+        opt.step()
+        if not all(torch.isfinite(p).all() for p in net.parameters()):
+            raise NonFiniteLossError(f"{name} parameters became non-finite after an Adam step")
+
+    # ------------------------------------------------------------------ state
+    def state_dict(self) -> dict:
+        return {
+            "actor": self.actor.state_dict(),
+            "critic": self.critic.state_dict(),
+            "actor_opt": self.actor_opt.state_dict(),
+            "critic_opt": self.critic_opt.state_dict(),
+            "value_norm": self.value_norm.state_dict(),
+            "torch_gen": self.gen.get_state(),
+            "torch_rng": torch.get_rng_state(),
+            "np_rng": self.np_rng.bit_generator.state,
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        self.actor.load_state_dict(state["actor"])
+        self.critic.load_state_dict(state["critic"])
+        self.actor_opt.load_state_dict(state["actor_opt"])
+        self.critic_opt.load_state_dict(state["critic_opt"])
+        for opt, lr in ((self.actor_opt, self.cfg.actor_lr), (self.critic_opt, self.cfg.critic_lr)):
+            for group in opt.param_groups:  # the config's rates, not the saved ones (set_progress anneals them)
+                group["lr"] = lr
+        self.value_norm.load_state_dict(state["value_norm"])
+        self.gen.set_state(state["torch_gen"])
+        torch.set_rng_state(state["torch_rng"])
+        self.np_rng.bit_generator.state = state["np_rng"]
