@@ -1,0 +1,156 @@
+"""The report's analyses as markdown: per-cell tables, transfer matrix, knob ranking, thesis table."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from mjswarm.ablate.cells import Cell
+from mjswarm.ablate.grid import GridSpec
+from mjswarm.ablate.stats import estimate, gap
+from mjswarm.ablate.tables import eval_key_names, groups, samples, select, train_key_names
+
+Records = dict[str, dict[str, Any]]
+GAP_METRICS = ("targets_explored", "agent_collisions", "obstacle_collisions")
+
+
+def md_table(header: list[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "| " + " | ".join("---" for _ in header) + " |"]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def evaluation_table(grid: GridSpec, cells: list[Cell], records: Records) -> str:
+    names = eval_key_names(grid)
+    rows = []
+    for key, members in groups([c for c in cells if c.kind == "eval"], names).items():
+        ok = [c for c in members if records.get(c.id, {}).get("status") == "ok"]
+        est = [estimate(samples(ok, records, m)) for m in GAP_METRICS]
+        n = est[0].n
+        rows.append([*key, f"{len(ok)}/{len(members)}", str(n), *(e.fmt() for e in est)])
+    header = [*names, "seeds ok", "episodes", "targets explored", "agent-agent collisions", "obstacle collisions"]
+    return md_table(header, rows)
+
+
+def training_table(grid: GridSpec, cells: list[Cell], records: Records) -> str:
+    names = train_key_names(grid)
+    rows = []
+    for key, members in groups([c for c in cells if c.kind == "train"], names).items():
+        ok = [records[c.id] for c in members if records.get(c.id, {}).get("status") == "ok"]
+
+        def col(metric: str, ok: list[dict[str, Any]] = ok) -> str:
+            vals = [r["result"]["final"].get(metric) for r in ok]
+            vals = [v for v in vals if v is not None and np.isfinite(v)]
+            if not vals:
+                return "n/a"
+            return f"{np.mean(vals):.1f}" + (f" +- {np.std(vals, ddof=1):.1f}" if len(vals) > 1 else "")
+
+        samples_ = sorted({r["result"]["samples"] for r in ok})
+        wall = [r["wall_s"] for r in ok]
+        rows.append([*key, f"{len(ok)}/{len(members)}", ",".join(str(s) for s in samples_) or "n/a",
+                     col("return"), col("targets_explored"), f"{np.mean(wall):.0f}" if wall else "n/a"])
+    header = [*names, "seeds ok", "samples", "train return (last 10%)", "train targets (last 10%)", "wall s / seed"]
+    return md_table(header, rows)
+
+
+def _eval_cells(cells: list[Cell], train: dict[str, str], backend: str, settings: dict[str, str]) -> list[Cell]:
+    return select(cells, "eval", **train, eval_backend=backend, **settings)
+
+
+def _reference(grid: GridSpec, backend: str, chosen: dict[str, str] | None = None) -> dict[str, str]:
+    """Eval-axis values at their reference, except ``chosen`` ones where the axis varies on ``backend``."""
+    out = {}
+    for axis in grid.axes:
+        if axis.stage != "eval":
+            continue
+        varies = axis.backends is None or backend in axis.backends
+        out[axis.name] = (chosen or {}).get(axis.name, axis.reference) if varies else axis.reference
+    return out
+
+
+def transfer(grid: GridSpec, cells: list[Cell], records: Records) -> tuple[str, list[dict[str, Any]]]:
+    """Train backend x eval backend at the reference eval settings, and the gap to same-backend evaluation."""
+    names = train_key_names(grid)[1:]
+    parts, data = [], []
+    families = groups([c for c in cells if c.kind == "train"], names)
+    for key in families:
+        fam = dict(zip(names, key, strict=True))
+        title = ", ".join(f"{k}={v}" for k, v in fam.items()) or "all"
+        rows = []
+        for a in grid.train_backends:
+            row = [f"trained on {a}"]
+            for b in grid.eval_backends:
+                ev = _eval_cells(cells, {"train_backend": a, **fam}, b, _reference(grid, b))
+                est = estimate(samples(ev, records, "targets_explored"))
+                row.append(est.fmt())
+                data.append({"family": title, "train": a, "eval": b, "targets": est.mean})
+            rows.append(row)
+        parts.append(f"**{title}** - targets explored, mean [95% CI]\n\n"
+                     + md_table(["", *(f"eval on {b}" for b in grid.eval_backends)], rows))
+        gap_rows = []
+        for a in grid.train_backends:
+            same = _eval_cells(cells, {"train_backend": a, **fam}, a, _reference(grid, a))
+            for b in grid.eval_backends:
+                if b == a or a not in grid.eval_backends:
+                    continue
+                other = _eval_cells(cells, {"train_backend": a, **fam}, b, _reference(grid, b))
+                gaps = [gap(samples(other, records, m), samples(same, records, m)) for m in GAP_METRICS]
+                gap_rows.append([f"{a} -> {b}", *(g.fmt() for g in gaps)])
+        if gap_rows:
+            parts.append("Gap (evaluated elsewhere minus evaluated on the training backend), mean [95% CI]\n\n"
+                         + md_table(["transfer", "targets", "agent-agent collisions", "obstacle collisions"], gap_rows))
+    return "\n\n".join(parts), data
+
+
+def knob_ranking(grid: GridSpec, cells: list[Cell], records: Records) -> str:
+    """Rank the knob axis's values by how much they shrink |sim-to-sim gap| in targets explored."""
+    axis = grid.axis(grid.report.knob_axis)
+    names = train_key_names(grid)[1:]
+    rows = []
+    for key in groups([c for c in cells if c.kind == "train"], names):
+        fam = dict(zip(names, key, strict=True))
+        for a in grid.train_backends:
+            for b in grid.eval_backends:
+                if b == a or a not in grid.eval_backends:
+                    continue
+                train = {"train_backend": a, **fam}
+
+                def gap_for(value: str, train: dict[str, str] = train, a: str = a, b: str = b) -> Any:
+                    same = _eval_cells(cells, train, a, _reference(grid, a, {axis.name: value}))
+                    other = _eval_cells(cells, train, b, _reference(grid, b, {axis.name: value}))
+                    return gap(samples(other, records, "targets_explored"), samples(same, records, "targets_explored"))
+
+                ref = gap_for(axis.reference)
+                for value in list(axis.values)[1:]:
+                    g = gap_for(value)
+                    shrink = abs(ref.mean) - abs(g.mean)
+                    rows.append((shrink, [", ".join(f"{k}={v}" for k, v in fam.items()) or "all", f"{a} -> {b}", value,
+                                          ref.fmt(), g.fmt(), f"{shrink:+.1f}" if np.isfinite(shrink) else "n/a"]))
+    rows.sort(key=lambda r: -r[0] if np.isfinite(r[0]) else np.inf)
+    header = ["policy", "transfer", f"{axis.name} value", f"gap at {axis.reference}", "gap with value",
+              "|gap| shrinks by"]
+    return md_table(header, [r for _, r in rows])
+
+
+def thesis_table(grid: GridSpec, cells: list[Cell], records: Records) -> str:
+    rows = []
+    for row in grid.report.thesis:
+        train = {k: v for k, v in row.match.items() if k in train_key_names(grid)}
+        chosen = dict(grid.report.thesis_eval or {})
+        chosen.update({k: v for k, v in row.match.items() if k not in train})
+        members = [c for c in cells if c.kind == "eval" and all(c.labels.get(k) == v for k, v in train.items())]
+        backends = [chosen.pop("eval_backend")] if "eval_backend" in chosen else grid.eval_backends
+        for b in backends:
+            ref = _reference(grid, b, chosen)
+            ev = [c for c in members if c.labels["eval_backend"] == b and all(c.labels[k] == v for k, v in ref.items())]
+            est = estimate(samples(ev, records, "targets_explored"))
+            per_seed = samples(ev, records, "targets_explored")
+            seeds = " ".join(f"{np.mean(v):.0f}" for _, v in sorted(per_seed.items()))
+            tr = [records[c.id] for c in select(cells, "train", **train) if records.get(c.id, {}).get("status") == "ok"]
+            ret = [r["result"]["final"]["return"] for r in tr if r["result"]["final"].get("return") is not None]
+            rows.append([row.label, b, f"{row.targets:g}", est.fmt(), seeds or "n/a",
+                         f"{np.mean(ret):.1f}" if ret else "n/a"])
+    header = ["setting", "eval backend", "thesis targets", "ours: targets [95% CI]", "ours per seed",
+              "ours: train return (last 10%)"]
+    return md_table(header, rows)

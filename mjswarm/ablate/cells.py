@@ -1,0 +1,130 @@
+"""A grid expanded into cells: trainings, and evaluations that need a training's checkpoint.
+
+Every cell carries its fully resolved config as plain data (validated here, before any work)
+and a digest of everything that decides its result; on resume a finished cell whose digest
+still matches is skipped.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+from mjswarm.ablate.grid import AxisSpec, GridSpec, nest
+from mjswarm.ablate.wrappers import WrapperConfig
+from mjswarm.config import config_from_dict
+from mjswarm.envs.config import EnvConfig
+from mjswarm.typedconfig import ConfigError, from_dict, load_yaml, merge, to_dict, validate_tree
+
+
+@dataclass
+class Cell:
+    """One job of the grid."""
+
+    id: str
+    """Unique, file-name safe: train.<backend>.<axis=value>...s<seed>[.on-<backend>.<axis=value>...]."""
+    kind: Literal["train", "eval"]
+    """train: learn a policy; eval: run a trained policy deterministically."""
+    labels: dict[str, str]
+    """Axis name -> value name, plus train_backend, eval_backend (eval only) and seed."""
+    config: dict[str, Any]
+    """Resolved run config (train) or the evaluation's config (eval), as plain data."""
+    wrappers: dict[str, Any] = field(default_factory=dict)
+    """WrapperConfig fields for the evaluation env (eval only)."""
+    depends: str | None = None
+    """Id of the training cell whose checkpoint an evaluation runs."""
+    episodes: int = 0
+    """Evaluation episodes (eval only)."""
+    eval_seed: int = 0
+    """Seed of the first evaluation round (eval only)."""
+    digest: str = ""
+    """Hash of everything that decides this cell's result (a training's digest is part of its evaluations')."""
+
+    def to_dict(self) -> dict[str, Any]:
+        return dict(self.__dict__)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Cell:
+        return cls(**data)
+
+
+def _digest(payload: Any) -> str:
+    return hashlib.sha256(json.dumps(payload, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def _choices(axis: AxisSpec, backend: str) -> list[str]:
+    if axis.backends is not None and backend not in axis.backends:
+        return [axis.reference]
+    return list(axis.values)
+
+
+def _split(sets: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """(config overrides, wrapper fields)."""
+    config = {k: v for k, v in sets.items() if not k.startswith("wrappers.")}
+    wrappers = {k.split(".", 1)[1]: v for k, v in sets.items() if k.startswith("wrappers.")}
+    return config, wrappers
+
+
+def _label(parts: dict[str, str]) -> str:
+    return ".".join(f"{k}={v}" for k, v in parts.items())
+
+
+def expand(grid: GridSpec) -> list[Cell]:
+    """All cells of ``grid``, trainings first; raises ConfigError naming the cell whose config is invalid."""
+    base = load_yaml(grid.base_path) if grid.base_path else {}
+    base = merge(base, nest(grid.overrides))
+    train_axes = [a for a in grid.axes if a.stage == "train"]
+    eval_axes = [a for a in grid.axes if a.stage == "eval"]
+    cells: list[Cell] = []
+    trainings: list[Cell] = []
+    for backend in grid.train_backends:
+        for values in itertools.product(*(_choices(a, backend) for a in train_axes)):
+            picked = {a.name: v for a, v in zip(train_axes, values, strict=True)}
+            for seed in grid.seeds:
+                data = merge(base, {"env": {"backend": backend}})
+                for axis in train_axes:
+                    data = merge(data, nest(axis.values[picked[axis.name]]))
+                data = merge(data, {"train": {"seed": seed, "total_samples": grid.budgets.train_samples}})
+                cid = ".".join(p for p in ("train", backend, _label(picked), f"s{seed}") if p)
+                try:
+                    cfg = config_from_dict(data)
+                except ConfigError as exc:
+                    raise ConfigError(f"cell {cid}: {exc}") from exc
+                config = to_dict(cfg)
+                labels = {"train_backend": backend, **picked, "seed": str(seed)}
+                trainings.append(Cell(cid, "train", labels, config, digest=_digest(["train", config])))
+    cells.extend(trainings)
+    for train in trainings:
+        for backend in grid.eval_backends:
+            for values in itertools.product(*(_choices(a, backend) for a in eval_axes)):
+                picked = {a.name: v for a, v in zip(eval_axes, values, strict=True)}
+                cells.append(_eval_cell(grid, train, backend, picked, eval_axes))
+    return cells
+
+
+def _eval_cell(grid: GridSpec, train: Cell, backend: str, picked: dict[str, str], eval_axes: list[AxisSpec]) -> Cell:
+    config_sets, wrapper_sets = _split(grid.eval_overrides)
+    data = merge(train.config, {"env": {"backend": backend, "occupancy_grid": False}})
+    data = merge(data, nest(config_sets))
+    wrappers: dict[str, Any] = dict(wrapper_sets)
+    for axis in eval_axes:
+        c, w = _split(axis.values[picked[axis.name]])
+        data = merge(data, nest(c))
+        wrappers.update(w)
+    episodes = grid.budgets.eval_episodes
+    data = merge(data, {"env": {"num_envs": min(grid.budgets.eval_num_envs, episodes)}})
+    cid = ".".join(p for p in (train.id, f"on-{backend}", _label(picked)) if p)
+    try:
+        env = from_dict(EnvConfig, data["env"], "env")
+        validate_tree(env)
+        wrapper_cfg = from_dict(WrapperConfig, wrappers, "wrappers")
+        wrapper_cfg.validate()
+    except ConfigError as exc:
+        raise ConfigError(f"cell {cid}: {exc}") from exc
+    config = {"env": to_dict(env)}
+    labels = {**train.labels, "eval_backend": backend, **picked}
+    digest = _digest(["eval", train.digest, config, to_dict(wrapper_cfg), episodes, grid.budgets.eval_seed])
+    return Cell(cid, "eval", labels, config, to_dict(wrapper_cfg), train.id, episodes, grid.budgets.eval_seed, digest)

@@ -1,0 +1,247 @@
+"""The grid file of ``mjswarm-ablate``: typed, strictly validated, before any work.
+
+    name: fidelity                      # results/<name>/ by default
+    base: ../default.yaml               # run config underneath every cell (relative to this file)
+    overrides: {env.num_envs: 4}        # dotted overrides for every cell (train and eval)
+    train_backends: [kinematic, mujoco]
+    eval_backends: [kinematic, mujoco]
+    seeds: [0, 1, 2]
+    axes:
+      - name: reward
+        stage: train                    # train: its own training cells; eval: evaluations only
+        values: {local: {env.reward_type: local}, global: {env.reward_type: global}}
+      - name: fidelity
+        stage: eval
+        backends: [mujoco]              # varied only where the eval backend is mujoco
+        values: {default: {}, latency2: {wrappers.action_latency: 2}}
+    eval_overrides: {env.max_steps: 70}  # evaluation environments only
+    budgets: {train_samples: 48000, eval_episodes: 10}
+
+Override keys are config paths (``env.*``, ``algo.*``, ``train.*``) or ``wrappers.*``
+(:class:`mjswarm.ablate.wrappers.WrapperConfig`, applied around the evaluation env).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+
+from mjswarm.ablate.wrappers import WrapperConfig
+from mjswarm.typedconfig import ConfigError, from_dict, require
+
+BACKENDS = ("kinematic", "mujoco")
+SECTIONS = ("env", "algo", "train", "wrappers")
+
+
+@dataclass
+class AxisSpec:
+    """One named axis of the grid: a list of named override sets."""
+
+    name: str
+    """Column name in results.csv and the report (letters, digits, '_' and '-')."""
+    values: Any
+    """Mapping value-name -> override mapping ({dotted.key: value}); the first value is the reference."""
+    stage: Literal["train", "eval"] = "eval"
+    """train: every value gets its own training cells; eval: values only change the evaluation env."""
+    backends: list[Literal["kinematic", "mujoco"]] | None = None
+    """Backends where the axis varies (train stage: train backends; eval stage: eval backends).
+    Elsewhere only the reference value is used. None: everywhere."""
+
+    def validate(self) -> None:
+        require(_is_name(self.name), f"axes.{self.name}", "name must use letters, digits, '_' or '-'")
+        require(self.name not in RESERVED, f"axes.{self.name}", f"name is reserved ({', '.join(RESERVED)})")
+        path = f"axes.{self.name}.values"
+        require(isinstance(self.values, dict) and len(self.values) >= 1, path, "must be a non-empty mapping")
+        for key, sets in self.values.items():
+            ok = isinstance(key, str) and _is_name(key)
+            require(ok, path, f"value name {key!r} must use letters, digits, '_' or '-'")
+            check_overrides(sets, f"{path}.{key}")
+            if self.stage == "train":
+                bad = [k for k in sets if k.startswith("wrappers.")]
+                require(not bad, f"{path}.{key}", f"wrappers apply to evaluation only; put {bad} on a stage: eval axis")
+
+    @property
+    def reference(self) -> str:
+        return next(iter(self.values))
+
+
+@dataclass
+class BudgetSpec:
+    """What each cell may spend."""
+
+    train_samples: int = 4800
+    """Agent-samples per training cell (train.total_samples)."""
+    eval_episodes: int = 10
+    """Episodes per evaluation cell (deterministic policy)."""
+    eval_num_envs: int = 10
+    """Environments stepped together in an evaluation (episodes run in rounds of this many)."""
+    eval_seed: int = 1000
+    """Seed of the first evaluation round (round r uses eval_seed + r); the same for every cell."""
+    torch_threads: int | None = None
+    """torch threads per cell; None: the machine's cores divided by the workers."""
+
+    def validate(self) -> None:
+        require(self.train_samples >= 1, "budgets.train_samples", f"must be >= 1, got {self.train_samples}")
+        require(self.eval_episodes >= 1, "budgets.eval_episodes", f"must be >= 1, got {self.eval_episodes}")
+        require(self.eval_num_envs >= 1, "budgets.eval_num_envs", f"must be >= 1, got {self.eval_num_envs}")
+        require(self.torch_threads is None or self.torch_threads >= 1, "budgets.torch_threads", "must be >= 1")
+
+
+@dataclass
+class ThesisRow:
+    """One number of the thesis to print beside ours (THESIS.md, 'Results to reproduce')."""
+
+    match: Any
+    """Mapping axis-name -> value-name that selects the cells of this row (train backend: 'train_backend')."""
+    label: str
+    """Row label in the report."""
+    targets: float
+    """Targets explored reported by the thesis."""
+
+
+@dataclass
+class ReportSpec:
+    """Which analyses the report adds to the per-cell tables."""
+
+    scalability_axis: str | None = None
+    """Eval axis whose values are swarm sizes: box plots of targets and collisions per size (Figs. 17-19)."""
+    knob_axis: str | None = None
+    """Eval axis of fidelity knobs: rank its values by how much they shrink the sim-to-sim gap."""
+    thesis: list[ThesisRow] = field(default_factory=list)
+    """Thesis numbers to put beside the evaluation results."""
+    thesis_eval: Any = None
+    """Mapping axis-name -> value-name of the evaluations the thesis table uses (None: reference values)."""
+    notes: str = ""
+    """Free text copied into the report (e.g. how the budgets compare with the thesis's)."""
+
+
+@dataclass
+class GridSpec:
+    """A whole ablation grid: base config, axes, seeds and budgets."""
+
+    name: str
+    """Grid name; the default output directory is results/<name>."""
+    description: str = ""
+    """One paragraph for the report."""
+    base: str | None = None
+    """Run config YAML underneath every cell, relative to the grid file (None: the defaults)."""
+    overrides: Any = field(default_factory=dict)
+    """Dotted overrides applied to every cell."""
+    train_backends: list[Literal["kinematic", "mujoco"]] = field(default_factory=lambda: ["kinematic"])
+    """Backends policies are trained on."""
+    eval_backends: list[Literal["kinematic", "mujoco"]] = field(default_factory=lambda: ["kinematic"])
+    """Backends every trained policy is evaluated on."""
+    axes: list[AxisSpec] = field(default_factory=list)
+    """Named axes of override sets."""
+    seeds: list[int] = field(default_factory=lambda: [0])
+    """Training seeds (train.seed); every training cell is run once per seed."""
+    eval_overrides: Any = field(default_factory=dict)
+    """Dotted overrides applied to evaluation environments only (e.g. env.max_steps, env.layout.num_targets)."""
+    budgets: BudgetSpec = field(default_factory=BudgetSpec)
+    """Per-cell budgets."""
+    report: ReportSpec = field(default_factory=ReportSpec)
+    """Analyses of the report."""
+    base_path: str | None = None
+    """Resolved path of ``base`` (set by load_grid; not written in the file)."""
+
+    def validate(self) -> None:
+        require(_is_name(self.name), "name", f"{self.name!r} must use letters, digits, '_' or '-'")
+        require(len(self.train_backends) >= 1, "train_backends", "needs at least one backend")
+        require(len(self.eval_backends) >= 1, "eval_backends", "needs at least one backend")
+        require(len(self.seeds) >= 1, "seeds", "needs at least one seed")
+        require(len(set(self.seeds)) == len(self.seeds), "seeds", f"repeats a seed: {self.seeds}")
+        require(all(s >= 0 for s in self.seeds), "seeds", "must be >= 0")
+        names = [a.name for a in self.axes]
+        require(len(set(names)) == len(names), "axes", f"repeats an axis name: {names}")
+        check_overrides(self.overrides, "overrides")
+        check_overrides(self.eval_overrides, "eval_overrides")
+        bad = [k for k in self.overrides if k.startswith("wrappers.")]
+        require(not bad, "overrides", f"wrappers apply to evaluation only; move {bad} to eval_overrides")
+        eval_axes = [a.name for a in self.axes if a.stage == "eval"]
+        for key in ("scalability_axis", "knob_axis"):
+            value = getattr(self.report, key)
+            if value is not None:
+                require(value in eval_axes, f"report.{key}", f"{value!r} is not an eval axis; eval axes: {eval_axes}")
+        selectable = {a.name: list(a.values) for a in self.axes}
+        selectable["train_backend"] = list(self.train_backends)
+        selectable["eval_backend"] = list(self.eval_backends)
+        for i, row in enumerate(self.report.thesis):
+            _check_match(row.match, selectable, f"report.thesis[{i}].match")
+        if self.report.thesis_eval is not None:
+            _check_match(self.report.thesis_eval, selectable, "report.thesis_eval")
+
+    def axis(self, name: str) -> AxisSpec:
+        return next(a for a in self.axes if a.name == name)
+
+
+RESERVED = ("kind", "cell", "status", "seed", "train_backend", "eval_backend", "train_cell", "error")
+
+
+def _is_name(text: str) -> bool:
+    return bool(text) and all(c.isalnum() or c in "_-" for c in text)
+
+
+def _check_match(match: Any, selectable: dict[str, list[str]], path: str) -> None:
+    require(isinstance(match, dict), path, "must be a mapping axis-name -> value-name")
+    for axis, value in match.items():
+        if axis not in selectable:
+            close = difflib.get_close_matches(str(axis), list(selectable), n=1, cutoff=0.5)
+            hint = f"; did you mean '{close[0]}'?" if close else ""
+            raise ConfigError(f"{path}: unknown axis '{axis}'{hint} (axes: {', '.join(selectable)})")
+        require(value in selectable[axis], f"{path}.{axis}", f"{value!r} is not one of {selectable[axis]}")
+
+
+def check_overrides(sets: Any, path: str) -> None:
+    """An override set is a mapping of dotted keys whose first part is a known section."""
+    require(isinstance(sets, dict), path, f"must be a mapping of dotted.key: value, got {sets!r}")
+    for key in sets:
+        require(isinstance(key, str) and "." in key, path, f"key {key!r} must be dotted, e.g. env.num_agents")
+        head = key.split(".", 1)[0]
+        if head not in SECTIONS:
+            close = difflib.get_close_matches(head, SECTIONS, n=1, cutoff=0.5)
+            hint = f"; did you mean '{close[0]}'?" if close else ""
+            raise ConfigError(f"{path}: unknown section '{head}' in '{key}'{hint} (sections: {', '.join(SECTIONS)})")
+        if head == "wrappers":
+            names = [f.name for f in dataclasses.fields(WrapperConfig)]
+            from_dict(WrapperConfig, {key.split(".", 1)[1]: sets[key]}, "wrappers")
+            require(key.count(".") == 1, path, f"'{key}': wrappers fields are {names}")
+
+
+def nest(sets: dict[str, Any]) -> dict[str, Any]:
+    """{'env.layout.seed': 3} -> {'env': {'layout': {'seed': 3}}}."""
+    out: dict[str, Any] = {}
+    for key, value in sets.items():
+        node = out
+        parts = key.split(".")
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+            if not isinstance(node, dict):
+                raise ConfigError(f"override '{key}' conflicts with another override")
+        node[parts[-1]] = value
+    return out
+
+
+def load_grid(path: str | Path) -> GridSpec:
+    """Read and validate a grid file (the cells' configs are validated by cells.expand)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"grid file {str(path)!r} does not exist")
+    data = yaml.safe_load(path.read_text()) or {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: the top level must be a mapping")
+    data.pop("base_path", None)
+    grid = from_dict(GridSpec, data)
+    for axis in grid.axes:
+        axis.validate()
+    grid.budgets.validate()
+    grid.validate()
+    if grid.base is not None:
+        base = (path.parent / grid.base).resolve()
+        require(base.is_file(), "base", f"{str(base)!r} does not exist")
+        grid.base_path = str(base)
+    return grid

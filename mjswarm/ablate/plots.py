@@ -1,0 +1,118 @@
+"""The report's PNGs (matplotlib, Agg): targets per group, transfer matrix, scalability boxes, curves."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from mjswarm.ablate.cells import Cell  # noqa: E402
+from mjswarm.ablate.grid import GridSpec  # noqa: E402
+from mjswarm.ablate.stats import estimate  # noqa: E402
+from mjswarm.ablate.tables import eval_key_names, groups, samples, train_key_names  # noqa: E402
+
+Records = dict[str, dict[str, Any]]
+SCALE_METRICS = {"targets_explored": "targets explored", "agent_collisions": "agent-agent collisions",
+                 "obstacle_collisions": "obstacle collisions"}
+
+
+def _name(key: tuple[str, ...]) -> str:
+    return " ".join(k for k in key if k)
+
+
+def plot_targets(grid: GridSpec, cells: list[Cell], records: Records, path: Path) -> None:
+    data = groups([c for c in cells if c.kind == "eval"], eval_key_names(grid))
+    labels, means, lo, hi = [], [], [], []
+    for key, members in data.items():
+        est = estimate(samples(members, records, "targets_explored"))
+        labels.append(_name(key))
+        means.append(est.mean)
+        lo.append(est.mean - est.lo if np.isfinite(est.lo) else 0.0)
+        hi.append(est.hi - est.mean if np.isfinite(est.hi) else 0.0)
+    fig, ax = plt.subplots(figsize=(max(6, 0.45 * len(labels) + 2), 4.5))
+    x = np.arange(len(labels))
+    ax.bar(x, np.nan_to_num(means), yerr=[lo, hi], capsize=3, color="tab:blue")
+    ax.set_xticks(x, labels, rotation=70, ha="right", fontsize=7)
+    ax.set_ylabel("targets explored (mean, 95% CI)")
+    ax.set_title(f"{grid.name}: targets explored per evaluation setting")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_transfer(grid: GridSpec, data: list[dict[str, Any]], path: Path) -> None:
+    families = list(dict.fromkeys(d["family"] for d in data))
+    fig, axes = plt.subplots(1, len(families), figsize=(3.6 * len(families) + 0.5, 3.4), squeeze=False)
+    for ax, fam in zip(axes[0], families, strict=True):
+        m = np.full((len(grid.train_backends), len(grid.eval_backends)), np.nan)
+        for d in data:
+            if d["family"] == fam:
+                m[grid.train_backends.index(d["train"]), grid.eval_backends.index(d["eval"])] = d["targets"]
+        ax.imshow(m, cmap="viridis")
+        for (i, j), v in np.ndenumerate(m):
+            ax.text(j, i, "n/a" if np.isnan(v) else f"{v:.1f}", ha="center", va="center", color="w")
+        ax.set_xticks(range(len(grid.eval_backends)), [f"eval {b}" for b in grid.eval_backends])
+        ax.set_yticks(range(len(grid.train_backends)), [f"train {b}" for b in grid.train_backends])
+        ax.set_title(fam, fontsize=8)
+    fig.suptitle("targets explored: train backend x eval backend")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_scalability(grid: GridSpec, cells: list[Cell], records: Records, out: Path) -> list[Path]:
+    """One PNG per metric: rows = trained policy families, columns = eval backends, a box per swarm size."""
+    axis = grid.axis(grid.report.scalability_axis)
+    families = groups([c for c in cells if c.kind == "eval"], train_key_names(grid))
+    paths = []
+    for metric, title in SCALE_METRICS.items():
+        fig, axes = plt.subplots(len(families), len(grid.eval_backends), squeeze=False,
+                                 figsize=(5.5 * len(grid.eval_backends), 3.2 * len(families)))
+        for i, (fam, members) in enumerate(families.items()):
+            for j, backend in enumerate(grid.eval_backends):
+                ax = axes[i, j]
+                boxes = []
+                for value in axis.values:
+                    sel = [c for c in members if c.labels["eval_backend"] == backend and c.labels[axis.name] == value]
+                    boxes.append([x for v in samples(sel, records, metric).values() for x in v])
+                ax.boxplot([b if b else [np.nan] for b in boxes], tick_labels=list(axis.values))
+                ax.set_title(f"{_name(fam)} on {backend}", fontsize=9)
+                ax.set_xlabel(axis.name)
+                ax.set_ylabel(title)
+                ax.tick_params(axis="x", labelsize=7)
+        fig.tight_layout()
+        path = out / f"scalability_{metric}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    return paths
+
+
+def plot_curves(grid: GridSpec, cells: list[Cell], records: Records, path: Path) -> bool:
+    """Training curves (targets explored per iteration), one line per training cell."""
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    drawn = False
+    for cell in cells:
+        rec = records.get(cell.id, {})
+        if cell.kind != "train" or rec.get("status") != "ok":
+            continue
+        curve = rec["result"].get("curve", [])
+        x = [float(r["samples"]) for r in curve]
+        for ax, key in zip(axes, ("targets_explored", "return"), strict=True):
+            y = [float(r[key]) if r[key] not in ("", None) else np.nan for r in curve]
+            ax.plot(x, y, lw=1, label=cell.id.removeprefix("train."))
+        drawn = drawn or bool(curve)
+    for ax, key in zip(axes, ("targets explored", "return"), strict=True):
+        ax.set_xlabel("agent-samples")
+        ax.set_ylabel(f"training {key} (mean of finished episodes)")
+    if drawn and len(cells) <= 60:
+        axes[1].legend(fontsize=5, loc="best")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return drawn

@@ -1,0 +1,88 @@
+"""``OUT/report.md``, ``OUT/results.csv``, ``OUT/episodes.csv`` and the PNGs, from the cell records."""
+
+from __future__ import annotations
+
+import platform
+import time
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from mjswarm.ablate import analyses, plots
+from mjswarm.ablate.cells import Cell
+from mjswarm.ablate.grid import GridSpec
+from mjswarm.ablate.tables import cell_rows, episode_rows, write_csv
+
+Records = dict[str, dict[str, Any]]
+
+
+def write_report(grid: GridSpec, grid_file: str, cells: list[Cell], records: Records, out: Path, command: str) -> Path:
+    """Write every output; returns the report path."""
+    out.mkdir(parents=True, exist_ok=True)
+    write_csv(out / "results.csv", cell_rows(grid, cells, records))
+    write_csv(out / "episodes.csv", episode_rows(grid, cells, records))
+    images: list[str] = []
+    plots.plot_targets(grid, cells, records, out / "targets.png")
+    images.append("targets.png")
+    if plots.plot_curves(grid, cells, records, out / "training_curves.png"):
+        images.append("training_curves.png")
+
+    status: dict[str, int] = {}
+    for cell in cells:
+        key = records.get(cell.id, {}).get("status", "missing")
+        status[key] = status.get(key, 0) + 1
+    wall = sum(r.get("wall_s", 0.0) for r in records.values())
+    b = grid.budgets
+    common = {"overrides": grid.overrides, "eval_overrides": grid.eval_overrides}
+    parts = [
+        f"# Ablation grid `{grid.name}`",
+        grid.description.strip(),
+        "## How this was produced",
+        f"```\n{command}\n```",
+        f"Grid file: `{grid_file}`; base config: `{grid.base or '(defaults)'}`. "
+        f"Written {time.strftime('%Y-%m-%d %H:%M')} on `{platform.node()}` ({platform.machine()}).",
+        f"Budgets: **{b.train_samples:,} agent-samples per training cell**, {b.eval_episodes} deterministic evaluation "
+        f"episodes per evaluation cell (seeds {b.eval_seed}..), training seeds {grid.seeds}. "
+        f"Cell compute summed over cells: {wall / 60:.1f} min.",
+        grid.report.notes.strip(),
+        "Settings common to every cell (`overrides`, then `eval_overrides` for evaluations):\n\n"
+        f"```yaml\n{yaml.safe_dump(common, sort_keys=False, default_flow_style=None)}```",
+        "Axes:\n\n" + analyses.md_table(
+            ["axis", "stage", "varies on", "value", "overrides"],
+            [[a.name, a.stage, ", ".join(a.backends or ["all"]), v, f"`{s}`" if s else "(reference)"]
+             for a in grid.axes for v, s in a.values.items()]),
+        "## Status\n\n" + analyses.md_table(["status", "cells"], [[k, str(v)] for k, v in sorted(status.items())]),
+    ]
+    failed = [(c, records[c.id]) for c in cells if records.get(c.id, {}).get("status") in ("failed", "blocked")]
+    if failed:
+        parts.append("Failed or blocked cells (full tracebacks in `cells/<id>.json`):\n\n" + analyses.md_table(
+            ["cell", "status", "error"],
+            [[c.id, r["status"], r.get("error", "").replace("|", "/").replace("\n", " ")[:300]] for c, r in failed]))
+    if grid.report.thesis:
+        parts.append("## Beside the thesis\n\nThesis numbers are single runs (THESIS.md, 'Results to reproduce'); "
+                     "ours pool seeds x episodes (95% seed-clustered bootstrap CI).\n\n"
+                     + analyses.thesis_table(grid, cells, records))
+    if len(grid.train_backends) > 1 or len(grid.eval_backends) > 1:
+        text, data = analyses.transfer(grid, cells, records)
+        plots.plot_transfer(grid, data, out / "transfer.png")
+        images.append("transfer.png")
+        parts.append("## Transfer matrix\n\n" + text)
+    if grid.report.knob_axis:
+        parts.append(
+            f"## Which knobs explain the gap\n\nEach value of axis `{grid.report.knob_axis}` moves one fidelity knob "
+            "toward the kinematic model; ranked by how much it shrinks |gap| in targets explored (a knob that shrinks "
+            "the gap most explains most of it).\n\n" + analyses.knob_ranking(grid, cells, records))
+    if grid.report.scalability_axis:
+        for path in plots.plot_scalability(grid, cells, records, out):
+            images.append(path.name)
+        parts.append("## Scalability\n\nBox plots over seeds x episodes per value of "
+                     f"`{grid.report.scalability_axis}`: " + ", ".join(f"`{p}`" for p in images if "scal" in p) + ".")
+    parts.append("## Evaluations\n\nMean [95% seed-clustered bootstrap CI] over seeds x episodes.\n\n"
+                 + analyses.evaluation_table(grid, cells, records))
+    parts.append("## Trainings\n\n" + analyses.training_table(grid, cells, records))
+    parts.append("## Plots\n\n" + "\n".join(f"![{p}]({p})" for p in images))
+    parts.append("Per-cell rows: `results.csv`; per-episode rows: `episodes.csv`; raw records: `cells/`.")
+    path = out / "report.md"
+    path.write_text("\n\n".join(p for p in parts if p) + "\n")
+    return path

@@ -1,0 +1,112 @@
+"""The driver: schedule cells as their dependencies finish, record each, skip finished ones.
+
+Trainings are submitted first; a training's evaluations are submitted when it finishes. A
+failed training blocks its evaluations (status ``blocked``, naming the failure). Every record
+is written by the driver as soon as it arrives, so an interrupted grid resumes where it stopped.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from mjswarm.ablate.cells import Cell
+from mjswarm.ablate.executors import Executor, LocalExecutor, RayExecutor
+from mjswarm.ablate.store import CellStore
+
+
+@dataclass
+class RunOptions:
+    """How ``run_cells`` runs a grid."""
+
+    out_dir: str
+    """Output directory (cells/, runs/, the report)."""
+    workers: int | None = None
+    """Concurrent cells; None: os.cpu_count()."""
+    ray: str | None = None
+    """Ray address ('auto', 'ray://host:10001', or 'local' for a private instance); None: local pool."""
+    resume: bool = False
+    """Skip cells whose record is ok and whose digest matches; rerun the rest."""
+    torch_threads: int | None = None
+    """Threads per cell; None: cores // workers (at least 1)."""
+
+
+def default_workers() -> int:
+    return max(1, os.cpu_count() or 1)
+
+
+def run_cells(
+    cells: list[Cell], opts: RunOptions, log: Callable[[str], None] | None = None
+) -> dict[str, dict[str, Any]]:
+    """Run every cell not already finished; returns all records by cell id."""
+    log = log or (lambda text: print(text, file=sys.stderr, flush=True))
+    store = CellStore(opts.out_dir)
+    if store.any() and not opts.resume:
+        raise FileExistsError(f"{opts.out_dir} already holds cell records; pass --resume or choose another --out")
+    workers = opts.workers or default_workers()
+    threads = opts.torch_threads or max(1, default_workers() // workers)
+    by_id = {c.id: c for c in cells}
+    records: dict[str, dict[str, Any]] = {}
+    if opts.resume:
+        for cell in cells:
+            rec = store.read(cell.id)
+            if rec is not None and rec.get("status") == "ok" and rec.get("digest") == cell.digest:
+                records[cell.id] = rec
+    todo = [c for c in cells if c.id not in records]
+    log(f"{len(cells)} cells: {len(records)} finished before, {len(todo)} to run on "
+        f"{'ray ' + opts.ray if opts.ray else 'a local pool'} ({workers} workers x {threads} threads)")
+    if not todo:
+        return records
+    executor: Executor = (RayExecutor(opts.out_dir, opts.ray, workers, threads) if opts.ray
+                          else LocalExecutor(opts.out_dir, workers, threads))
+    waiting: dict[str, list[Cell]] = {}
+    count, t0 = 0, time.perf_counter()
+
+    def finish(rec: dict[str, Any]) -> None:
+        nonlocal count
+        store.write(rec)
+        records[rec["id"]] = rec
+        count += 1
+        extra = f": {rec.get('error', '')}" if rec["status"] != "ok" else ""
+        log(f"[{count}/{len(todo)}] {rec['status']:7s} {rec['id']} ({rec.get('wall_s', 0.0):.1f} s){extra}")
+        for child in waiting.pop(rec["id"], []):
+            launch(child)
+
+    def launch(cell: Cell) -> None:
+        if cell.kind == "train":
+            executor.submit(cell, None)
+            return
+        parent = records.get(cell.depends)
+        if parent is None:
+            waiting.setdefault(cell.depends, []).append(cell)
+        elif parent["status"] == "ok":
+            executor.submit(cell, parent["result"]["checkpoint"])
+        else:
+            finish(_blocked(cell, parent))
+
+    try:
+        for cell in sorted(todo, key=lambda c: c.kind != "train"):
+            if cell.depends is not None and cell.depends not in by_id:
+                raise ValueError(f"cell {cell.id} depends on unknown cell {cell.depends}")
+            launch(cell)
+        while executor.pending():
+            finish(executor.next_done())
+    finally:
+        executor.close()
+    left = [c.id for c in todo if c.id not in records]
+    if left:
+        raise RuntimeError(f"cells never ran (their dependencies never reported): {left}")
+    log(f"grid done in {time.perf_counter() - t0:.1f} s")
+    return records
+
+
+def _blocked(cell: Cell, parent: dict[str, Any]) -> dict[str, Any]:
+    return {
+        "id": cell.id, "kind": cell.kind, "labels": cell.labels, "digest": cell.digest, "depends": cell.depends,
+        "status": "blocked", "error": f"training cell {parent['id']} {parent['status']}: {parent.get('error', '')}",
+        "started": time.time(), "wall_s": 0.0,
+    }

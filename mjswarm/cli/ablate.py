@@ -1,0 +1,71 @@
+"""``mjswarm-ablate``: run a grid of trainings and evaluations, then write its report.
+
+    mjswarm-ablate GRID.yaml [--workers K] [--ray ADDRESS] [--resume] [--out DIR] [--report-only]
+
+Cells run in a local process pool (spawn, ``--workers`` at a time, default: the machine's
+cores) or, with ``--ray ADDRESS``, as Ray tasks on an existing cluster (``--ray local`` starts
+a private instance). Each finished cell is stored in ``OUT/cells/<id>.json``; ``--resume``
+skips those. ``OUT`` defaults to ``results/<grid name>``. Exit status: 0 when every cell is
+ok, 1 when some failed (the report lists them), 2 for an invalid grid.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+from pathlib import Path
+
+from mjswarm.ablate.cells import expand
+from mjswarm.ablate.grid import load_grid
+from mjswarm.ablate.report import write_report
+from mjswarm.ablate.runner import RunOptions, run_cells
+from mjswarm.ablate.store import CellStore
+from mjswarm.cli.common import run_cli
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="mjswarm-ablate", description=__doc__.split("\n\n")[0])
+    p.add_argument("grid", type=Path, help="grid YAML (see mjswarm/ablate/grid.py)")
+    p.add_argument("--workers", type=int, help="cells at a time (default: os.cpu_count())")
+    p.add_argument("--ray", metavar="ADDRESS", help="run cells as Ray tasks on this cluster ('local': start one)")
+    p.add_argument("--resume", action="store_true", help="skip cells already finished in OUT")
+    p.add_argument("--out", type=Path, help="output directory (default: results/<grid name>)")
+    p.add_argument("--threads", type=int, help="torch threads per cell (default: cores // workers)")
+    p.add_argument("--report-only", action="store_true", help="only rewrite the report from OUT/cells")
+    p.add_argument("--dry-run", action="store_true", help="validate the grid and list its cells")
+    return p
+
+
+def _main() -> int:
+    args = build_parser().parse_args()
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    grid = load_grid(args.grid)
+    cells = expand(grid)
+    out = args.out or Path("results") / grid.name
+    if args.dry_run:
+        for cell in cells:
+            print(f"{cell.kind:5s} {cell.id}")
+        print(f"{len(cells)} cells ({sum(c.kind == 'train' for c in cells)} trainings)")
+        return 0
+    command = "mjswarm-ablate " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+    if args.report_only:
+        store = CellStore(out)
+        records = {c.id: r for c in cells if (r := store.read(c.id)) is not None}
+    else:
+        opts = RunOptions(str(out), args.workers, args.ray, args.resume, args.threads)
+        records = run_cells(cells, opts)
+    path = write_report(grid, str(args.grid), cells, records, out, command)
+    bad = [c.id for c in cells if records.get(c.id, {}).get("status") != "ok"]
+    print(f"report: {path} ({len(cells) - len(bad)}/{len(cells)} cells ok)")
+    if bad:
+        print(f"{len(bad)} cells not ok, e.g. {bad[0]}: see {path}", file=sys.stderr)
+        return 1
+    return 0
+
+
+main = run_cli(_main)
+
+if __name__ == "__main__":
+    sys.exit(main())
