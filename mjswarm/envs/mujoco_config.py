@@ -1,8 +1,9 @@
-"""The ``env.mujoco`` section: physics, rover model and low-level controller settings."""
+"""The ``env.mujoco`` section: physics, rover model, low-level controller, sensing and workers."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Literal
 
 from mjswarm.typedconfig import require
@@ -14,10 +15,52 @@ class MujocoConfig:
 
     rover: Literal["slide", "diffdrive"] = "slide"
     """slide: x/y slide joints with position actuators; diffdrive: two driven wheels and a caster."""
+    rover_file: str | None = None
+    """MJCF file of the rover (a body named 'rover'); None: assets/rovers/<rover>.xml."""
     timestep: float = 0.005
     """Physics timestep in seconds."""
     guidance_period: float = 0.5
     """Seconds the low-level controller runs per guidance action."""
+    integrator: Literal["Euler", "implicitfast", "implicit", "RK4"] = "implicitfast"
+    """MuJoCo integrator; implicitfast keeps stiff actuator damping stable at large timesteps."""
+    rover_mass: float = 20.0
+    """Mass of the rover shell in kg (wheels and casters come on top for diffdrive)."""
+    kp: float = 2880.0
+    """slide: position gain of each axis actuator (N/m); with kv, critically damped at ~12 rad/s."""
+    kv: float = 480.0
+    """slide: velocity gain of each axis actuator (N s/m)."""
+    force_limit: float = 1500.0
+    """slide: actuator force limit per axis (N)."""
+    wheel_gain: float = 40.0
+    """diffdrive: velocity-actuator gain of each wheel (N m s/rad)."""
+    wheel_torque_limit: float = 40.0
+    """diffdrive: wheel torque limit (N m)."""
+    control_period: float = 0.02
+    """diffdrive: seconds between go-to-goal controller updates (a multiple of timestep)."""
+    drive_gain: float = 3.0
+    """diffdrive: forward speed per metre of distance to the setpoint (1/s)."""
+    heading_gain: float = 6.0
+    """diffdrive: turn rate per radian of heading error (1/s)."""
+    max_speed: float = 5.0
+    """diffdrive: forward speed limit (m/s)."""
+    max_turn_rate: float = 6.0
+    """diffdrive: turn rate limit (rad/s)."""
+    goal_tolerance: float = 0.05
+    """diffdrive: the rover stops within this distance of its setpoint (m)."""
+    rock_height: float = 1.5
+    """Height of rock boxes and walls (m)."""
+    wall_thickness: float = 1.0
+    """Thickness of the four boundary walls (their inner faces are the map edges)."""
+    marker_height: float = 0.8
+    """Height of the target marker cylinders (m); rovers drive through them."""
+    beam_height: float = 0.4
+    """Height of the LIDAR beams; must cross rover shells, rocks and markers."""
+    render_scale: int = 4
+    """rendered occupancy: pixels per grid cell along each axis (max-pooled into cells)."""
+    runaway_speed: float = 50.0
+    """A rover faster than this (m/s) counts as diverged physics; its environment is reset."""
+    workers: int = 1
+    """Threads that step environments in parallel (mj_step releases the GIL)."""
 
     def validate(self) -> None:
         require(self.timestep > 0, "env.mujoco.timestep", f"must be > 0, got {self.timestep}")
@@ -26,3 +69,38 @@ class MujocoConfig:
             "env.mujoco.guidance_period",
             f"must be >= timestep ({self.timestep}), got {self.guidance_period}",
         )
+        require(
+            self.control_period >= self.timestep,
+            "env.mujoco.control_period",
+            f"must be >= timestep ({self.timestep}), got {self.control_period}",
+        )
+        for name in ("rover_mass", "kp", "force_limit", "wheel_gain", "wheel_torque_limit", "max_speed",
+                     "max_turn_rate", "rock_height", "wall_thickness", "marker_height", "beam_height",
+                     "runaway_speed"):
+            value = getattr(self, name)
+            require(value > 0, f"env.mujoco.{name}", f"must be > 0, got {value}")
+        for name in ("kv", "drive_gain", "heading_gain", "goal_tolerance"):
+            value = getattr(self, name)
+            require(value >= 0, f"env.mujoco.{name}", f"must be >= 0, got {value}")
+        require(
+            self.beam_height < min(self.rock_height, self.marker_height),
+            "env.mujoco.beam_height",
+            f"beams at {self.beam_height} m must pass below the tops of rocks ({self.rock_height}) "
+            f"and markers ({self.marker_height})",
+        )
+        require(
+            1 <= self.render_scale <= 16, "env.mujoco.render_scale", f"must lie in [1, 16], got {self.render_scale}"
+        )
+        require(self.workers >= 1, "env.mujoco.workers", f"must be >= 1, got {self.workers}")
+        if self.rover_file is not None:
+            require(Path(self.rover_file).is_file(), "env.mujoco.rover_file", f"{self.rover_file!r} does not exist")
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per guidance step."""
+        return max(1, round(self.guidance_period / self.timestep))
+
+    @property
+    def control_substeps(self) -> int:
+        """Physics steps between controller updates."""
+        return max(1, round(self.control_period / self.timestep))

@@ -1,0 +1,142 @@
+"""The MuJoCo backend of ``SwarmEnv``: one MjModel + MjData per environment.
+
+Models are compiled from each environment's layout and reused while the layout stays the
+same (fixed mode: one compile, then every reset only resets MjData and the marker groups).
+A new layout (rich mode) compiles a new model: ~5 ms for 140 targets and 15 rocks, under 2%
+of a 100-step episode, and it keeps MuJoCo's derived data (bounding volumes, AABBs, extents)
+exact, which editing geoms of a slot model in place would not.
+"""
+
+from __future__ import annotations
+
+import copy
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+
+from mjswarm.envs.config import EnvConfig
+from mjswarm.envs.core import GuidanceOutcome, SwarmEnv
+from mjswarm.envs.mujoco.lidar import RayLidar
+from mjswarm.envs.mujoco.render import OccupancyRenderer
+from mjswarm.envs.mujoco.scene import Scene, build_scene
+from mjswarm.envs.mujoco.world import GuidanceReport, World
+from mjswarm.layout import Layout
+
+
+def layout_key(layout: Layout) -> tuple:
+    """What the compiled model depends on (rover starts only set the state)."""
+    return (layout.map_size, len(layout.agents), layout.targets.tobytes(), layout.obstacles.tobytes())
+
+
+class MujocoSwarmEnv(SwarmEnv):
+    """E MuJoCo worlds behind the batched interface; rules, rewards and metrics stay in core."""
+
+    backend = "mujoco"
+
+    def __init__(self, cfg: EnvConfig, autoreset: bool = True) -> None:
+        super().__init__(cfg, autoreset)
+        self.mj = cfg.mujoco
+        self.worlds: list[World | None] = [None] * self.num_envs
+        self.lidar = RayLidar(cfg.lidar_beams, cfg.lidar_range, self.mj.beam_height)
+        self._scenes: dict[tuple, Scene] = {}
+        self._renderer: OccupancyRenderer | None = None
+        self._pool = ThreadPoolExecutor(self.mj.workers) if self.mj.workers > 1 and self.num_envs > 1 else None
+        self.last_unstable_reasons: list[str] = [""] * self.num_envs
+        """Why each environment was last reset for unstable physics ('' if never)."""
+
+    # ----------------------------------------------------------------- worlds
+    def _scene_for(self, layout: Layout) -> Scene:
+        key = layout_key(layout)
+        scene = self._scenes.get(key)
+        if scene is None:
+            scene = build_scene(layout, self.cfg)
+            if len(self._scenes) >= 2 * self.num_envs:  # rich layouts never repeat: keep the cache small
+                self._scenes.pop(next(iter(self._scenes)))
+            self._scenes[key] = scene
+        return scene
+
+    def _world_for(self, i: int, layout: Layout) -> World:
+        world = self.worlds[i]
+        key = layout_key(layout)
+        if world is None or world.key != key:
+            scene = self._scene_for(layout)
+            # Each world hides its own collected markers: it needs its own copy of the model.
+            world = World(Scene(scene.spec, copy.deepcopy(scene.model), scene.index), self.mj, key)
+            self.worlds[i] = world
+        return world
+
+    def _initialize_episodes(self, env_ids: np.ndarray) -> None:
+        centre = np.array(self.map_size) / 2
+        for i in env_ids:
+            i = int(i)
+            world = self._world_for(i, self.layouts[i])
+            pos = self.positions[i]
+            away = pos - centre
+            yaw = np.arctan2(away[:, 1], away[:, 0])  # diffdrive rovers start facing outwards
+            world.reset(pos, yaw)
+            self.positions[i] = world.positions()
+
+    def _on_targets_collected(self, collected: np.ndarray) -> None:
+        for i in np.flatnonzero(collected.any(axis=1)):
+            world = self.worlds[i]
+            n_t = len(world.index.targets)
+            world.hide_targets(collected[i, :n_t])
+
+    # ----------------------------------------------------------------- motion
+    def _apply_guidance(self, actions: np.ndarray) -> GuidanceOutcome:
+        setpoints = self.positions + actions
+        jobs = [(w, setpoints[i]) for i, w in enumerate(self.worlds)]
+        if self._pool is not None:
+            reports = list(self._pool.map(lambda job: job[0].guide(job[1]), jobs))
+        else:
+            reports = [w.guide(s) for w, s in jobs]
+        return self._collect(reports)
+
+    def _collect(self, reports: list[GuidanceReport]) -> GuidanceOutcome:
+        e = self.num_envs
+        unstable = np.array([r.unstable for r in reports])
+        for i in np.flatnonzero(unstable):
+            self.last_unstable_reasons[i] = reports[i].reason
+            if not self.autoreset:
+                # core keeps the previous positions; put the physics back there too.
+                world = self.worlds[i]
+                world.reset(self.positions[i], np.zeros(self.num_agents))
+                world.hide_targets(~self.targets_alive[i, : len(world.index.targets)])
+        return GuidanceOutcome(
+            positions=np.stack([r.positions for r in reports]),
+            obstacle_contact=np.stack([r.obstacle_contact for r in reports]),
+            agent_contact=np.stack([r.agent_contact for r in reports]),
+            agent_pairs=np.array([r.agent_pairs for r in reports], dtype=np.int64).reshape(e),
+            unstable=unstable,
+        )
+
+    # ----------------------------------------------------------------- sensing
+    def _scan_lidar(self) -> np.ndarray:
+        out = np.empty((self.num_envs, self.num_agents, 3, self.cfg.lidar_beams))
+        for i, w in enumerate(self.worlds):
+            out[i] = self.lidar.scan(w.model, w.data, w.index, self.positions[i])
+        return out
+
+    def _observe_grid(self) -> np.ndarray:
+        if self.cfg.occupancy == "raster":
+            return super()._observe_grid()
+        renderer = self._occupancy_renderer()
+        return np.stack([renderer.render(w.model, w.data, w.index) for w in self.worlds])
+
+    def _occupancy_renderer(self) -> OccupancyRenderer:
+        if self._renderer is None:
+            world = self.worlds[0]
+            t, k = self.targets.shape[1], self.obstacles.shape[1]
+            max_geom = world.model.ngeom + t + k + 16 * self.num_agents + 64
+            self._renderer = OccupancyRenderer(
+                world.model, self.map_size, self.cfg.grid_cells, self.mj.render_scale, max_geom=max_geom
+            )
+        return self._renderer
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None

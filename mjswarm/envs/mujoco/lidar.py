@@ -1,0 +1,56 @@
+"""LIDAR through ``mj_multiRay``: per-channel nearest hits, the kinematic backend's semantics.
+
+Each channel is one multi-ray call restricted by geom group: rover shells (own body excluded),
+target markers still uncollected (collected ones move to the never-sensed group), and rocks
+plus walls. Beams are horizontal at ``beam_height`` and start at the rover centre.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from mjswarm.envs.mujoco.scene import ROCK, ROVER, TARGET, WALL, SceneIndex
+from mjswarm.sensing.lidar import beam_directions
+
+
+def _groups(*groups: int) -> np.ndarray:
+    mask = np.zeros(6, dtype=np.uint8)
+    mask[list(groups)] = 1
+    return mask
+
+
+CHANNEL_GROUPS = (_groups(ROVER), _groups(TARGET), _groups(ROCK, WALL))
+"""Geom groups cast against for the agents, targets and obstacles channels."""
+
+
+class RayLidar:
+    """Casts every rover's beams in one scene; distances are ``inf`` where nothing is hit."""
+
+    def __init__(self, num_beams: int, max_range: float, beam_height: float) -> None:
+        self.num_beams = num_beams
+        self.max_range = float(max_range)
+        self.beam_height = float(beam_height)
+        dirs = beam_directions(num_beams)
+        self._vec = np.zeros((num_beams, 3))
+        self._vec[:, :2] = dirs
+        self._vec = self._vec.ravel()
+        self._geomid = np.zeros(num_beams, dtype=np.int32)
+        self._dist = np.zeros(num_beams)
+        self._pnt = np.zeros(3)
+
+    def scan(self, model: mujoco.MjModel, data: mujoco.MjData, index: SceneIndex, positions: np.ndarray) -> np.ndarray:
+        """[N, 3, B] hit distances from each rover centre (kinematics must be up to date)."""
+        n = len(positions)
+        out = np.full((n, 3, self.num_beams), np.inf)
+        pnt, dist, geomid = self._pnt, self._dist, self._geomid
+        pnt[2] = self.beam_height
+        for i in range(n):
+            pnt[:2] = positions[i]
+            body = int(index.rovers.bodies[i])
+            for c, groups in enumerate(CHANNEL_GROUPS):
+                # flg_static=1: rocks, walls and markers live on the world body.
+                mujoco.mj_multiRay(model, data, pnt, self._vec, groups, 1, body, geomid, dist, None,
+                                   self.num_beams, self.max_range)
+                out[i, c] = np.where(geomid >= 0, dist, np.inf)
+        return out

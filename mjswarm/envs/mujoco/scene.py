@@ -1,0 +1,173 @@
+"""Layout -> MJCF scene, built in code with ``mujoco.MjSpec`` (no task logic here).
+
+An arena (ground, four walls whose inner faces are the map edges, lights, cameras), rocks as
+boxes with height, target markers that rovers drive through (no contacts) and rover entities
+attached from assets/. Geom groups tell classes apart for rays and segmentation:
+
+    0 ground | 1 rover shells | 2 rocks | 3 targets | 4 walls | 5 never sensed (hidden
+    targets, wheels, casters, decorations)
+
+Walls get their own group so the top-down occupancy render (which must not show them) needs
+no per-geom filtering; the LIDAR's obstacle channel casts against groups 2 and 4 together.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from mjswarm.envs.config import EnvConfig
+from mjswarm.envs.mujoco.rover import RoverJoints, load_rover
+from mjswarm.layout import Layout
+
+GROUND, ROVER, ROCK, TARGET, WALL, HIDDEN = range(6)
+CLASS_OF_GROUP = {ROVER: 0, TARGET: 1, ROCK: 2}
+"""Occupancy channel (agents, targets, rocks) of each sensed geom group."""
+
+_CAMERA_HEIGHT = 30.0
+_TARGET_RGBA = (1.0, 0.85, 0.1, 0.6)
+_ROCK_RGBA = (0.45, 0.38, 0.32, 1.0)
+_WALL_RGBA = (0.35, 0.35, 0.4, 1.0)
+
+
+@dataclass
+class Scene:
+    """A compiled scene and where its pieces are."""
+
+    spec: mujoco.MjSpec
+    model: mujoco.MjModel
+    index: SceneIndex
+
+    def to_xml(self) -> str:
+        return self.spec.to_xml()
+
+
+class SceneIndex:
+    """Geom and body ids by role, and per-geom lookup tables for contacts and segmentation."""
+
+    def __init__(self, model: mujoco.MjModel, num_rovers: int, num_targets: int, num_rocks: int) -> None:
+        self.rovers = RoverJoints(model, num_rovers)
+        self.targets = np.array([model.geom(f"target{t}").id for t in range(num_targets)], dtype=np.int64)
+        self.rocks = np.array([model.geom(f"rock{k}").id for k in range(num_rocks)], dtype=np.int64)
+        self.walls = np.array([model.geom(f"wall_{s}").id for s in ("west", "east", "south", "north")])
+        n = model.ngeom
+        self.shell_owner = np.full(n, -1, dtype=np.int64)
+        """Rover index of each shell geom, -1 for every other geom."""
+        self.shell_owner[self.rovers.shells] = np.arange(num_rovers)
+        self.is_obstacle = np.zeros(n, dtype=bool)
+        """Rocks and walls: a shell touching one of these is an obstacle collision."""
+        self.is_obstacle[self.rocks] = True
+        self.is_obstacle[self.walls] = True
+        self.geom_class = np.full(n + 1, -1, dtype=np.int8)
+        """Occupancy channel of each geom id (last entry: background, -1)."""
+        self.geom_class[self.rovers.shells] = 0
+        self.geom_class[self.targets] = 1
+        self.geom_class[self.rocks] = 2
+        cls = self.geom_class[:n].astype(np.int64)
+        self.class_bits: list[int] = np.where(cls >= 0, 1 << np.maximum(cls, 0), 0).tolist()
+        """Per geom id: 1 << occupancy channel, 0 for unsensed geoms (the renderer's id colours)."""
+        self.target_rgba = model.geom_rgba[self.targets].copy()
+
+
+def _add_box(body: mujoco.MjsBody, name: str, lo: np.ndarray, hi: np.ndarray, group: int, rgba: tuple) -> None:
+    """A static box spanning [lo, hi] (3-D corners) that rover shells collide with."""
+    body.add_geom(
+        name=name, type=mujoco.mjtGeom.mjGEOM_BOX, pos=(lo + hi) / 2, size=(hi - lo) / 2,
+        group=group, contype=2, conaffinity=2, rgba=rgba,
+    )
+
+
+def build_arena(spec: mujoco.MjSpec, map_size: tuple[float, float], cfg: EnvConfig, cells: tuple[int, int]) -> None:
+    """Ground, walls, lights and cameras for a w x h map with its corner at the origin."""
+    w, h = map_size
+    mj = cfg.mujoco
+    spec.modelname = "mjswarm"
+    spec.option.timestep = mj.timestep
+    spec.option.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{mj.integrator.upper()}")
+    spec.stat.extent = max(w, h)
+    spec.stat.center = [w / 2, h / 2, 0.0]
+    vis = spec.visual
+    vis.quality.offsamples = 0  # multisampling would blend segmentation ids at edges
+    vis.global_.offwidth = max(640, 2 * cells[0] * mj.render_scale)
+    vis.global_.offheight = max(480, cells[1] * mj.render_scale)
+    vis.map.znear = 0.01
+    vis.map.zfar = 4.0
+    vis.headlight.ambient = [0.4, 0.4, 0.4]
+
+    world = spec.worldbody
+    # Ground: wheels and casters (contype/conaffinity 1) stand on it; shells (2) never touch it.
+    world.add_geom(
+        name="ground", type=mujoco.mjtGeom.mjGEOM_PLANE, pos=[w / 2, h / 2, 0], size=[w / 2 + 5, h / 2 + 5, 1],
+        group=GROUND, contype=1, conaffinity=1, rgba=[0.76, 0.6, 0.45, 1], friction=[1.0, 0.005, 0.0001],
+    )
+    t, z = mj.wall_thickness, mj.rock_height
+    walls = {
+        "west": ([-t, -t, 0], [0, h + t, z]),
+        "east": ([w, -t, 0], [w + t, h + t, z]),
+        "south": ([0, -t, 0], [w, 0, z]),
+        "north": ([0, h, 0], [w, h + t, z]),
+    }
+    for name, (lo, hi) in walls.items():
+        _add_box(world, f"wall_{name}", np.array(lo, float), np.array(hi, float), WALL, _WALL_RGBA)
+    world.add_light(name="sun", pos=[w / 2, h / 2, 60], dir=[0.2, 0.3, -1],
+                    type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, diffuse=[0.6, 0.6, 0.6], castshadow=False)
+    # Recording cameras: orthographic top view of the whole map and a perspective overview.
+    world.add_camera(name="top", pos=[w / 2, h / 2, _CAMERA_HEIGHT],
+                     proj=mujoco.mjtProjection.mjPROJ_ORTHOGRAPHIC, fovy=max(w, h))
+    world.add_camera(name="overview", pos=[w / 2, -0.35 * h, 0.9 * max(w, h)], fovy=45.0,
+                     xyaxes=[1, 0, 0, 0, 0.79, 0.61])
+    # Occupancy camera: sees [0, 2w] x [0, h]; the renderer draws targets shifted by +w so the
+    # targets and the rovers/rocks land side by side in one frame (no class hides another).
+    world.add_camera(name="occupancy", pos=[w, h / 2, _CAMERA_HEIGHT],
+                     proj=mujoco.mjtProjection.mjPROJ_ORTHOGRAPHIC, fovy=h)
+
+
+def add_rocks(spec: mujoco.MjSpec, rocks: np.ndarray, height: float) -> None:
+    """Rocks [K, 4] (xmin, ymin, xmax, ymax) as boxes on the ground."""
+    for k, (x0, y0, x1, y1) in enumerate(rocks):
+        _add_box(spec.worldbody, f"rock{k}", np.array([x0, y0, 0.0]), np.array([x1, y1, height]), ROCK, _ROCK_RGBA)
+
+
+def add_targets(spec: mujoco.MjSpec, targets: np.ndarray, radius: float, height: float) -> None:
+    """Target markers: cylinders of the detection radius that nothing collides with."""
+    for t, (x, y) in enumerate(targets):
+        spec.worldbody.add_geom(
+            name=f"target{t}", type=mujoco.mjtGeom.mjGEOM_CYLINDER, pos=[x, y, height / 2],
+            size=[radius, height / 2, 0], group=TARGET, contype=0, conaffinity=0, rgba=_TARGET_RGBA,
+        )
+
+
+def add_rovers(spec: mujoco.MjSpec, rover: mujoco.MjSpec, starts: np.ndarray) -> None:
+    """One rover entity per start position, named rover{i}/..."""
+    for i, (x, y) in enumerate(starts):
+        frame = spec.worldbody.add_frame(pos=[x, y, 0.0])
+        spec.attach(rover.copy(), prefix=f"rover{i}/", frame=frame)
+
+
+def build_scene(layout: Layout, cfg: EnvConfig) -> Scene:
+    """Compile the MuJoCo scene of ``layout`` for the rover and settings in ``cfg``."""
+    spec = mujoco.MjSpec()
+    build_arena(spec, layout.map_size, cfg, cfg.grid_cells)
+    add_rocks(spec, layout.obstacles, cfg.mujoco.rock_height)
+    add_targets(spec, layout.targets, cfg.target_radius, cfg.mujoco.marker_height)
+    add_rovers(spec, load_rover(cfg), layout.agents)
+    model = spec.compile()
+    index = SceneIndex(model, len(layout.agents), len(layout.targets), len(layout.obstacles))
+    _check_beams(model, index, cfg.mujoco.beam_height)
+    return Scene(spec, model, index)
+
+
+def _check_beams(model: mujoco.MjModel, index: SceneIndex, beam_height: float) -> None:
+    """The LIDAR plane must cut every rover shell, or rovers would be invisible to rays."""
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    shells = index.rovers.shells
+    z = data.geom_xpos[shells, 2]
+    half = model.geom_size[shells, 1]
+    if np.any(z - half > beam_height) or np.any(z + half < beam_height):
+        raise ValueError(
+            f"env.mujoco.beam_height={beam_height} does not cross the rover shells "
+            f"(they span z = {float((z - half).min()):.2f} .. {float((z + half).max()):.2f})"
+        )
