@@ -1,0 +1,11 @@
+# MuJoCo backend, default rover: slide joints + position servos, rendered occupancy.
+# Everything else (learner, budget, env counts) comes from the default config.
+base: ../default.yaml
+env:
+  backend: mujoco
+  occupancy: rendered
+  mujoco:
+    rover: slide
+    timestep: 0.005
+    guidance_period: 0.5
+    workers: 2

@@ -1,0 +1,150 @@
+"""MuJoCo backend physics: setpoint control, rock contacts, both rover models, health resets, workers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from helpers import make_layout
+
+from mjswarm.envs import make_env
+from mjswarm.envs.config import EnvConfig
+
+FAR = [[95.0, 5.0]]  # one target out of the way, so an episode does not end for want of targets
+
+
+def mujoco_config(rover: str = "slide", num_envs: int = 1, num_agents: int = 2, **mj) -> EnvConfig:
+    cfg = EnvConfig(backend="mujoco", num_envs=num_envs, num_agents=num_agents, occupancy="raster")
+    cfg.layout.num_targets = 20
+    cfg.layout.num_obstacles = 4
+    cfg.layout.num_center_obstacles = 1
+    cfg.mujoco.rover = rover
+    for key, value in mj.items():
+        setattr(cfg.mujoco, key, value)
+    return cfg
+
+
+def test_free_space_step_reaches_setpoint():
+    env = make_env(mujoco_config())
+    try:
+        env.set_layout(0, make_layout([[30, 30], [70, 70]], targets=FAR))
+        action = np.array([[[2.0, -2.0], [-1.5, 0.7]]])
+        r = env.step(action)
+        setpoint = np.array([[32.0, 28.0], [68.5, 70.7]])
+        assert np.linalg.norm(r.obs.positions[0] - setpoint, axis=1).max() < 0.2
+        assert not r.info["collided"].any()
+    finally:
+        env.close()
+
+
+def test_rover_driven_into_rock_stops_and_is_flagged():
+    env = make_env(mujoco_config())
+    try:
+        rock = [40.0, 45.0, 45.0, 55.0]  # west face at x = 40
+        env.set_layout(0, make_layout([[37.5, 50.0], [70, 70]], targets=FAR, obstacles=[rock]))
+        flagged = []
+        for _ in range(4):
+            r = env.step(np.array([[[2.0, 0.0], [0.0, 0.0]]]))
+            flagged.append(bool(r.info["collided"][0, 0]))
+        x = r.obs.positions[0, 0, 0]
+        gap = rock[0] - x - env.cfg.rover_radius
+        assert gap > -0.03, f"rover penetrates the rock by {-gap:.3f} m"
+        assert gap < 0.05, "rover should rest against the rock"
+        assert all(flagged[1:]) and r.info["obstacle_collisions"][0] == 1
+        assert not r.info["collided"][0, 1]
+    finally:
+        env.close()
+
+
+def test_rovers_collide_physically_and_are_flagged():
+    env = make_env(mujoco_config())
+    try:
+        env.set_layout(0, make_layout([[48.0, 50.0], [52.0, 50.0]], targets=FAR))
+        r = env.step(np.array([[[2.0, 0.0], [-2.0, 0.0]]]))
+        assert r.info["agent_collisions"][0] == 1 and r.info["collided"][0].all()
+        gap = np.linalg.norm(r.obs.positions[0, 0] - r.obs.positions[0, 1])
+        assert gap > 2 * env.cfg.rover_radius - 0.05  # they push, they do not pass through
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize("rover", ["slide", "diffdrive"])
+def test_rover_models_run_an_episode(rover):
+    cfg = mujoco_config(rover, num_agents=3)
+    cfg.max_steps = 6
+    if rover == "diffdrive":
+        cfg.mujoco.guidance_period = 1.5
+    env = make_env(cfg)
+    try:
+        obs = env.reset(seed=0)
+        start = obs.positions.copy()
+        heading = np.array([1.0, 0.5])
+        done = False
+        for _ in range(cfg.max_steps):
+            r = env.step(np.broadcast_to(heading, (1, 3, 2)).copy())
+            assert np.isfinite(r.obs.lidar).all() and not r.info["physics_reset"].any()
+            done = bool(r.done[0])
+            moved = r.info["final_obs"].positions if done else r.obs.positions
+        assert done and r.info["episode"]["length"][0] == cfg.max_steps
+        travel = np.linalg.norm(moved - start, axis=-1)
+        assert (travel > 3.0).all(), f"{rover} rovers barely moved: {travel}"
+    finally:
+        env.close()
+
+
+def test_diffdrive_reaches_a_2m_setpoint():
+    cfg = mujoco_config("diffdrive", guidance_period=1.5)
+    env = make_env(cfg)
+    try:
+        env.set_layout(0, make_layout([[30, 30], [70, 70]], targets=FAR))
+        r = env.step(np.array([[[2.0, 0.0], [0.0, -2.0]]]))
+        setpoint = np.array([[32.0, 30.0], [70.0, 68.0]])
+        assert np.linalg.norm(r.obs.positions[0] - setpoint, axis=1).max() < 0.3
+    finally:
+        env.close()
+
+
+def test_nan_state_resets_the_environment_and_is_counted():
+    env = make_env(mujoco_config(num_envs=2))
+    try:
+        env.reset(seed=0)
+        start = env.positions.copy()
+        env.worlds[1].data.qvel[0] = np.nan  # diverged physics in env 1 only
+        r = env.step(np.zeros((2, 2, 2)))
+        assert r.info["physics_reset"].tolist() == [False, True]
+        assert r.truncated[1] and not r.truncated[0]
+        assert r.info["episode"]["physics_resets"][1] == 1
+        assert "BADQVEL" in env.last_unstable_reasons[1] or "non-finite" in env.last_unstable_reasons[1]
+        assert np.isfinite(r.obs.positions).all()
+        np.testing.assert_allclose(r.obs.positions[1], start[1], atol=1e-6)  # fresh episode, same fixed layout
+        r = env.step(np.zeros((2, 2, 2)))
+        assert not r.info["physics_reset"].any()
+    finally:
+        env.close()
+
+
+def test_runaway_velocity_resets_the_environment():
+    env = make_env(mujoco_config())
+    try:
+        env.reset(seed=0)
+        world = env.worlds[0]
+        world.data.qvel[0] = 1e4  # a huge kick: faster than env.mujoco.runaway_speed
+        r = env.step(np.zeros((1, 2, 2)))
+        assert r.info["physics_reset"][0] and r.info["episode"]["physics_resets"][0] == 1
+    finally:
+        env.close()
+
+
+def test_worker_threads_match_serial_stepping():
+    results = []
+    for workers in (1, 2):
+        env = make_env(mujoco_config(num_envs=3, num_agents=3, workers=workers))
+        try:
+            env.reset(seed=4)
+            rng = np.random.default_rng(0)
+            for _ in range(3):
+                r = env.step(rng.uniform(-2, 2, (3, 3, 2)))
+            results.append((r.obs.positions.copy(), r.obs.lidar.copy()))
+        finally:
+            env.close()
+    np.testing.assert_array_equal(results[0][0], results[1][0])
+    np.testing.assert_array_equal(results[0][1], results[1][1])
