@@ -15,6 +15,8 @@ Three details make a render agree with that definition:
 
 from __future__ import annotations
 
+import os
+
 import mujoco
 import numpy as np
 
@@ -46,8 +48,14 @@ class OccupancyRenderer:
         if self.width > model.vis.global_.offwidth or self.height > model.vis.global_.offheight:
             raise ValueError(f"offscreen buffer {model.vis.global_.offwidth} x {model.vis.global_.offheight} "
                              f"is smaller than the {self.width} x {self.height} occupancy render")
-        self._gl = mujoco.GLContext(self.width, self.height)
-        self._gl.make_current()
+        try:
+            self._gl = mujoco.GLContext(self.width, self.height)
+            self._gl.make_current()
+        except Exception as exc:  # the GL backend is fixed when mujoco is first imported
+            raise RuntimeError(
+                f"off-screen rendering failed with MUJOCO_GL={os.environ.get('MUJOCO_GL')!r} ({exc}); set "
+                "MUJOCO_GL=egl (or osmesa) before anything imports mujoco, or use env.occupancy=raster"
+            ) from exc
         # Few stacks per cylinder: seen from above only the caps matter, and llvmpipe's cost
         # follows the triangle count; more slices keep the caps round.
         quality = model.vis.quality

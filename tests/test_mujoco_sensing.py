@@ -1,0 +1,103 @@
+"""MuJoCo sensing against the analytic references: ray-cast LIDAR and rendered (EGL) occupancy."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from helpers import make_layout
+
+from mjswarm.envs import make_env
+from mjswarm.envs.config import EnvConfig
+from mjswarm.layout import Layout, LayoutGenerator, rect_disc_overlap
+
+
+def config(backend: str, occupancy: str = "raster", rover: str = "slide") -> EnvConfig:
+    cfg = EnvConfig(backend=backend, num_envs=1, num_agents=7, occupancy=occupancy)
+    cfg.layout.mode = "rich"
+    cfg.mujoco.rover = rover
+    return cfg
+
+
+def legal_positions(layout: Layout, rng: np.random.Generator, radius: float, n: int) -> np.ndarray:
+    """Random rover centres inside the map and off every rock (where a rover can be)."""
+    out = []
+    while len(out) < n:
+        p = rng.uniform(radius, 100 - radius, 2)
+        if not rect_disc_overlap(layout.obstacles, p[None], radius).any():
+            out.append(p)
+    return np.array(out)
+
+
+@pytest.fixture(scope="module")
+def envs():
+    pair = {}
+    for name in ("kinematic", "mujoco"):
+        pair[name] = make_env(config(name, "rendered" if name == "mujoco" else "raster"))
+    yield pair
+    for env in pair.values():
+        env.close()
+
+
+@pytest.mark.parametrize("rover", ["slide", "diffdrive"])
+def test_lidar_matches_the_analytic_scan(rover):
+    kin = make_env(config("kinematic"))
+    mj = make_env(config("mujoco", rover=rover))
+    gen = LayoutGenerator(kin.cfg.layout, 7, kin.cfg.rover_radius)
+    rng = np.random.default_rng(3)
+    close = []
+    try:
+        for trial in range(8):
+            layout = gen.sample(np.random.default_rng(trial))
+            layout = layout.with_agents(legal_positions(layout, rng, kin.cfg.rover_radius, 7))
+            kin.set_layout(0, layout)
+            mj.set_layout(0, layout)
+            a, b = mj.observe().lidar, kin.observe().lidar
+            close.append(np.abs(a - b) <= 0.01)
+    finally:
+        kin.close()
+        mj.close()
+    share = np.mean(close)
+    assert share >= 0.99, f"only {share:.4f} of beams agree within 0.01"
+    # Every channel sees something somewhere, so the agreement is not all empty beams.
+    assert (np.concatenate([c.reshape(-1, 3, 36) for c in close]).mean(axis=(0, 2)) >= 0.98).all()
+
+
+def iou(a: np.ndarray, b: np.ndarray) -> float:
+    a, b = a.astype(bool), b.astype(bool)
+    return float((a & b).sum() / max((a | b).sum(), 1))
+
+
+def test_rendered_occupancy_matches_the_raster(envs):
+    kin, mj = envs["kinematic"], envs["mujoco"]
+    gen = LayoutGenerator(kin.cfg.layout, 7, kin.cfg.rover_radius)
+    rng = np.random.default_rng(5)
+    scores = []
+    for trial in range(3):
+        layout = gen.sample(np.random.default_rng(100 + trial))
+        layout = layout.with_agents(legal_positions(layout, rng, kin.cfg.rover_radius, 7))
+        kin.set_layout(0, layout)
+        mj.set_layout(0, layout)
+        a, b = mj.observe().grid[0], kin.observe().grid[0]
+        assert a.shape == b.shape == (3, 100, 100) and a.dtype == np.uint8
+        scores.append([iou(a[c], b[c]) for c in range(3)])
+    scores = np.array(scores)
+    assert (scores >= 0.9).all(), f"IoU per trial and channel (agents, targets, rocks): {scores.round(3)}"
+
+
+def test_collected_marker_vanishes_from_rays_and_images(envs):
+    mj = envs["mujoco"]
+    target = [51.5, 50.0]
+    layout = make_layout([[50.0, 50.0]] + [[10.0 + 10 * k, 90.0] for k in range(6)],
+                         targets=[target, [5.0, 5.0]])
+    mj.set_layout(0, layout)
+    obs = mj.observe()
+    beam0 = obs.lidar[0, 0, 36]  # targets channel, beam along +x
+    assert beam0 < 0.05  # the marker's near face is 0.5 m away
+    cell = (50, 51)  # row = y, column = x
+    assert obs.grid[0, 1][cell] == 1
+    r = mj.step(np.array([[[1.5, 0.0]] + [[0.0, 0.0]] * 6]))
+    assert r.info["found"][0, 0] == 1
+    after = r.obs
+    assert after.lidar[0, 0, 36:72].min() == 1.0  # the other marker is out of range
+    assert after.grid[0, 1][45:56, 45:58].sum() == 0
+    assert after.grid[0, 1][3:8, 3:8].sum() > 0  # the other marker is still drawn
