@@ -1,0 +1,84 @@
+"""mjswarm-render end to end: decoded mp4 and MCAP, checkpoints, and clear errors that leave no file."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from mjswarm.cli.render import main
+from mjswarm.record.mcap_log import read_mcap_messages
+from mjswarm.record.video import probe_video
+
+ROOT = Path(__file__).resolve().parents[1]
+SMALL = ["--set", "env.num_agents=3", "--set", "env.max_steps=5", "--set", "env.layout.num_targets=30",
+         "--set", "env.layout.num_obstacles=4"]
+
+
+def test_random_policy_video_and_mcap(tmp_path, capsys):
+    out, log = tmp_path / "v" / "random.mp4", tmp_path / "random.mcap"
+    rc = main(["--policy", "random", *SMALL, "--out", str(out), "--size", "96", "--episodes", "2",
+               "--mcap", str(log), "--camera", "top"])
+    assert rc == 0, capsys.readouterr().err
+    info = probe_video(out)
+    assert (info.codec, info.width, info.height, info.frames) == ("h264", 96, 96, 2 * 6)
+    topics = {topic for topic, *_ in read_mcap_messages(log)}
+    assert {"/scene/static", "/rover2/lidar", "/metrics"} <= topics
+    assert "2 episode(s), 12 frames" in capsys.readouterr().out
+
+
+def _run(*args: str, **env: str) -> subprocess.CompletedProcess:
+    full = {**os.environ, **env}
+    return subprocess.run([sys.executable, "-m", "mjswarm.cli.render", *args], capture_output=True, text=True,
+                          cwd=ROOT, env=full, timeout=120)
+
+
+def test_missing_checkpoint(tmp_path):
+    out = tmp_path / "x.mp4"
+    assert main([str(tmp_path / "nope"), "--out", str(out)]) == 2
+    assert not out.exists()
+
+
+def test_unwritable_path(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert main(["--policy", "zero", *SMALL, "--out", str(blocker / "a.mp4")]) == 2
+    assert "cannot create the folder" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("gl, expect", [("bogus", "MUJOCO_GL=egl"), ("glfw", "needs a display")])
+def test_unusable_gl_backend(tmp_path, gl, expect):
+    out = tmp_path / "gl.mp4"
+    proc = _run("--policy", "zero", *SMALL, "--out", str(out), "--size", "64", MUJOCO_GL=gl, DISPLAY="")
+    assert proc.returncode == 2, proc.stderr
+    assert expect in proc.stderr and "apt-get install" in proc.stderr
+    assert list(tmp_path.iterdir()) == [], "no half-written video"
+
+
+def test_osmesa_fallback(tmp_path):
+    out = tmp_path / "osmesa.mp4"
+    proc = _run("--policy", "zero", *SMALL, "--set", "env.max_steps=1", "--out", str(out), "--size", "64",
+                MUJOCO_GL="osmesa", PYOPENGL_PLATFORM="osmesa")
+    if proc.returncode != 0 and "libosmesa6" in proc.stderr:
+        pytest.skip("OSMesa is not installed here")
+    assert proc.returncode == 0, proc.stderr
+    assert probe_video(out).frames == 2
+
+
+@pytest.mark.slow
+def test_checkpoint_mujoco_backend_orbit(tmp_path):
+    pytest.importorskip("mjswarm.envs.mujoco")
+    from mjswarm.config import load_config
+    from mjswarm.learn.trainer import train
+
+    cfg = load_config(None, ["env.num_agents=3", "env.max_steps=10", "env.num_envs=2", "algo.name=ippo",
+                             "algo.batch_size=60", "train.total_samples=60", "train.tensorboard=false",
+                             "train.progress=false", "env.layout.num_targets=30"])
+    run = tmp_path / "run"
+    train(cfg, run)
+    out = tmp_path / "ckpt.mp4"
+    assert main([str(run), "--out", str(out), "--backend", "mujoco", "--camera", "orbit", "--size", "128"]) == 0
+    assert probe_video(out).frames == 11
