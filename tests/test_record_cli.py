@@ -21,12 +21,13 @@ SMALL = ["--set", "env.num_agents=3", "--set", "env.max_steps=5", "--set", "env.
 def test_random_policy_video_and_mcap(tmp_path, capsys):
     out, log = tmp_path / "v" / "random.mp4", tmp_path / "random.mcap"
     rc = main(["--policy", "random", *SMALL, "--out", str(out), "--size", "96", "--episodes", "2",
-               "--mcap", str(log), "--camera", "top"])
+               "--mcap", str(log), "--camera", "top", "--strip", str(tmp_path / "strip.png")])
     assert rc == 0, capsys.readouterr().err
     info = probe_video(out)
     assert (info.codec, info.width, info.height, info.frames) == ("h264", 96, 96, 2 * 6)
     topics = {topic for topic, *_ in read_mcap_messages(log)}
     assert {"/scene/static", "/rover2/lidar", "/metrics"} <= topics
+    assert (tmp_path / "strip.png").stat().st_size > 1000
     assert "2 episode(s), 12 frames" in capsys.readouterr().out
 
 

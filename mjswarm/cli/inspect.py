@@ -120,7 +120,7 @@ def main() -> int:
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(record))
     if args.png is not None:
-        from mjswarm.record.scene_figure import draw_lidar_scene
+        from mjswarm.record.plots import draw_lidar_scene
 
         draw_lidar_scene(record, args.beams_of, args.png)
     n = len(record["steps"])

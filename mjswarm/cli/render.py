@@ -1,7 +1,7 @@
 """``mjswarm-render``: render episodes of a policy to an H.264 mp4 (MuJoCo off-screen, EGL) and an MCAP log.
 
     mjswarm-render RUN_DIR|CHECKPOINT --out FILE.mp4 [--backend mujoco|kinematic] [--camera top|follow|orbit]
-                   [--size PIXELS] [--episodes K] [--seed S] [--mcap FILE.mcap]
+                   [--size PIXELS] [--episodes K] [--seed S] [--mcap FILE.mcap] [--strip FILE.png]
     mjswarm-render --policy random|zero [--config FILE] [--set key=value ...] --out FILE.mp4 ...
 
 Both backends are replayed in the same MuJoCo scene of the episode's layout, so they look alike.
@@ -34,6 +34,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="seed of the first episode (then seed + 1, ...)")
     p.add_argument("--steps", type=int, help="stop each episode after this many steps (default: env.max_steps)")
     p.add_argument("--mcap", type=Path, help="also log the episodes to this MCAP file (Foxglove)")
+    p.add_argument("--strip", type=Path, help="also draw the first episode as a strip of 5 time-step panels")
     p.add_argument("--beams-of", type=int, default=0, help="rover whose LIDAR beams are drawn; -1 for none")
     p.add_argument("--trail", type=int, default=20, help="moves each rover's fading trail shows")
     p.add_argument("--fps", type=float, default=10.0)
@@ -74,6 +75,10 @@ def main(argv: list[str] | None = None) -> int:
             backend=args.backend, mcap=args.mcap, trail=args.trail,
             beams_of=None if args.beams_of < 0 else args.beams_of, fps=args.fps, max_steps=args.steps,
         )
+        if args.strip is not None:
+            from mjswarm.record.plots import plot_time_strip
+
+            plot_time_strip(records[0], args.strip)
     except (ConfigError, ValueError, FileNotFoundError, RuntimeError) as exc:
         # RuntimeError covers GLUnavailableError, VideoError and the learner's CheckpointError
         print(f"mjswarm-render: error: {exc}", file=sys.stderr)
@@ -81,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
     frames = sum(r.steps + 1 for r in records)
     found = ", ".join(f"{r.found_by(r.steps)}/{r.total_targets}" for r in records)
     print(f"{len(records)} episode(s), {frames} frames in {time.perf_counter() - t0:.1f} s ({backend}); "
-          f"targets found {found}; wrote {args.out}" + (f" and {args.mcap}" if args.mcap else ""))
+          f"targets found {found}; wrote {', '.join(str(p) for p in (args.out, args.mcap, args.strip) if p)}")
     return 0
 
 

@@ -1,4 +1,5 @@
-"""Figures with matplotlib (Agg backend): learning curves and trajectory traces in the thesis's style."""
+"""Figures with matplotlib (Agg backend): learning curves, trajectory traces, time-step strips,
+evaluation box plots and the LIDAR scene, in the thesis's style."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from matplotlib.patches import Rectangle  # noqa: E402
+from matplotlib.patches import Circle, Rectangle  # noqa: E402
 
 
 def read_metrics(path: str | Path) -> dict[str, np.ndarray]:
@@ -101,6 +102,110 @@ def plot_trajectories(traj, out_png: str | Path, title: str | None = None) -> Pa
     ax.set_ylabel("y [m]")
     ax.set_title(title or f"{n} rovers, {int(traj.collected.sum())}/{len(t)} targets explored")
     fig.tight_layout()
+    fig.savefig(out_png, dpi=110)
+    plt.close(fig)
+    return Path(out_png)
+
+
+# ---------------------------------------------------------------------- recording figures (issue #5)
+CHANNEL_COLOURS = {"agents": "tab:blue", "targets": "tab:green", "obstacles": "tab:red"}
+
+
+def draw_lidar_scene(record: dict, rover: int, out: str | Path) -> None:
+    """Draw an ``mjswarm-inspect`` record: rocks, remaining targets, paths, and ``rover``'s beams."""
+    lay, params = record["layout"], record["params"]
+    last = record["steps"][-1] if record["steps"] else record["reset"]
+    w, h = lay["map_size"]
+    fig, ax = plt.subplots(figsize=(6, 6), dpi=120)
+    for x0, y0, x1, y1 in lay["obstacles"]:
+        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color="0.45"))
+    remaining = last["targets_remaining"]
+    if remaining:
+        t = np.asarray(lay["targets"])[remaining]
+        ax.scatter(t[:, 0], t[:, 1], s=6, c="tab:green", label="targets")
+    path = np.array([record["reset"]["positions"]] + [s["positions"] for s in record["steps"]])  # [T+1, N, 2]
+    colours = plt.cm.tab10(np.arange(path.shape[1]) % 10)
+    for i in range(path.shape[1]):
+        ax.plot(path[:, i, 0], path[:, i, 1], color=colours[i], lw=1)
+        ax.add_patch(Circle(path[-1, i], params["rover_radius"], fill=True, color=colours[i], zorder=5))
+    beams, rng = params["lidar_beams"], params["lidar_range"]
+    readings = np.asarray(last["lidar"][rover]).reshape(3, beams)
+    angles = 2 * np.pi * np.arange(beams) / beams
+    origin = path[-1, rover]
+    for ch, (name, colour) in enumerate(CHANNEL_COLOURS.items()):
+        hit = readings[ch] < 1.0
+        ends = origin + (readings[ch] * rng)[:, None] * np.stack([np.cos(angles), np.sin(angles)], -1)
+        for k in np.flatnonzero(~hit if ch == 2 else np.zeros(beams, bool)):
+            ax.plot(*zip(origin, ends[k]), color="0.8", lw=0.5)
+        for k in np.flatnonzero(hit):
+            ax.plot(*zip(origin, ends[k]), color=colour, lw=0.8)
+        ax.scatter(ends[hit, 0], ends[hit, 1], s=8, color=colour, label=f"{name} hits")
+    ax.set_xlim(0, w)
+    ax.set_ylim(0, h)
+    ax.set_aspect("equal")
+    ax.set_title(f"{len(record['steps'])} steps; LIDAR of rover {rover}")
+    ax.legend(loc="upper right", fontsize=7)
+    fig.tight_layout()
+    Path(out).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out)
+    plt.close(fig)
+
+
+def strip_steps(steps: int, panels: int = 5) -> list[int]:
+    """``panels`` evenly spaced steps from 0 to ``steps`` (fewer when the episode is short)."""
+    return sorted({int(round(v)) for v in np.linspace(0, steps, max(1, min(panels, steps + 1)))})
+
+
+def plot_time_strip(record, out_png: str | Path, steps: Sequence[int] | None = None, panels: int = 5,
+                    title: str | None = None) -> Path:
+    """A row of panels at increasing steps: rocks, the targets still there (found ones disappear),
+    each rover's path so far and its disc. ``record`` is a ``record.episode.EpisodeRecord``."""
+    steps = list(steps) if steps is not None else strip_steps(record.steps, panels)
+    if not steps or min(steps) < 0 or max(steps) > record.steps:
+        raise ValueError(f"strip steps must lie in [0, {record.steps}], got {steps}")
+    w, h = record.layout.map_size
+    radius = float(record.params.get("rover_radius", 1.05))
+    fig, axes = plt.subplots(1, len(steps), figsize=(3.2 * len(steps), 3.5), squeeze=False)
+    colours = plt.get_cmap("tab10")(np.arange(record.num_agents) % 10)
+    targets = record.layout.targets
+    for ax, t in zip(axes[0], steps):
+        for x0, y0, x1, y1 in record.layout.obstacles:
+            ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color="0.35", zorder=1))
+        live = targets[record.alive[t]]
+        ax.scatter(live[:, 0], live[:, 1], s=4, c="tab:green", zorder=2)
+        path = record.positions[: t + 1]
+        for i in range(record.num_agents):
+            ax.plot(path[:, i, 0], path[:, i, 1], color=colours[i], lw=0.9, zorder=3)
+            ax.add_patch(Circle(path[-1, i], radius, color=colours[i], zorder=4))
+        ax.set_xlim(0, w)
+        ax.set_ylim(0, h)
+        ax.set_aspect("equal")
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_title(f"step {t}: {record.found_by(t)}/{record.total_targets} found", fontsize=9)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    Path(out_png).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out_png, dpi=110)
+    plt.close(fig)
+    return Path(out_png)
+
+
+def plot_eval_boxes(groups: dict[str, Sequence[float]], out_png: str | Path, ylabel: str,
+                    title: str | None = None, xlabel: str | None = None) -> Path:
+    """Box plot of evaluation results per group (e.g. targets explored per swarm size, Figs. 17-19)."""
+    labels = list(groups)
+    fig, ax = plt.subplots(figsize=(max(4.0, 0.8 * len(labels) + 2), 3.6))
+    ax.boxplot([np.asarray(groups[k], dtype=float) for k in labels], tick_labels=labels)
+    ax.set_ylabel(ylabel)
+    if xlabel:
+        ax.set_xlabel(xlabel)
+    if title:
+        ax.set_title(title)
+    ax.grid(alpha=0.3, axis="y")
+    fig.tight_layout()
+    Path(out_png).parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out_png, dpi=110)
     plt.close(fig)
     return Path(out_png)
