@@ -26,6 +26,12 @@ class NonFiniteLossError(RuntimeError):
     """A loss or gradient became NaN / inf; the update was not applied."""
 
 
+def clipped_surrogate(log_ratio: torch.Tensor, adv: torch.Tensor, clip: float) -> tuple[torch.Tensor, torch.Tensor]:
+    """PPO-clip: min(ratio * A, clip(ratio, 1 - eps, 1 + eps) * A), and the ratio."""
+    ratio = log_ratio.exp()
+    return torch.min(ratio * adv, torch.clamp(ratio, 1 - clip, 1 + clip) * adv), ratio
+
+
 def resolve_device(name: str) -> torch.device:
     if name == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
@@ -164,9 +170,7 @@ class PPO:
                     dist = self.actor.dist(lidar[idx])
                     logp = dist.log_prob(actions[idx]).sum(-1)
                     log_ratio = logp - old_logp[idx]
-                    ratio = log_ratio.exp()
-                    a = adv_t[idx]
-                    surrogate = torch.min(ratio * a, torch.clamp(ratio, 1 - cfg.clip, 1 + cfg.clip) * a)
+                    surrogate, ratio = clipped_surrogate(log_ratio, adv_t[idx], cfg.clip)
                     loss = -surrogate.sum() / count
                     loss.backward()
                     actor_loss += loss.item()

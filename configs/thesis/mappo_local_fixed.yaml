@@ -1,0 +1,8 @@
+# Thesis MAPPO, local reward, fixed layout, 7 rovers.
+base: base.yaml
+env:
+  reward_type: local
+  layout:
+    mode: fixed
+algo:
+  name: mappo

@@ -1,0 +1,8 @@
+# Thesis MAPPO, mixed reward, fixed layout, 7 rovers.
+base: base.yaml
+env:
+  reward_type: mixed
+  layout:
+    mode: fixed
+algo:
+  name: mappo

@@ -1,0 +1,82 @@
+"""Time one full training iteration (collect ~4,800 agent-samples + update) per learner config.
+
+    .venv/bin/python scripts/bench_train.py [--iters 2] [--only mappo_default ...]
+
+Each config runs in a fresh subprocess so peak RSS is its own. Prints one JSON object keyed
+ippo_thesis, mappo_thesis, ippo_default, mappo_default with iter_s (the last timed iteration),
+first_iter_s (includes one-time warm-up), samples_per_s and peak_rss_mib.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIGS = {
+    "ippo_thesis": ("configs/thesis/ippo_mixed_rich.yaml", []),
+    "mappo_thesis": ("configs/thesis/mappo_mixed_rich.yaml", []),
+    "ippo_default": ("configs/default.yaml", ["algo.name=ippo", "env.occupancy_grid=false"]),
+    "mappo_default": ("configs/default.yaml", []),
+}
+
+
+def bench_one(name: str, iters: int) -> dict:
+    import torch
+
+    from mjswarm.config import load_config
+    from mjswarm.envs import make_env
+    from mjswarm.learn.ppo import PPO
+
+    path, overrides = CONFIGS[name]
+    cfg = load_config(ROOT / path, [*overrides, "train.device=cpu"])
+    torch.set_num_threads(cfg.train.torch_threads)
+    env = make_env(cfg.env)
+    learner = PPO(cfg.algo, cfg.env, "cpu", seed=0)
+    obs = env.reset(0)
+    steps = cfg.algo.rollout_steps(cfg.env)
+    samples = steps * cfg.env.num_envs * cfg.env.num_agents
+    times, collect_s = [], []
+    for _ in range(iters):
+        t0 = time.perf_counter()
+        buf, obs, _ = learner.collect(env, obs, steps)
+        t1 = time.perf_counter()
+        learner.update(buf)
+        times.append(time.perf_counter() - t0)
+        collect_s.append(t1 - t0)
+    rss_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return {
+        "config": path, "overrides": overrides, "samples": samples, "iters": iters,
+        "iter_s": round(times[-1], 3), "first_iter_s": round(times[0], 3), "collect_s": round(collect_s[-1], 3),
+        "samples_per_s": round(samples / times[-1], 1), "peak_rss_mib": round(rss_kib / 1024, 1),
+        "torch_threads": cfg.train.torch_threads,
+    }
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__)
+    p.add_argument("--iters", type=int, default=2, help="iterations per config; the last is reported")
+    p.add_argument("--only", nargs="+", choices=list(CONFIGS), help="bench these configs only")
+    p.add_argument("--one", choices=list(CONFIGS), help=argparse.SUPPRESS)  # the child process
+    args = p.parse_args()
+    if args.one:
+        print(json.dumps(bench_one(args.one, args.iters)))
+        return
+    out = {}
+    for name in args.only or CONFIGS:
+        child = subprocess.run([sys.executable, __file__, "--one", name, "--iters", str(args.iters)],
+                               capture_output=True, text=True, cwd=ROOT)
+        if child.returncode != 0:
+            raise SystemExit(f"{name} failed:\n{child.stderr}")
+        out[name] = json.loads(child.stdout.strip().splitlines()[-1])
+        print(f"{name}: {out[name]['iter_s']} s/iter", file=sys.stderr)
+    print(json.dumps(out, indent=1))
+
+
+if __name__ == "__main__":
+    main()
