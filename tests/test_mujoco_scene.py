@@ -58,3 +58,23 @@ def test_scene_cli_reports_bad_config(tmp_path):
     p = subprocess.run([sys.executable, "-m", "mjswarm.cli.scene", "--set", "env.mujoco.rover=tank",
                         "--out", str(tmp_path / "x.xml")], capture_output=True, text=True, timeout=120, cwd=ROOT)
     assert p.returncode == 2 and "env.mujoco.rover" in p.stderr
+
+
+def test_replay_renders_rgb_frames_of_any_state():
+    from mjswarm.envs.mujoco.replay import SceneReplay
+
+    cfg = EnvConfig(backend="mujoco", num_agents=2)
+    layout = make_layout([[30, 30], [60, 40]], targets=[[50, 50]], obstacles=[[70, 70, 80, 80]])
+    replay = SceneReplay(layout, cfg)
+    try:
+        shown = replay.render("top", 120, 120)
+        assert shown.shape == (120, 120, 3) and shown.dtype == np.uint8
+        marker = shown[59:62, 59:62].astype(int)  # the marker at the map centre (rows top-down)
+        replay.set_state([[32, 30], [60, 42]], np.array([False]))
+        hidden = replay.render("top", 120, 120)
+        assert np.abs(hidden[59:62, 59:62].astype(int) - marker).sum() > 0  # the collected marker is gone
+        assert replay.render(replay.orbit(30.0), 90, 160).shape == (90, 160, 3)
+        assert replay.render("rover1/chase", 64, 64).std() > 0
+        np.testing.assert_allclose(replay.data.xpos[replay.index.rovers.bodies, :2], [[32, 30], [60, 42]])
+    finally:
+        replay.close()

@@ -121,7 +121,12 @@ class MujocoSwarmEnv(SwarmEnv):
         if self.cfg.occupancy == "raster":
             return super()._observe_grid()
         renderer = self._occupancy_renderer()
-        return np.stack([renderer.render(w.model, w.data, w.index) for w in self.worlds])
+        grids = []
+        for w in self.worlds:
+            if w.targets_grid is None:
+                w.targets_grid = renderer.render_targets(w.model, w.data, w.index)
+            grids.append(renderer.render(w.model, w.data, w.index, targets=w.targets_grid))
+        return np.stack(grids)
 
     def _occupancy_renderer(self) -> OccupancyRenderer:
         if self._renderer is None:

@@ -1,14 +1,17 @@
-"""Rendered occupancy: a top-down orthographic segmentation render, max-pooled into cells.
+"""Rendered occupancy: top-down orthographic segmentation renders, max-pooled into cells.
 
 The grid format is that of mjswarm/sensing/occupancy.py: [3, H, W] uint8 (agents, targets,
 rocks), row index growing with y, column with x, a cell occupied when a shape overlaps it.
-Three details make a render agree with that definition:
+Details that make a render agree with that definition:
 
-- One frame holds two copies of the map side by side: rovers and rocks on the left, targets
-  (drawn shifted by +w) on the right, so a marker under a rover or a rock is still seen.
-- Each pixel is sampled at its centre; a pixel that a shape overlaps by less than half a
-  pixel would be missed, so shapes are drawn dilated by half a pixel while rendering.
+- Two passes: rovers and rocks (they never overlap) in one, target markers in the other, so a
+  marker under a rover or a rock is still seen. Markers never move, so their pass is redrawn
+  only when a marker was collected or the episode restarted (``render_targets``).
+- Each pixel is sampled at its centre; a shape overlapping a pixel by less than half a pixel
+  would be missed, so shapes are drawn dilated by half a pixel while rendering.
 - ``scale`` pixels per cell along each axis, max-pooled, keep small markers.
+- Each geom is painted with its class bit as id colour (agents 1, targets 2, rocks 4): the
+  red channel is the class mask and pooling is a bitwise or.
 
 ``mjr_readPixels`` returns rows bottom-up, which is exactly "row index grows with y".
 """
@@ -29,6 +32,14 @@ _SLICES = 64
 """Cylinder segments in the occupancy render (MuJoCo's default, 28, leaves visible flats at 4 px/m)."""
 
 
+def _groups(*groups: int) -> mujoco.MjvOption:
+    opt = mujoco.MjvOption()
+    opt.geomgroup[:] = 0
+    for group in groups:
+        opt.geomgroup[group] = 1
+    return opt
+
+
 class OccupancyRenderer:
     """Renders the occupancy grid of any scene built by ``build_scene`` for the same map and grid."""
 
@@ -44,7 +55,7 @@ class OccupancyRenderer:
             )
         self.scale = int(scale)
         self.pixel = w / (self.cols * self.scale)
-        self.width, self.height = 2 * self.cols * self.scale, self.rows * self.scale
+        self.width, self.height = self.cols * self.scale, self.rows * self.scale
         if self.width > model.vis.global_.offwidth or self.height > model.vis.global_.offheight:
             raise ValueError(f"offscreen buffer {model.vis.global_.offwidth} x {model.vis.global_.offheight} "
                              f"is smaller than the {self.width} x {self.height} occupancy render")
@@ -69,58 +80,59 @@ class OccupancyRenderer:
         self._scene = mujoco.MjvScene(model, maxgeom=max_geom)
         self._scene.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = 1
         self._scene.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = 1
-        self._opt = mujoco.MjvOption()
-        self._opt.geomgroup[:] = 0
-        for group in (ROVER, ROCK, TARGET):
-            self._opt.geomgroup[group] = 1
+        self._moving = _groups(ROVER, ROCK)
+        self._markers = _groups(TARGET)
         self._cam = mujoco.MjvCamera()
         self._cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
         self._cam.fixedcamid = model.camera("occupancy").id
         self._viewport = mujoco.MjrRect(0, 0, self.width, self.height)
         self._rgb = np.zeros((self.height, self.width, 3), dtype=np.uint8)
 
-    def render(self, model: mujoco.MjModel, data: mujoco.MjData, index: SceneIndex) -> np.ndarray:
-        """[3, H, W] uint8 occupancy of the current state (kinematics must be up to date)."""
-        mask = self.segment(model, data, index)
-        f = self.scale
-        pooled = mask[0::f]
-        for k in range(1, f):
-            pooled = pooled | mask[k::f]
-        cols = pooled[:, 0::f]
-        for k in range(1, f):
-            cols = cols | pooled[:, k::f]
-        left, right = cols[:, : self.cols], cols[:, self.cols:]
+    def render(self, model: mujoco.MjModel, data: mujoco.MjData, index: SceneIndex,
+               targets: np.ndarray | None = None) -> np.ndarray:
+        """[3, H, W] uint8 occupancy of the current state (kinematics must be up to date).
+
+        ``targets`` [H, W] reuses an earlier ``render_targets`` result (markers do not move)."""
         grid = np.empty((3, self.rows, self.cols), dtype=np.uint8)
-        grid[0] = left & 1
-        grid[1] = (right >> 1) & 1
-        grid[2] = (left >> 2) & 1
+        bits = self._pool(self._segment(model, data, index, self._moving))
+        grid[0] = bits & 1
+        grid[2] = (bits >> 2) & 1
+        grid[1] = self.render_targets(model, data, index) if targets is None else targets
         return grid
 
-    def segment(self, model: mujoco.MjModel, data: mujoco.MjData, index: SceneIndex) -> np.ndarray:
-        """[rows * scale, 2 * cols * scale] uint8 class bits per pixel (agents 1, targets 2, rocks 4).
+    def render_targets(self, model: mujoco.MjModel, data: mujoco.MjData, index: SceneIndex) -> np.ndarray:
+        """[H, W] uint8 cells covered by the markers still shown."""
+        return (self._pool(self._segment(model, data, index, self._markers)) >> 1) & 1
 
-        Rows run bottom-up; the left half holds rovers and rocks, the right half targets."""
+    def _pool(self, mask: np.ndarray) -> np.ndarray:
+        f = self.scale
+        rows = mask[0::f]
+        for k in range(1, f):
+            rows = rows | mask[k::f]
+        cells = rows[:, 0::f]
+        for k in range(1, f):
+            cells = cells | rows[:, k::f]
+        return cells
+
+    def _segment(self, model: mujoco.MjModel, data: mujoco.MjData, index: SceneIndex,
+                 opt: mujoco.MjvOption) -> np.ndarray:
+        """[rows * scale, cols * scale] uint8 class bits per pixel, rows bottom-up."""
         half = 0.5 * self.pixel
         shells, targets, rocks = index.rovers.shells, index.targets, index.rocks
         size = model.geom_size
         saved = size[shells, 0].copy(), size[targets, 0].copy(), size[rocks, :2].copy()
-        xpos = data.geom_xpos[targets, 0].copy()
         size[shells, 0] += half * _DISC_DILATION
         size[targets, 0] += half * _DISC_DILATION
         size[rocks, :2] += half
-        data.geom_xpos[targets, 0] += self.map_size[0]
         try:
-            mujoco.mjv_updateScene(model, data, self._opt, None, self._cam, mujoco.mjtCatBit.mjCAT_ALL, self._scene)
+            mujoco.mjv_updateScene(model, data, opt, None, self._cam, mujoco.mjtCatBit.mjCAT_ALL, self._scene)
         finally:
             size[shells, 0], size[targets, 0], size[rocks, :2] = saved
-            data.geom_xpos[targets, 0] = xpos
-        # Paint each geom with its class bit (agents 1, targets 2, rocks 4) as its id colour,
-        # so the red channel is the class mask and pooling is a bitwise or.
         scene = self._scene
         bits = index.class_bits
         for k in range(scene.ngeom):
             geom = scene.geoms[k]
-            geom.segid = bits[geom.objid] - 1
+            geom.segid = bits[geom.objid] - 1  # id colour = segid + 1 = class bit (0: background)
         self._gl.make_current()
         mujoco.mjr_render(self._viewport, scene, self._con)
         mujoco.mjr_readPixels(self._rgb, None, self._viewport, self._con)

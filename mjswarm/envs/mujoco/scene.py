@@ -90,17 +90,19 @@ def build_arena(spec: mujoco.MjSpec, map_size: tuple[float, float], cfg: EnvConf
     spec.stat.center = [w / 2, h / 2, 0.0]
     vis = spec.visual
     vis.quality.offsamples = 0  # multisampling would blend segmentation ids at edges
-    vis.global_.offwidth = max(640, 2 * cells[0] * mj.render_scale)
+    vis.global_.offwidth = max(640, cells[0] * mj.render_scale)
     vis.global_.offheight = max(480, cells[1] * mj.render_scale)
     vis.map.znear = 0.01
     vis.map.zfar = 4.0
-    vis.headlight.ambient = [0.4, 0.4, 0.4]
+    vis.headlight.ambient = [0.3, 0.3, 0.3]
+    vis.headlight.diffuse = [0.3, 0.3, 0.3]
 
     world = spec.worldbody
+    spec.add_material(name="ground", rgba=[0.76, 0.6, 0.45, 1], specular=0.0, shininess=0.0)  # no headlight glare
     # Ground: wheels and casters (contype/conaffinity 1) stand on it; shells (2) never touch it.
     world.add_geom(
         name="ground", type=mujoco.mjtGeom.mjGEOM_PLANE, pos=[w / 2, h / 2, 0], size=[w / 2 + 5, h / 2 + 5, 1],
-        group=GROUND, contype=1, conaffinity=1, rgba=[0.76, 0.6, 0.45, 1], friction=[1.0, 0.005, 0.0001],
+        group=GROUND, contype=1, conaffinity=1, material="ground", friction=[1.0, 0.005, 0.0001],
     )
     t, z = mj.wall_thickness, mj.rock_height
     walls = {
@@ -112,15 +114,14 @@ def build_arena(spec: mujoco.MjSpec, map_size: tuple[float, float], cfg: EnvConf
     for name, (lo, hi) in walls.items():
         _add_box(world, f"wall_{name}", np.array(lo, float), np.array(hi, float), WALL, _WALL_RGBA)
     world.add_light(name="sun", pos=[w / 2, h / 2, 60], dir=[0.2, 0.3, -1],
-                    type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, diffuse=[0.6, 0.6, 0.6], castshadow=False)
+                    type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, diffuse=[0.5, 0.5, 0.5], castshadow=False)
     # Recording cameras: orthographic top view of the whole map and a perspective overview.
     world.add_camera(name="top", pos=[w / 2, h / 2, _CAMERA_HEIGHT],
                      proj=mujoco.mjtProjection.mjPROJ_ORTHOGRAPHIC, fovy=max(w, h))
     world.add_camera(name="overview", pos=[w / 2, -0.35 * h, 0.9 * max(w, h)], fovy=45.0,
                      xyaxes=[1, 0, 0, 0, 0.79, 0.61])
-    # Occupancy camera: sees [0, 2w] x [0, h]; the renderer draws targets shifted by +w so the
-    # targets and the rovers/rocks land side by side in one frame (no class hides another).
-    world.add_camera(name="occupancy", pos=[w, h / 2, _CAMERA_HEIGHT],
+    # Occupancy camera: exactly the map, [0, w] x [0, h] (the render's aspect ratio is w / h).
+    world.add_camera(name="occupancy", pos=[w / 2, h / 2, _CAMERA_HEIGHT],
                      proj=mujoco.mjtProjection.mjPROJ_ORTHOGRAPHIC, fovy=h)
 
 

@@ -44,6 +44,8 @@ class World:
         self.data = mujoco.MjData(self.model)
         self.controller = make_controller(self.model, self.index.rovers, cfg)
         n = len(self.index.rovers.bodies)
+        self.targets_grid: np.ndarray | None = None
+        """Cached rendered target layer; None when markers changed since it was drawn."""
         self._touch = np.zeros((n, n), dtype=bool)
         self._obstacle = np.zeros(n, dtype=bool)
 
@@ -53,6 +55,7 @@ class World:
         mujoco.mj_resetData(m, d)
         m.geom_group[self.index.targets] = TARGET
         m.geom_rgba[self.index.targets] = self.index.target_rgba
+        self.targets_grid = None
         self.index.rovers.place(d, positions, yaw)
         self.controller.set_goal(d, positions)
         mujoco.mj_forward(m, d)
@@ -62,6 +65,7 @@ class World:
         geoms = self.index.targets[which]
         self.model.geom_group[geoms] = HIDDEN
         self.model.geom_rgba[geoms, 3] = 0.0
+        self.targets_grid = None
 
     def positions(self) -> np.ndarray:
         return self.index.rovers.positions(self.data)
@@ -75,17 +79,19 @@ class World:
         ctl = self.controller
         ctl.set_goal(d, setpoints)
         every = cfg.control_substeps if ctl.needs_updates else cfg.substeps
-        owner, obstacle = self.index.shell_owner, self.index.is_obstacle
+        contacts = []  # geom pairs of every step's contacts, classified once at the end
         done = 0
         while done < cfg.substeps:
             for _ in range(min(every, cfg.substeps - done)):
                 mujoco.mj_step(m, d)
                 if d.ncon:
-                    self._record_contacts(d.contact.geom, owner, obstacle)
+                    contacts.append(d.contact.geom.copy())
                 done += 1
             if ctl.needs_updates:
                 ctl.update(d)
         mujoco.mj_kinematics(m, d)  # sensors read the end state, not the last step's start
+        if contacts:
+            self._record_contacts(np.concatenate(contacts), self.index.shell_owner, self.index.is_obstacle)
         unstable, reason = self._health(warnings_before)
         touch = self._touch | self._touch.T
         return GuidanceReport(

@@ -1,0 +1,97 @@
+"""Benchmark the MuJoCo backend; prints one JSON object.
+
+guidance_steps_per_s: env steps per wall-clock second of one env (7 rovers, 140 targets, 15 rocks, LIDAR and the
+occupancy grid included) per rover model and occupancy mode, on one core; rays_per_s: the
+mj_multiRay LIDAR alone; workers: total env steps/s of several envs stepped by 1, 2, ... threads.
+guidance_steps_per_cpu_s: the same per second of this process's CPU time (llvmpipe's render
+threads included), the fairer number when the machine is shared (see load_average_at_start).
+
+    .venv/bin/python scripts/bench_mujoco.py [--steps 200] [--envs 4] [--workers 1 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
+
+import numpy as np  # noqa: E402
+
+from mjswarm.envs import make_env  # noqa: E402
+from mjswarm.envs.config import EnvConfig  # noqa: E402
+
+
+def env_config(rover: str, occupancy: str, num_envs: int = 1, workers: int = 1) -> EnvConfig:
+    cfg = EnvConfig(backend="mujoco", num_envs=num_envs, num_agents=7, occupancy=occupancy)
+    cfg.layout.mode = "fixed"  # thesis Table 1: 140 targets, 15 rocks
+    cfg.max_steps = 100
+    cfg.mujoco.rover = rover
+    cfg.mujoco.workers = workers
+    return cfg
+
+
+def steps_per_s(cfg: EnvConfig, steps: int, seed: int = 0) -> tuple[float, float]:
+    """(env steps per wall-clock second, per second of this process's CPU time)."""
+    env = make_env(cfg)
+    try:
+        env.reset(seed=seed)
+        rng = np.random.default_rng(seed)
+        actions = rng.uniform(-2, 2, (steps + 5, cfg.num_envs, cfg.num_agents, 2))
+        for k in range(5):  # warm-up: renderer, caches
+            env.step(actions[k])
+        start, cpu = time.perf_counter(), time.process_time()
+        for k in range(steps):
+            env.step(actions[5 + k])
+        n = cfg.num_envs * steps
+        return n / (time.perf_counter() - start), n / (time.process_time() - cpu)
+    finally:
+        env.close()
+
+
+def rays_per_s(repeats: int = 200) -> float:
+    cfg = env_config("slide", "raster")
+    env = make_env(cfg)
+    try:
+        env.reset(seed=0)
+        env._scan_lidar()
+        start = time.perf_counter()
+        for _ in range(repeats):
+            env._scan_lidar()
+        rays = repeats * cfg.num_envs * cfg.num_agents * 3 * cfg.lidar_beams
+        return rays / (time.perf_counter() - start)
+    finally:
+        env.close()
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--steps", type=int, default=200, help="timed env steps per slide measurement")
+    p.add_argument("--envs", type=int, default=4, help="environments for the worker scaling runs")
+    p.add_argument("--workers", type=int, nargs="+", default=[1, 2], help="thread counts to compare")
+    args = p.parse_args()
+    load = os.getloadavg()[0]
+    result: dict = {"guidance_steps_per_s": {}, "guidance_steps_per_cpu_s": {}}
+    for rover in ("slide", "diffdrive"):
+        steps = args.steps if rover == "slide" else max(20, args.steps // 5)
+        for occupancy in ("raster", "rendered"):
+            wall, cpu = steps_per_s(env_config(rover, occupancy), steps)
+            result["guidance_steps_per_s"][f"{rover}_{occupancy}"] = round(wall, 1)
+            result["guidance_steps_per_cpu_s"][f"{rover}_{occupancy}"] = round(cpu, 1)
+    result["rays_per_s"] = round(rays_per_s())
+    result["workers"] = {
+        str(w): round(steps_per_s(env_config("slide", "raster", args.envs, w), max(20, args.steps // 2))[0], 1)
+        for w in args.workers
+    }
+    result["workers_setup"] = f"slide rover, raster occupancy, {args.envs} envs, total env steps/s"
+    result["guidance_period_s"] = {"slide": 0.5, "diffdrive": 0.5}
+    result["cpu_count"] = os.cpu_count()
+    result["load_average_at_start"] = round(load, 2)
+    print(json.dumps(result))
+
+
+if __name__ == "__main__":
+    main()
