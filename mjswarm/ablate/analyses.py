@@ -129,7 +129,7 @@ def knob_ranking(grid: GridSpec, cells: list[Cell], records: Records) -> str:
                                           ref.fmt(), g.fmt(), f"{shrink:+.1f}" if np.isfinite(shrink) else "n/a"]))
     rows.sort(key=lambda r: -r[0] if np.isfinite(r[0]) else np.inf)
     header = ["policy", "transfer", f"{axis.name} value", f"gap at {axis.reference}", "gap with value",
-              "|gap| shrinks by"]
+              "gap shrinks by (abs)"]
     return md_table(header, [r for _, r in rows])
 
 

@@ -71,8 +71,8 @@ def write_report(grid: GridSpec, grid_file: str, cells: list[Cell], records: Rec
     if grid.report.knob_axis:
         parts.append(
             f"## Which knobs explain the gap\n\nEach value of axis `{grid.report.knob_axis}` moves one fidelity knob "
-            "toward the kinematic model; ranked by how much it shrinks |gap| in targets explored (a knob that shrinks "
-            "the gap most explains most of it).\n\n" + analyses.knob_ranking(grid, cells, records))
+            "toward the kinematic model; ranked by how much it shrinks the absolute gap in targets explored "
+            "(the knob that shrinks it most explains most of it).\n\n" + analyses.knob_ranking(grid, cells, records))
     if grid.report.scalability_axis:
         for path in plots.plot_scalability(grid, cells, records, out):
             images.append(path.name)

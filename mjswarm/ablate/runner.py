@@ -46,7 +46,7 @@ def run_cells(
     log = log or (lambda text: print(text, file=sys.stderr, flush=True))
     store = CellStore(opts.out_dir)
     if store.any() and not opts.resume:
-        raise FileExistsError(f"{opts.out_dir} already holds cell records; pass --resume or choose another --out")
+        raise ValueError(f"{opts.out_dir} already holds cell records; pass --resume or choose another --out")
     workers = opts.workers or default_workers()
     threads = opts.torch_threads or max(1, default_workers() // workers)
     by_id = {c.id: c for c in cells}

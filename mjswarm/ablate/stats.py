@@ -39,14 +39,18 @@ class Estimate:
 
 
 def _draws(samples: Samples, rng: np.random.Generator, reps: int) -> np.ndarray:
-    """Bootstrap means [reps] of a seed-clustered sample."""
+    """Bootstrap means [reps] of a seed-clustered sample (vectorised over repetitions)."""
     groups = [np.asarray(v, dtype=np.float64) for v in samples.values() if len(v)]
-    out = np.empty(reps)
-    for r in range(reps):
-        picks = rng.integers(0, len(groups), len(groups))
-        parts = [groups[i][rng.integers(0, len(groups[i]), len(groups[i]))] for i in picks]
-        out[r] = np.concatenate(parts).mean()
-    return out
+    g = len(groups)
+    sizes = np.array([len(x) for x in groups], dtype=np.float64)
+    # sums[slot, group, rep]: an independent within-seed resample for every slot a seed can be drawn into
+    sums = np.stack([
+        np.stack([x[rng.integers(0, len(x), (reps, len(x)))].sum(axis=1) for x in groups]) for _ in range(g)
+    ])
+    picks = rng.integers(0, g, (reps, g))  # [rep, slot] -> group
+    slot = np.arange(g)[None, :]
+    total = sums[slot, picks, np.arange(reps)[:, None]].sum(axis=1)
+    return total / sizes[picks].sum(axis=1)
 
 
 def _point(samples: Samples) -> tuple[float, int, int]:

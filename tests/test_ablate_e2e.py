@@ -1,0 +1,165 @@
+"""mjswarm-ablate end to end on tiny budgets: both backends, local pool and Ray, resume, a failing cell."""
+
+from __future__ import annotations
+
+import csv
+import json
+import sys
+from pathlib import Path
+
+import matplotlib.image as mpimg
+import pytest
+import yaml
+
+from mjswarm.cli.ablate import main
+
+TINY = {
+    "env.num_envs": 2,
+    "env.num_agents": 3,
+    "env.max_steps": 12,
+    "env.layout.map_size": [40.0, 40.0],
+    "env.layout.num_targets": 30,
+    "env.layout.num_obstacles": 3,
+    "env.layout.spawn_radius": 5.0,
+    "env.layout.center_obstacle_radius": 10.0,
+    "env.layout.num_center_obstacles": 1,
+    "env.grid_cells": [40, 40],
+    "env.occupancy_grid": False,
+    "algo.name": "ippo",
+    "algo.batch_size": 72,
+    "algo.minibatches": 1,
+    "train.device": "cpu",
+    "train.checkpoint_every": 1,
+}
+
+
+def write_grid(tmp: Path, name: str, train_backends: list[str], broken: bool) -> Path:
+    """A tiny grid; with ``broken`` a kinematic training reads a corrupt layout file and fails inside its cell."""
+    setup: dict = {"ok": {}}
+    if broken:
+        bad = tmp / "corrupt_layout.json"
+        bad.write_text("{ this is not json")
+        setup["broken"] = {"env.layout.mode": "fixed", "env.layout.file": str(bad)}
+    grid = {
+        "name": name,
+        "description": "tiny test grid",
+        "overrides": TINY,
+        "train_backends": train_backends,
+        "eval_backends": ["kinematic", "mujoco"],
+        "seeds": [0],
+        "axes": [
+            {"name": "setup", "stage": "train", "backends": ["kinematic"], "values": setup},
+            {"name": "knob", "stage": "eval", "backends": ["mujoco"],
+             "values": {"default": {}, "latency2": {"wrappers.action_latency": 2}}},
+            {"name": "agents", "stage": "eval", "values": {"n2": {"env.num_agents": 2}, "n4": {"env.num_agents": 4}}},
+        ],
+        "eval_overrides": {"env.max_steps": 10},
+        "budgets": {"train_samples": 144, "eval_episodes": 2, "eval_num_envs": 2},
+        "report": {"knob_axis": "knob", "scalability_axis": "agents"},
+    }
+    path = tmp / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(grid, sort_keys=False))
+    return path
+
+
+def run_cli(monkeypatch: pytest.MonkeyPatch, *args: str) -> int:
+    monkeypatch.setattr(sys, "argv", ["mjswarm-ablate", *map(str, args)])
+    return main()
+
+
+def read_rows(out: Path) -> list[dict[str, str]]:
+    with open(out / "results.csv", newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def check_outputs(out: Path, expect_failed: bool) -> list[dict[str, str]]:
+    rows = read_rows(out)
+    assert rows, "results.csv is empty"
+    report = (out / "report.md").read_text()
+    for section in ("## Status", "## Evaluations", "## Trainings", "## Transfer matrix", "## Scalability",
+                    "## Which knobs explain the gap", "mjswarm-ablate "):
+        assert section in report, section
+    for png in ("targets.png", "transfer.png", "training_curves.png", "scalability_targets_explored.png",
+                "scalability_agent_collisions.png", "scalability_obstacle_collisions.png"):
+        image = mpimg.imread(out / png)
+        assert image.ndim == 3 and image.shape[0] > 100, png
+    for path in (out / "cells").glob("*.json"):
+        json.loads(path.read_text())  # strict JSON, no NaN
+    ok = [r for r in rows if r["status"] == "ok"]
+    for r in ok:
+        if r["kind"] == "eval":
+            assert int(r["episodes"]) == 2
+            assert 0 <= float(r["targets_explored"]) <= float(r["reachable_targets"])
+        assert (out / "cells" / f"{r['cell']}.json").is_file()
+    backends = {(r["train_backend"], r["eval_backend"]) for r in ok if r["kind"] == "eval"}
+    assert ("kinematic", "mujoco") in backends and ("kinematic", "kinematic") in backends
+    failed = [r for r in rows if r["status"] == "failed"]
+    if expect_failed:
+        assert [r["cell"] for r in failed] == ["train.kinematic.setup=broken.s0"]
+        assert "JSON" in failed[0]["error"] or "Expecting" in failed[0]["error"]
+        record = json.loads((out / "cells" / "train.kinematic.setup=broken.s0.json").read_text())
+        assert "Traceback" in record["traceback"]
+        blocked = [r for r in rows if r["status"] == "blocked"]
+        assert blocked and all(r["train_cell"] == "train.kinematic.setup=broken.s0" for r in blocked)
+        assert "train.kinematic.setup=broken.s0" in report and "failed" in report
+    else:
+        assert not failed
+    return rows
+
+
+@pytest.fixture(scope="module")
+def local_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, int]:
+    tmp = tmp_path_factory.mktemp("ablate")
+    grid = write_grid(tmp, "tiny", ["kinematic", "mujoco"], broken=True)
+    out = tmp / "out"
+    mp = pytest.MonkeyPatch()
+    try:
+        code = run_cli(mp, grid, "--out", out, "--workers", 2)
+    finally:
+        mp.undo()
+    return grid, out, code
+
+
+def test_local_pool_both_backends_with_a_failing_cell(local_run: tuple[Path, Path, int]) -> None:
+    _, out, code = local_run
+    assert code == 1  # one training failed: reported, the rest finished
+    rows = check_outputs(out, expect_failed=True)
+    trained = {r["train_backend"] for r in rows if r["kind"] == "train" and r["status"] == "ok"}
+    assert trained == {"kinematic", "mujoco"}
+    assert sum(r["status"] == "ok" for r in rows) == 2 + 2 * 6  # 2 trainings, 6 evaluations each
+
+
+def test_resume_skips_finished_cells(local_run: tuple[Path, Path, int], monkeypatch: pytest.MonkeyPatch,
+                                     capsys: pytest.CaptureFixture[str]) -> None:
+    grid, out, _ = local_run
+    ok_before = {p.name: p.read_text() for p in (out / "cells").glob("*.json")
+                 if json.loads(p.read_text())["status"] == "ok"}
+    dropped = "train.mujoco.setup=ok.s0.on-mujoco.knob=latency2.agents=n4"
+    assert f"{dropped}.json" in ok_before
+    (out / "cells" / f"{dropped}.json").unlink()
+    capsys.readouterr()
+    assert run_cli(monkeypatch, grid, "--out", out, "--workers", 2, "--resume") == 1
+    log = capsys.readouterr().err
+    # only the failed training, its blocked evaluations and the dropped cell run again
+    assert f"{len(ok_before) - 1} finished before, 8 to run" in log, log
+    assert f"ok      {dropped}" in log
+    after = {p.name: p.read_text() for p in (out / "cells").glob("*.json")}
+    for name, text in ok_before.items():
+        if name != f"{dropped}.json":
+            assert after[name] == text, f"{name} was rerun"
+    check_outputs(out, expect_failed=True)
+
+
+def test_refuses_to_overwrite_without_resume(local_run: tuple[Path, Path, int],
+                                             monkeypatch: pytest.MonkeyPatch) -> None:
+    grid, out, _ = local_run
+    assert run_cli(monkeypatch, grid, "--out", out) == 2
+
+
+def test_ray_local_instance(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    pytest.importorskip("ray")
+    grid = write_grid(tmp_path, "tiny_ray", ["kinematic"], broken=False)
+    out = tmp_path / "out"
+    assert run_cli(monkeypatch, grid, "--out", out, "--ray", "local", "--workers", 2) == 0
+    rows = check_outputs(out, expect_failed=False)
+    assert sum(r["status"] == "ok" for r in rows) == 1 + 6

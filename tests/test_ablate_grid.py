@@ -1,0 +1,116 @@
+"""Grid files: strict validation before any work, expansion into cells, digests."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+from mjswarm.ablate.cells import expand
+from mjswarm.ablate.grid import load_grid
+from mjswarm.typedconfig import ConfigError
+
+BASE = {
+    "name": "g",
+    "overrides": {"env.num_envs": 2, "env.num_agents": 3, "algo.name": "ippo", "env.occupancy_grid": False},
+    "train_backends": ["kinematic", "mujoco"],
+    "eval_backends": ["kinematic", "mujoco"],
+    "seeds": [0, 1],
+    "axes": [
+        {"name": "reward", "stage": "train", "values": {"local": {"env.reward_type": "local"},
+                                                        "global": {"env.reward_type": "global"}}},
+        {"name": "knob", "stage": "eval", "backends": ["mujoco"],
+         "values": {"default": {}, "dt": {"env.mujoco.timestep": 0.002}, "lat": {"wrappers.action_latency": 1}}},
+    ],
+    "budgets": {"train_samples": 4800, "eval_episodes": 4},
+}
+
+
+def write(tmp: Path, data: dict) -> Path:
+    path = tmp / "grid.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def with_change(path: tuple, value) -> dict:
+    data = yaml.safe_load(yaml.safe_dump(BASE, sort_keys=False))
+    node = data
+    for key in path[:-1]:
+        node = node[key]
+    node[path[-1]] = value
+    return data
+
+
+def test_expansion_counts_and_labels(tmp_path: Path) -> None:
+    cells = expand(load_grid(write(tmp_path, BASE)))
+    trains = [c for c in cells if c.kind == "train"]
+    evals = [c for c in cells if c.kind == "eval"]
+    assert len(trains) == 2 * 2 * 2  # backends x rewards x seeds
+    assert len(evals) == len(trains) * (1 + 3)  # kinematic: reference only; mujoco: every knob value
+    assert len({c.id for c in cells}) == len(cells)
+    lat = [c for c in evals if c.labels["knob"] == "lat"]
+    assert lat and all(c.wrappers["action_latency"] == 1 and c.labels["eval_backend"] == "mujoco" for c in lat)
+    dt = next(c for c in evals if c.labels["knob"] == "dt")
+    assert dt.config["env"]["mujoco"]["timestep"] == 0.002 and dt.config["env"]["backend"] == "mujoco"
+    train = next(c for c in trains if c.id == dt.depends)
+    assert train.config["train"]["total_samples"] == 4800
+    assert train.config["env"]["reward_type"] == dt.config["env"]["reward_type"]
+    assert dt.config["env"]["num_envs"] == 4  # min(eval_num_envs, eval_episodes)
+
+
+def test_digest_follows_the_config(tmp_path: Path) -> None:
+    a = {c.id: c.digest for c in expand(load_grid(write(tmp_path, BASE)))}
+    b = {c.id: c.digest for c in expand(load_grid(write(tmp_path, with_change(("budgets", "train_samples"), 9600))))}
+    assert a.keys() == b.keys()
+    assert all(a[k] != b[k] for k in a)  # every evaluation depends on its (changed) training
+    c = {c.id: c.digest for c in expand(load_grid(write(tmp_path, with_change(("budgets", "eval_episodes"), 5))))}
+    assert all((a[k] == c[k]) == (".on-" not in k) for k in a)  # trainings unchanged, evaluations changed
+
+
+@pytest.mark.parametrize(
+    ("path", "value", "message"),
+    [
+        (("seedz",), [0], "did you mean 'seeds'"),
+        (("budgets", "train_sample"), 1, "did you mean 'budgets.train_samples'"),
+        (("axes", 0, "stag"), "train", "did you mean 'axes[0].stage'"),
+        (("overrides",), {"evn.num_envs": 2}, "did you mean 'env'"),
+        (("axes", 1, "values", "lat"), {"wrappers.latency": 1}, "did you mean 'wrappers.action_latency'"),
+        (("axes", 0, "values", "local"), {"wrappers.action_latency": 1}, "evaluation only"),
+        (("train_backends",), ["kinematik"], "not one of"),
+        (("axes", 1, "stage"), "test", "not one of"),
+        (("seeds",), [0, 0], "repeats"),
+        (("report",), {"knob_axis": "reward"}, "not an eval axis"),
+        (("report",), {"thesis": [{"match": {"rewrd": "local"}, "label": "x", "targets": 1}]}, "did you mean 'reward'"),
+    ],
+)
+def test_invalid_grids_fail_before_any_work(tmp_path: Path, path: tuple, value, message: str) -> None:
+    data = with_change(path, value)
+    with pytest.raises(ConfigError, match=message.replace("(", r"\(").replace("[", r"\[")):
+        expand(load_grid(write(tmp_path, data)))
+
+
+def test_invalid_cell_config_names_the_cell(tmp_path: Path) -> None:
+    data = with_change(("axes", 1, "values", "dt"), {"env.mujoco.timestep": -1.0})
+    cell = r"cell train\.kinematic\.reward=local\.s0\.on-mujoco\.knob=dt: env\.mujoco\.timestep"
+    with pytest.raises(ConfigError, match=cell):
+        expand(load_grid(write(tmp_path, data)))
+    data = with_change(("axes", 0, "values", "global"), {"env.num_agnts": 3})
+    with pytest.raises(ConfigError, match="did you mean 'env.num_agents'"):
+        expand(load_grid(write(tmp_path, data)))
+
+
+def test_base_file_is_resolved_relative_to_the_grid(tmp_path: Path) -> None:
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "base.yaml").write_text(yaml.safe_dump({"env": {"max_steps": 33}}))
+    data = with_change(("base",), "sub/base.yaml")
+    cells = expand(load_grid(write(tmp_path, data)))
+    assert all(c.config["env"]["max_steps"] == 33 for c in cells)
+    with pytest.raises(ConfigError, match="does not exist"):
+        load_grid(write(tmp_path, with_change(("base",), "nope.yaml")))
+
+
+@pytest.mark.parametrize("path", sorted(Path(__file__).parents[1].joinpath("configs", "ablations").glob("*.yaml")))
+def test_committed_grids_are_valid(path: Path) -> None:
+    cells = expand(load_grid(path))
+    assert any(c.kind == "train" for c in cells) and any(c.kind == "eval" for c in cells)
