@@ -40,13 +40,11 @@ def add_trails(scene: mujoco.MjvScene, path: np.ndarray, colours: np.ndarray, le
         return
     tail = path[-(length + 1):]
     k = len(tail) - 1
+    step = np.abs(np.diff(tail, axis=0)).max(axis=2)  # [k, N]; vectorised: per-segment numpy calls cost ms
     for s in range(k):
-        age = k - 1 - s  # 0 = newest segment
-        fade = 1.0 - age / length
-        for i in range(path.shape[1]):
+        fade = 1.0 - (k - 1 - s) / length  # 1 for the newest segment
+        for i in np.flatnonzero(step[s] > 1e-9):
             a, b = tail[s, i], tail[s + 1, i]
-            if np.allclose(a, b):
-                continue
             rgba = colours[i].copy()
             rgba[3] = 0.15 + 0.8 * fade
             if not _add_segment(scene, np.array([a[0], a[1], z]), np.array([b[0], b[1], z]), TRAIL_WIDTH * scale, rgba):

@@ -62,9 +62,10 @@ class ReplayScene:
         # Directional and matte: a point light over an orthographic view leaves a white hot spot.
         world.add_light(type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, dir=[0.3, 0.4, -1], castshadow=False,
                         diffuse=[0.5, 0.5, 0.5], specular=[0, 0, 0])
-        # A plain plane: a fine checker grid makes llvmpipe slow (DESIGN.md).
+        # A plain plane drawn as few quads (size[2] is the render grid spacing): a fine grid costs
+        # llvmpipe ~50-100 ms a frame.
         world.add_geom(name="ground", type=mujoco.mjtGeom.mjGEOM_PLANE, pos=[w / 2, h / 2, 0],
-                       size=[w / 2 + wall_t + 4, h / 2 + wall_t + 4, 0.1], rgba=[0.82, 0.72, 0.58, 1],
+                       size=[w / 2 + wall_t + 4, h / 2 + wall_t + 4, max(w, h)], rgba=[0.82, 0.72, 0.58, 1],
                        group=GROUND, material="matte")
         walls = [
             (w / 2, -wall_t / 2, w / 2 + wall_t, wall_t / 2), (w / 2, h + wall_t / 2, w / 2 + wall_t, wall_t / 2),
@@ -80,8 +81,9 @@ class ReplayScene:
                            group=ROCKS, material="matte")
         radius = float(params.get("target_radius", 1.0))
         for k, (x, y) in enumerate(layout.targets):
-            world.add_geom(name=f"target{k}", type=mujoco.mjtGeom.mjGEOM_CYLINDER, pos=[x, y, marker_h / 2],
-                           size=[radius * 0.6, marker_h / 2, 0], rgba=list(TARGET_RGBA), group=TARGETS,
+            # Boxes, not cylinders: 140 cylinders cost llvmpipe ~3x more than 140 boxes.
+            world.add_geom(name=f"target{k}", type=mujoco.mjtGeom.mjGEOM_BOX, pos=[x, y, marker_h / 2],
+                           size=[radius * 0.5, radius * 0.5, marker_h / 2], rgba=list(TARGET_RGBA), group=TARGETS,
                            material="matte", contype=0, conaffinity=0)
         r = float(params.get("rover_radius", 1.05))
         for i, ((x, y), rgba) in enumerate(zip(layout.agents, rover_colours(len(layout.agents)))):

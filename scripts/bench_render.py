@@ -1,0 +1,103 @@
+"""Benchmark recording: render fps at 480 and 720 px (top camera, overlays on) and what video costs training.
+
+    .venv/bin/python scripts/bench_render.py [--steps 40] [--train-samples 2100]
+
+Prints JSON. Rendering: one recorded 7-rover episode of the default map (140 targets, 15 rocks),
+replayed in the MuJoCo scene with trails, one rover's beams and the banner; ``render_fps`` counts
+frames only, ``video_fps`` includes H.264 encoding. Training: the same short IPPO run in fresh
+processes, once plain and once after importing the recording module (what a train loop with a
+video hook switched off does); each reports whether mujoco, OpenGL or the renderer got loaded.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
+
+ROOT = Path(__file__).resolve().parents[1]
+
+TRAIN = """
+import sys, time
+t0 = time.perf_counter()
+{extra}
+from mjswarm.config import load_config
+from mjswarm.learn.trainer import train
+cfg = load_config(None, ["algo.name=ippo", "env.occupancy_grid=false", "env.num_envs=3",
+                         "algo.batch_size=700", "train.total_samples={samples}", "train.tensorboard=false",
+                         "train.progress=false", "train.checkpoint_every=1000"])
+train(cfg, sys.argv[1])
+loaded = sorted(m for m in sys.modules if m == "mujoco" or m.startswith(("OpenGL", "mjswarm.record.render",
+                "mjswarm.record.gl", "mjswarm.record.scene")))
+print(time.perf_counter() - t0, loaded)
+"""
+
+
+def bench_render(steps: int, size: int) -> dict:
+    from mjswarm.config import load_config
+    from mjswarm.record.eval_video import record_episodes
+    from mjswarm.record.policies import UniformPolicy
+    from mjswarm.record.render import EpisodeRenderer
+    from mjswarm.record.video import VideoWriter, probe_video
+
+    cfg = load_config(None, [f"env.max_steps={steps}"])
+    record = record_episodes(UniformPolicy(cfg.env.max_action, 0), cfg, 1, seed=0)[0]
+    frames = record.steps + 1
+    with EpisodeRenderer(size, "top", trail=20, beams_of=0) as renderer:
+        renderer.frame(record, 0)  # scene compile and GL context are a one-off cost
+        t0 = time.perf_counter()
+        for t in range(frames):
+            renderer.frame(record, t)
+        render_s = time.perf_counter() - t0
+        with tempfile.TemporaryDirectory() as tmp:
+            out = Path(tmp) / "bench.mp4"
+            t0 = time.perf_counter()
+            with VideoWriter(out, fps=10) as video:
+                for frame in renderer.frames(record):
+                    video.write(frame)
+            video_s = time.perf_counter() - t0
+            info = probe_video(out)
+            size_kib = out.stat().st_size / 1024
+    return {"size": size, "frames": frames, "render_fps": round(frames / render_s, 1),
+            "video_fps": round(frames / video_s, 1), "codec": info.codec, "pix_fmt": info.pix_fmt,
+            "decoded_frames": info.frames, "mp4_kib": round(size_kib, 1)}
+
+
+def bench_train(samples: int, extra: str) -> dict:
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        proc = subprocess.run([sys.executable, "-c", TRAIN.format(extra=extra, samples=samples), str(Path(tmp) / "r")],
+                              capture_output=True, text=True, cwd=ROOT)
+        wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise RuntimeError(proc.stderr[-2000:])
+    inner, loaded = proc.stdout.strip().split(" ", 1)
+    return {"process_s": round(wall, 2), "train_s": round(float(inner), 2), "gl_or_renderer_loaded": eval(loaded)}
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--steps", type=int, default=40)
+    p.add_argument("--train-samples", type=int, default=2100)
+    args = p.parse_args()
+    out = {
+        "machine": {"cpus": os.cpu_count(), "load_avg_1m": round(os.getloadavg()[0], 2),
+                    "MUJOCO_GL": os.environ["MUJOCO_GL"]},
+        "render": [bench_render(args.steps, s) for s in (480, 720)],
+        "train_video_off": bench_train(args.train_samples, ""),
+        "train_video_off_import_only": bench_train(args.train_samples, "import mjswarm.record.eval_video"),
+    }
+    out["machine"]["load_avg_1m_after"] = round(os.getloadavg()[0], 2)
+    print(json.dumps(out, indent=1))
+
+
+if __name__ == "__main__":
+    main()
