@@ -114,3 +114,15 @@ def test_base_file_is_resolved_relative_to_the_grid(tmp_path: Path) -> None:
 def test_committed_grids_are_valid(path: Path) -> None:
     cells = expand(load_grid(path))
     assert any(c.kind == "train" for c in cells) and any(c.kind == "eval" for c in cells)
+
+
+def test_exclude_drops_matching_cells_only(tmp_path: Path) -> None:
+    drop = [{"reward": "global", "train_backend": "mujoco"}, {"knob": "lat", "reward": "local"}]
+    data = with_change(("exclude",), drop)
+    cells = expand(load_grid(write(tmp_path, data)))
+    trains = [c for c in cells if c.kind == "train"]
+    assert len(trains) == 3 * 2 and not any(c.id.startswith("train.mujoco.reward=global") for c in trains)
+    lat = [c for c in cells if c.labels.get("knob") == "lat"]
+    assert lat and all(c.labels["reward"] == "global" for c in lat)
+    with pytest.raises(ConfigError, match="did you mean 'knob'"):
+        load_grid(write(tmp_path, with_change(("exclude",), [{"knobb": "lat"}])))

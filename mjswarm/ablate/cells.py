@@ -68,6 +68,12 @@ def _split(sets: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
     return config, wrappers
 
 
+def _excluded(grid: GridSpec, labels: dict[str, str]) -> bool:
+    """True when some ``exclude`` entry matches: every axis it names is in ``labels`` with that value
+    (an entry naming an eval axis leaves trainings alone and drops only the matching evaluations)."""
+    return any(all(k in labels and labels[k] == v for k, v in match.items()) for match in grid.exclude)
+
+
 def _label(parts: dict[str, str]) -> str:
     return ".".join(f"{k}={v}" for k, v in parts.items())
 
@@ -83,6 +89,8 @@ def expand(grid: GridSpec) -> list[Cell]:
     for backend in grid.train_backends:
         for values in itertools.product(*(_choices(a, backend) for a in train_axes)):
             picked = {a.name: v for a, v in zip(train_axes, values, strict=True)}
+            if _excluded(grid, {"train_backend": backend, **picked}):
+                continue
             for seed in grid.seeds:
                 data = merge(base, {"env": {"backend": backend}})
                 for axis in train_axes:
@@ -101,13 +109,16 @@ def expand(grid: GridSpec) -> list[Cell]:
         for backend in grid.eval_backends:
             for values in itertools.product(*(_choices(a, backend) for a in eval_axes)):
                 picked = {a.name: v for a, v in zip(eval_axes, values, strict=True)}
+                if _excluded(grid, {**train.labels, "eval_backend": backend, **picked}):
+                    continue
                 cells.append(_eval_cell(grid, train, backend, picked, eval_axes))
     return cells
 
 
 def _eval_cell(grid: GridSpec, train: Cell, backend: str, picked: dict[str, str], eval_axes: list[AxisSpec]) -> Cell:
     config_sets, wrapper_sets = _split(grid.eval_overrides)
-    data = merge(train.config, {"env": {"backend": backend, "occupancy_grid": False}})
+    # the actor sees only LIDAR: evaluations skip the critic's grid
+    data = merge(train.config, {"env": {"backend": backend, "occupancy_grid": False, "occupancy": "raster"}})
     data = merge(data, nest(config_sets))
     wrappers: dict[str, Any] = dict(wrapper_sets)
     for axis in eval_axes:

@@ -140,6 +140,8 @@ class GridSpec:
     """Named axes of override sets."""
     seeds: list[int] = field(default_factory=lambda: [0])
     """Training seeds (train.seed); every training cell is run once per seed."""
+    exclude: list[Any] = field(default_factory=list)
+    """Combinations left out: mappings axis-name -> value-name; a cell matching every entry of one is not made."""
     eval_overrides: Any = field(default_factory=dict)
     """Dotted overrides applied to evaluation environments only (e.g. env.max_steps, env.layout.num_targets)."""
     budgets: BudgetSpec = field(default_factory=BudgetSpec)
@@ -172,6 +174,8 @@ class GridSpec:
         selectable["eval_backend"] = list(self.eval_backends)
         for i, row in enumerate(self.report.thesis):
             _check_match(row.match, selectable, f"report.thesis[{i}].match")
+        for i, match in enumerate(self.exclude):
+            _check_match(match, selectable, f"exclude[{i}]")
         if self.report.thesis_eval is not None:
             _check_match(self.report.thesis_eval, selectable, "report.thesis_eval")
 
