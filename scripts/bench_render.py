@@ -4,7 +4,8 @@
 
 Prints JSON. Rendering: one recorded 7-rover episode of the default map (140 targets, 15 rocks),
 replayed in the MuJoCo scene with trails, one rover's beams and the banner; ``render_fps`` counts
-frames only, ``video_fps`` includes H.264 encoding. Training: the same short IPPO run in fresh
+frames only, ``video_fps`` includes H.264 encoding; ``one_training_video`` is what a video every K
+iterations costs (a 100-step episode at 480 px). Training: the same short IPPO run in fresh
 processes, once plain and once after importing the recording module (what a train loop with a
 video hook switched off does); each reports whether mujoco, OpenGL or the renderer got loaded.
 """
@@ -71,6 +72,20 @@ def bench_render(steps: int, size: int) -> dict:
             "decoded_frames": info.frames, "mp4_kib": round(size_kib, 1)}
 
 
+def bench_eval_video(steps: int) -> dict:
+    """What one training video costs: a full default episode recorded and rendered at 480 px."""
+    from mjswarm.config import load_config
+    from mjswarm.record.eval_video import record_eval_video
+    from mjswarm.record.policies import UniformPolicy
+
+    cfg = load_config(None, [f"env.max_steps={steps}"])
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        records = record_eval_video(UniformPolicy(cfg.env.max_action, 0), cfg, Path(tmp) / "v.mp4", size=480)
+        wall = time.perf_counter() - t0
+    return {"steps": records[0].steps, "size": 480, "seconds": round(wall, 2)}
+
+
 def bench_train(samples: int, extra: str) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
@@ -92,6 +107,7 @@ def main() -> None:
         "machine": {"cpus": os.cpu_count(), "load_avg_1m": round(os.getloadavg()[0], 2),
                     "MUJOCO_GL": os.environ["MUJOCO_GL"]},
         "render": [bench_render(args.steps, s) for s in (480, 720)],
+        "one_training_video": bench_eval_video(100),
         "train_video_off": bench_train(args.train_samples, ""),
         "train_video_off_import_only": bench_train(args.train_samples, "import mjswarm.record.eval_video"),
     }

@@ -27,10 +27,36 @@ def test_record_eval_video_with_learner_policy(tmp_path):
     assert (tmp_path / "iter.mcap").stat().st_size > 0
 
 
+def test_training_hook_records_every_k(tmp_path):
+    from mjswarm.record.policies import ZeroPolicy
+    from mjswarm.record.training_video import maybe_record_training_video, prepare_training_video
+
+    cfg = load_config(None, ["env.num_agents=2", "env.max_steps=3", "env.layout.num_targets=20"])
+    cfg.train.video_every, cfg.train.video_size = 2, 64  # train.* fields the learner's config may add
+    prepare_training_video(cfg)
+    built = []
+
+    def make_policy():
+        built.append(1)
+        return ZeroPolicy()
+
+    assert maybe_record_training_video(cfg, tmp_path, 1, make_policy) is None and not built
+    path = maybe_record_training_video(cfg, tmp_path, 2, make_policy)
+    assert path == tmp_path / "videos" / "iter_000002.mp4" and built == [1]
+    assert probe_video(path).frames == 4
+    cfg.train.video_every = 0
+    assert maybe_record_training_video(cfg, tmp_path, 4, make_policy) is None
+
+
 def test_no_renderer_without_video():
-    """Importing the training loop and this module creates no GL context and imports no renderer."""
+    """Importing the training loop and the video hooks, and calling them with video off, loads no GL."""
     code = (
         "import sys, mjswarm.record.eval_video, mjswarm.learn.trainer, mjswarm.cli.train\n"
+        "from mjswarm.config import load_config\n"
+        "from mjswarm.record.training_video import maybe_record_training_video, prepare_training_video\n"
+        "cfg = load_config(None, [])\n"
+        "prepare_training_video(cfg)\n"
+        "assert maybe_record_training_video(cfg, '.', 10, lambda: None) is None\n"
         "bad = [m for m in sys.modules if m == 'mujoco' or m.startswith(('OpenGL', 'mjswarm.record.render',"
         " 'mjswarm.record.gl', 'mjswarm.record.scene'))]\n"
         "print(bad)\n"

@@ -64,7 +64,8 @@ class VideoWriter:
             self._size = (w, h)
             self._gen = imageio_ffmpeg.write_frames(
                 str(self._tmp), (w, h), fps=self.fps, codec="libx264", pix_fmt_in="rgb24", pix_fmt_out="yuv420p",
-                quality=None, macro_block_size=2, output_params=["-crf", str(self.crf), "-movflags", "+faststart"],
+                quality=None, macro_block_size=2,
+                output_params=["-crf", str(self.crf), "-preset", "veryfast", "-movflags", "+faststart"],
                 ffmpeg_log_level="error",
             )
             self._gen.send(None)  # start ffmpeg
