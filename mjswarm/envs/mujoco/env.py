@@ -112,10 +112,13 @@ class MujocoSwarmEnv(SwarmEnv):
 
     # ----------------------------------------------------------------- sensing
     def _scan_lidar(self) -> np.ndarray:
-        out = np.empty((self.num_envs, self.num_agents, 3, self.cfg.lidar_beams))
-        for i, w in enumerate(self.worlds):
-            out[i] = self.lidar.scan(w.model, w.data, w.index, self.positions[i])
-        return out
+        jobs = list(zip(self.worlds, self.positions, strict=True))
+        scan = self.lidar.scan
+        if self._pool is not None:  # mj_multiRay releases the GIL too
+            scans = list(self._pool.map(lambda job: scan(job[0].model, job[0].data, job[0].index, job[1]), jobs))
+        else:
+            scans = [scan(w.model, w.data, w.index, p) for w, p in jobs]
+        return np.stack(scans)
 
     def _observe_grid(self) -> np.ndarray:
         if self.cfg.occupancy == "raster":
@@ -132,7 +135,7 @@ class MujocoSwarmEnv(SwarmEnv):
         if self._renderer is None:
             world = self.worlds[0]
             t, k = self.targets.shape[1], self.obstacles.shape[1]
-            max_geom = world.model.ngeom + t + k + 16 * self.num_agents + 64
+            max_geom = 4 * (world.model.ngeom + t + k + 16 * self.num_agents) + 64  # discs drawn 4x
             self._renderer = OccupancyRenderer(
                 world.model, self.map_size, self.cfg.grid_cells, self.mj.render_scale, max_geom=max_geom
             )

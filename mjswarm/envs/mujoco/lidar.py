@@ -35,16 +35,16 @@ class RayLidar:
         self._vec = np.zeros((num_beams, 3))
         self._vec[:, :2] = dirs
         self._vec = self._vec.ravel()
-        self._geomid = np.zeros(num_beams, dtype=np.int32)
-        self._dist = np.zeros(num_beams)
-        self._pnt = np.zeros(3)
 
     def scan(self, model: mujoco.MjModel, data: mujoco.MjData, index: SceneIndex, positions: np.ndarray) -> np.ndarray:
-        """[N, 3, B] hit distances from each rover centre (kinematics must be up to date)."""
+        """[N, 3, B] hit distances from each rover centre (kinematics must be up to date).
+
+        Thread-safe for distinct scenes: the buffers are per call."""
         n = len(positions)
         out = np.full((n, 3, self.num_beams), np.inf)
-        pnt, dist, geomid = self._pnt, self._dist, self._geomid
-        pnt[2] = self.beam_height
+        dist = np.zeros(self.num_beams)
+        geomid = np.zeros(self.num_beams, dtype=np.int32)
+        pnt = np.array([0.0, 0.0, self.beam_height])
         for i in range(n):
             pnt[:2] = positions[i]
             body = int(index.rovers.bodies[i])

@@ -8,7 +8,9 @@ Details that make a render agree with that definition:
   marker under a rover or a rock is still seen. Markers never move, so their pass is redrawn
   only when a marker was collected or the episode restarted (``render_targets``).
 - Each pixel is sampled at its centre; a shape overlapping a pixel by less than half a pixel
-  would be missed, so shapes are drawn dilated by half a pixel while rendering.
+  would be missed, so shapes are drawn grown by a pixel square: boxes by half a pixel per
+  side, rover discs as four copies offset by (+-half, +-half) pixel (exact to ~7 mm), markers
+  (140 of them, redrawn when one is collected) as one disc grown by 1.2 half-pixels.
 - ``scale`` pixels per cell along each axis, max-pooled, keep small markers.
 - Each geom is painted with its class bit as id colour (agents 1, targets 2, rocks 4): the
   red channel is the class mask and pooling is a bitwise or.
@@ -25,11 +27,12 @@ import numpy as np
 
 from mjswarm.envs.mujoco.scene import ROCK, ROVER, TARGET, SceneIndex
 
-_DISC_DILATION = 1.2
-"""Discs grow by this many half-pixels: 1 would be exact for a pixel's inscribed circle, sqrt(2) for
-its corners; 1.2 gave the best agreement with the analytic raster (IoU ~0.96 agents, ~0.98 targets)."""
-_SLICES = 64
-"""Cylinder segments in the occupancy render (MuJoCo's default, 28, leaves visible flats at 4 px/m)."""
+_SLICES = 32
+"""Cylinder segments in the occupancy render: the caps' flats stay under 5 mm for 1 m discs."""
+_MARKER_DILATION = 1.2
+"""Markers grow by this many half-pixels (one copy each; four offset copies, as for rovers, would
+quadruple the marker pass): between a pixel's inscribed circle (1) and its corners (sqrt(2)),
+the value that agreed best with the analytic raster (IoU ~0.98)."""
 
 
 def _groups(*groups: int) -> mujoco.MjvOption:
@@ -94,7 +97,7 @@ class OccupancyRenderer:
 
         ``targets`` [H, W] reuses an earlier ``render_targets`` result (markers do not move)."""
         grid = np.empty((3, self.rows, self.cols), dtype=np.uint8)
-        bits = self._pool(self._segment(model, data, index, self._moving))
+        bits = self._pool(self._segment(model, data, index, self._moving, offset_discs=True))
         grid[0] = bits & 1
         grid[2] = (bits >> 2) & 1
         grid[1] = self.render_targets(model, data, index) if targets is None else targets
@@ -102,7 +105,7 @@ class OccupancyRenderer:
 
     def render_targets(self, model: mujoco.MjModel, data: mujoco.MjData, index: SceneIndex) -> np.ndarray:
         """[H, W] uint8 cells covered by the markers still shown."""
-        return (self._pool(self._segment(model, data, index, self._markers)) >> 1) & 1
+        return (self._pool(self._segment(model, data, index, self._markers, offset_discs=False)) >> 1) & 1
 
     def _pool(self, mask: np.ndarray) -> np.ndarray:
         f = self.scale
@@ -115,28 +118,52 @@ class OccupancyRenderer:
         return cells
 
     def _segment(self, model: mujoco.MjModel, data: mujoco.MjData, index: SceneIndex,
-                 opt: mujoco.MjvOption) -> np.ndarray:
+                 opt: mujoco.MjvOption, offset_discs: bool) -> np.ndarray:
         """[rows * scale, cols * scale] uint8 class bits per pixel, rows bottom-up."""
         half = 0.5 * self.pixel
-        shells, targets, rocks = index.rovers.shells, index.targets, index.rocks
+        rocks, targets = index.rocks, index.targets
         size = model.geom_size
-        saved = size[shells, 0].copy(), size[targets, 0].copy(), size[rocks, :2].copy()
-        size[shells, 0] += half * _DISC_DILATION
-        size[targets, 0] += half * _DISC_DILATION
-        size[rocks, :2] += half
+        saved = size[rocks, :2].copy(), size[targets, 0].copy()
+        size[rocks, :2] += half  # a box grown by half a pixel: exactly the pixels it overlaps
+        size[targets, 0] += half * _MARKER_DILATION
         try:
             mujoco.mjv_updateScene(model, data, opt, None, self._cam, mujoco.mjtCatBit.mjCAT_ALL, self._scene)
         finally:
-            size[shells, 0], size[targets, 0], size[rocks, :2] = saved
-        scene = self._scene
-        bits = index.class_bits
-        for k in range(scene.ngeom):
-            geom = scene.geoms[k]
-            geom.segid = bits[geom.objid] - 1  # id colour = segid + 1 = class bit (0: background)
+            size[rocks, :2], size[targets, 0] = saved
+        self._paint(index, half if offset_discs else 0.0)
         self._gl.make_current()
-        mujoco.mjr_render(self._viewport, scene, self._con)
+        mujoco.mjr_render(self._viewport, self._scene, self._con)
         mujoco.mjr_readPixels(self._rgb, None, self._viewport, self._con)
         return self._rgb[..., 0]
+
+    def _paint(self, index: SceneIndex, half: float) -> None:
+        """Id colours = class bits; each disc drawn at the four (+-half, +-half) offsets.
+
+        The union of those copies is the disc grown by a pixel square (to within
+        half^2 / 2r, ~7 mm), so a pixel is lit exactly when the disc overlaps it."""
+        scene = self._scene
+        bits, discs = index.class_bits, index.is_disc
+        n = count = scene.ngeom
+        copies = []
+        for k in range(n):
+            geom = scene.geoms[k]
+            geom.segid = bits[geom.objid] - 1  # id colour = segid + 1 = class bit (0: background)
+            if half and discs[geom.objid]:
+                copies.append(k)
+        if n + 3 * len(copies) > scene.maxgeom:
+            raise RuntimeError(f"occupancy scene holds {scene.maxgeom} geoms, needs {n + 3 * len(copies)}")
+        for k in copies:
+            geom = scene.geoms[k]
+            size, pos, mat, rgba = geom.size.copy(), geom.pos.copy(), geom.mat.ravel().copy(), geom.rgba.copy()
+            for dx, dy in ((half, half), (half, -half), (-half, half)):
+                extra = scene.geoms[count]
+                mujoco.mjv_initGeom(extra, geom.type, size, pos + (dx, dy, 0.0), mat, rgba)
+                extra.objtype, extra.objid, extra.category, extra.segid = (
+                    geom.objtype, geom.objid, geom.category, geom.segid)
+                count += 1
+            geom.pos[0] -= half
+            geom.pos[1] -= half
+        scene.ngeom = count
 
     def close(self) -> None:
         if self._gl is not None:

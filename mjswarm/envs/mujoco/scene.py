@@ -68,6 +68,8 @@ class SceneIndex:
         cls = self.geom_class[:n].astype(np.int64)
         self.class_bits: list[int] = np.where(cls >= 0, 1 << np.maximum(cls, 0), 0).tolist()
         """Per geom id: 1 << occupancy channel, 0 for unsensed geoms (the renderer's id colours)."""
+        self.is_disc: list[bool] = (self.geom_class[:n] == 0).tolist()
+        """Per geom id: rover shells, which the occupancy renderer draws as four offset discs."""
         self.target_rgba = model.geom_rgba[self.targets].copy()
 
 
