@@ -51,9 +51,15 @@ def bench_one(name: str, iters: int) -> dict:
         collect_s.append(t1 - t0)
     rss_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     return {
-        "config": path, "overrides": overrides, "samples": samples, "iters": iters,
-        "iter_s": round(times[-1], 3), "first_iter_s": round(times[0], 3), "collect_s": round(collect_s[-1], 3),
-        "samples_per_s": round(samples / times[-1], 1), "peak_rss_mib": round(rss_kib / 1024, 1),
+        "config": path,
+        "overrides": overrides,
+        "samples": samples,
+        "iters": iters,
+        "iter_s": round(times[-1], 3),
+        "first_iter_s": round(times[0], 3),
+        "collect_s": round(collect_s[-1], 3),
+        "samples_per_s": round(samples / times[-1], 1),
+        "peak_rss_mib": round(rss_kib / 1024, 1),
         "torch_threads": cfg.train.torch_threads,
     }
 
@@ -69,8 +75,12 @@ def main() -> None:
         return
     out = {}
     for name in args.only or CONFIGS:
-        child = subprocess.run([sys.executable, __file__, "--one", name, "--iters", str(args.iters)],
-                               capture_output=True, text=True, cwd=ROOT)
+        child = subprocess.run(
+            [sys.executable, __file__, "--one", name, "--iters", str(args.iters)],
+            capture_output=True,
+            text=True,
+            cwd=ROOT,
+        )
         if child.returncode != 0:
             raise SystemExit(f"{name} failed:\n{child.stderr}")
         out[name] = json.loads(child.stdout.strip().splitlines()[-1])
