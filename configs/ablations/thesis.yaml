@@ -39,7 +39,7 @@ eval_overrides:
   env.layout.mode: fixed
   env.max_steps: 100
 budgets:
-  train_samples: 73500
+  train_samples: 49000
   eval_episodes: 2
   eval_num_envs: 2
 report:
@@ -53,8 +53,8 @@ report:
     - {match: {algo: ippo, reward: global, layout: fixed_3rovers}, label: "IPPO global, 3 rovers", targets: 107}
     - {match: {algo: mappo, reward: global, layout: fixed_3rovers}, label: "MAPPO global, 3 rovers", targets: 91}
   notes: >
-    Honest budget: 73,500 agent-samples per training (15 iterations of 4,900 = 105 episodes of 7
-    rovers), against ~1.2-2 x 10^5 episodes in the thesis - about 0.1% of its training. MAPPO uses
+    Honest budget: 49,000 agent-samples per training (10 iterations of 4,900 = 70 episodes of 7
+    rovers), against ~1.2-2 x 10^5 episodes in the thesis - well under 0.1% of its training. MAPPO uses
     the project's shared-grid critic (algo.critic=shared) instead of the thesis CNN per agent-sample
     (~200 s per iteration on this 2-core machine), everything else is Algorithm 1. The fixed map is
     layout seed 0 with 140 targets (the thesis's figures show 141). Rich-trained policies are

@@ -54,6 +54,11 @@ def training_table(grid: GridSpec, cells: list[Cell], records: Records) -> str:
     return md_table(header, rows)
 
 
+def _trained(cells: list[Cell], backend: str, fam: dict[str, str]) -> bool:
+    """Whether the grid trains this policy family on ``backend`` (``exclude`` may drop some)."""
+    return bool(select(cells, "train", train_backend=backend, **fam))
+
+
 def _eval_cells(cells: list[Cell], train: dict[str, str], backend: str, settings: dict[str, str]) -> list[Cell]:
     return select(cells, "eval", **train, eval_backend=backend, **settings)
 
@@ -79,6 +84,8 @@ def transfer(grid: GridSpec, cells: list[Cell], records: Records) -> tuple[str, 
         title = ", ".join(f"{k}={v}" for k, v in fam.items()) or "all"
         rows = []
         for a in grid.train_backends:
+            if not _trained(cells, a, fam):
+                continue
             row = [f"trained on {a}"]
             for b in grid.eval_backends:
                 ev = _eval_cells(cells, {"train_backend": a, **fam}, b, _reference(grid, b))
@@ -92,7 +99,7 @@ def transfer(grid: GridSpec, cells: list[Cell], records: Records) -> tuple[str, 
         for a in grid.train_backends:
             same = _eval_cells(cells, {"train_backend": a, **fam}, a, _reference(grid, a))
             for b in grid.eval_backends:
-                if b == a or a not in grid.eval_backends:
+                if b == a or a not in grid.eval_backends or not _trained(cells, a, fam):
                     continue
                 other = _eval_cells(cells, {"train_backend": a, **fam}, b, _reference(grid, b))
                 gaps = [gap(samples(other, records, m), samples(same, records, m)) for m in GAP_METRICS]
@@ -112,7 +119,7 @@ def knob_ranking(grid: GridSpec, cells: list[Cell], records: Records) -> str:
         fam = dict(zip(names, key, strict=True))
         for a in grid.train_backends:
             for b in grid.eval_backends:
-                if b == a or a not in grid.eval_backends:
+                if b == a or a not in grid.eval_backends or not _trained(cells, a, fam):
                     continue
                 train = {"train_backend": a, **fam}
 

@@ -1,0 +1,88 @@
+"""The report's analyses on synthetic records with known answers."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import yaml
+
+from mjswarm.ablate.cells import expand
+from mjswarm.ablate.grid import load_grid
+from mjswarm.ablate.report import write_report
+
+GRID = {
+    "name": "synthetic",
+    "overrides": {"env.num_envs": 2, "env.num_agents": 3, "algo.name": "ippo", "env.occupancy_grid": False},
+    "train_backends": ["kinematic", "mujoco"],
+    "eval_backends": ["kinematic", "mujoco"],
+    "seeds": [0, 1],
+    "axes": [
+        {"name": "reward", "stage": "train", "values": {"local": {"env.reward_type": "local"},
+                                                        "global": {"env.reward_type": "global"}}},
+        {"name": "knob", "stage": "eval", "backends": ["mujoco"],
+         "values": {"default": {}, "close": {"env.mujoco.kp": 9000.0}, "far": {"env.mujoco.kp": 100.0}}},
+    ],
+    "exclude": [{"reward": "global", "train_backend": "mujoco"}],
+    "budgets": {"eval_episodes": 3},
+    "report": {"knob_axis": "knob",
+               "thesis": [{"match": {"reward": "local", "train_backend": "kinematic"}, "label": "local",
+                           "targets": 99}],
+               "thesis_eval": {"eval_backend": "kinematic"}},
+}
+
+
+def targets(labels: dict[str, str]) -> float:
+    """Known truth: 50 on the training backend; mujoco from kinematic loses 20 (close: 5, far: 40)."""
+    same = labels["train_backend"] == labels["eval_backend"]
+    knob = labels.get("knob", "default")
+    if labels["train_backend"] == "kinematic" and not same:
+        return 50.0 - {"default": 20.0, "close": 5.0, "far": 40.0}[knob]
+    return 50.0 + (1.0 if labels["reward"] == "global" else 0.0)
+
+
+def fake_records(cells) -> dict:
+    records = {}
+    for c in cells:
+        rec = {"id": c.id, "kind": c.kind, "labels": c.labels, "digest": c.digest, "status": "ok", "wall_s": 1.0}
+        if c.kind == "train":
+            rec["result"] = {"checkpoint": "x", "samples": 4800, "final": {"return": 10.0, "targets_explored": 5.0},
+                             "curve": [{"iteration": "1", "samples": "4800", "return": "10", "targets_explored": "5"}]}
+        else:
+            t = targets(c.labels)
+            eps = [{"targets_explored": t + d, "agent_collisions": 1.0, "obstacle_collisions": 2.0, "return": t,
+                    "length": 100.0, "reachable_targets": 140.0} for d in (-1.0, 0.0, 1.0)]
+            rec["result"] = {"episodes": eps}
+        records[c.id] = rec
+    failing = next(c for c in cells if c.kind == "eval" and c.labels["knob"] == "far")
+    records[failing.id] = {**records[failing.id], "status": "failed", "error": "RuntimeError: boom | here"}
+    return records
+
+
+def test_report_numbers_follow_the_records(tmp_path: Path) -> None:
+    path = tmp_path / "grid.yaml"
+    path.write_text(yaml.safe_dump(GRID, sort_keys=False))
+    grid = load_grid(path)
+    cells = expand(grid)
+    records = fake_records(cells)
+    report = write_report(grid, str(path), cells, records, tmp_path / "out", "mjswarm-ablate grid.yaml").read_text()
+    with open(tmp_path / "out" / "results.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == len(cells)
+    assert sum(r["status"] == "failed" for r in rows) == 1
+    same = next(r for r in rows if r["kind"] == "eval" and r["train_backend"] == r["eval_backend"] == "kinematic"
+                and r["reward"] == "local")
+    assert float(same["targets_explored"]) == 50.0
+    # transfer gap kinematic -> mujoco at the reference knob: -20, exactly (no spread in the gap)
+    assert "| kinematic -> mujoco | -20.0 [" in report
+    # knob ranking: close shrinks |gap| by 15 and ranks first; far widens it by 20 and ranks last
+    ranking = report.split("## Which knobs explain the gap")[1].split("##")[0]
+    lines = [ln for ln in ranking.splitlines() if ln.startswith("| reward=")]
+    assert "close" in lines[0] and "+15.0" in lines[0]
+    assert "far" in lines[-1] and "-20.0" in lines[-1]
+    # thesis table: our kinematic-trained local policies on the kinematic backend, beside the thesis's 99
+    thesis = report.split("## Beside the thesis")[1].split("##")[0]
+    assert "| local | kinematic | 99 | 50.0 [" in thesis
+    assert "boom / here" in report  # failures are listed, pipes escaped
+    for name in ("targets.png", "transfer.png", "training_curves.png"):
+        assert (tmp_path / "out" / name).stat().st_size > 1000
