@@ -148,3 +148,17 @@ def test_worker_threads_match_serial_stepping():
             env.close()
     np.testing.assert_array_equal(results[0][0], results[1][0])
     np.testing.assert_array_equal(results[0][1], results[1][1])
+
+
+def test_tipped_over_rover_resets_the_environment():
+    env = make_env(mujoco_config("diffdrive"))
+    try:
+        env.reset(seed=0)
+        world = env.worlds[0]
+        q = world.index.rovers.qpos[0]
+        world.data.qpos[q + 2] = 1.5
+        world.data.qpos[q + 3:q + 7] = (np.cos(np.pi / 4), np.sin(np.pi / 4), 0.0, 0.0)  # on its side
+        r = env.step(np.zeros((1, 2, 2)))
+        assert r.info["physics_reset"][0] and "tipped" in env.last_unstable_reasons[0]
+    finally:
+        env.close()

@@ -8,6 +8,8 @@ import numpy as np
 
 from mjswarm.config import load_config
 from mjswarm.envs import make_env
+from mjswarm.learn.evaluate import evaluate
+from mjswarm.learn.policy import load_policy
 from mjswarm.learn.trainer import train
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -20,13 +22,20 @@ TINY = [
 ]
 
 
-def test_training_runs_an_iteration_on_mujoco(tmp_path):
+def test_training_runs_an_iteration_on_mujoco_and_the_policy_crosses_backends(tmp_path):
     cfg = load_config(ROOT / "configs/mujoco/slide.yaml", TINY)
     assert cfg.env.backend == "mujoco" and cfg.env.occupancy == "rendered"
     out = train(cfg, tmp_path / "run")
     assert out["iteration"] >= 1 and out["samples"] >= 120
     rows = (tmp_path / "run" / "metrics.csv").read_text().strip().splitlines()
     assert len(rows) >= 2  # header + one iteration
+    # The MuJoCo-trained policy runs on both backends (and so would a kinematic-trained one:
+    # the observation encoding is shared).
+    policy = load_policy(tmp_path / "run")
+    for backend in ("kinematic", "mujoco"):
+        env_cfg = load_config(None, TINY[:-6] + [f"env.backend={backend}"]).env
+        result = evaluate(policy, env_cfg, episodes=1, seed=3, trajectories=False)
+        assert len(result.records) == 1 and 1 <= result.records[0]["length"] <= env_cfg.max_steps
 
 
 def test_same_actions_drive_both_backends_alike():

@@ -2,7 +2,7 @@
 
 A guidance step sets the controller goal, runs ``substeps`` physics steps, and watches every
 step's contacts (rover shell against shell, rock or wall). Physics health is checked at the end:
-new MuJoCo warnings, non-finite state or a runaway rover mark the world unstable.
+new MuJoCo warnings, non-finite state, a runaway or a tipped-over rover mark the world unstable.
 """
 
 from __future__ import annotations
@@ -124,4 +124,7 @@ class World:
         speed = self.index.rovers.planar_speed(d)
         if speed.max(initial=0.0) > self.cfg.runaway_speed:
             return True, f"runaway rover at {speed.max():.1f} m/s"
+        upright = d.xmat[self.index.rovers.bodies, 8]  # z of each body's up axis
+        if upright.min(initial=1.0) < 0.5:
+            return True, "a rover tipped over (more than 60 degrees)"
         return False, ""
