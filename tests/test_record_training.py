@@ -64,3 +64,17 @@ def test_no_renderer_without_video():
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "[]"
+
+
+def test_train_writes_videos_every_k(tmp_path):
+    from mjswarm.learn.trainer import train
+
+    cfg = load_config(None, ["env.num_agents=2", "env.max_steps=5", "env.num_envs=2", "algo.name=ippo",
+                             "env.occupancy_grid=false", "algo.batch_size=20", "train.total_samples=60",
+                             "train.tensorboard=false", "train.progress=false", "train.video_every=2",
+                             "env.layout.num_targets=20"])
+    cfg.train.video_size = 64
+    train(cfg, tmp_path / "run")
+    videos = sorted(p.name for p in (tmp_path / "run" / "videos").iterdir())
+    assert videos == ["iter_000002.mp4"]  # 3 iterations of 20 samples, a video every 2
+    assert probe_video(tmp_path / "run" / "videos" / videos[0]).frames == 6

@@ -155,6 +155,8 @@ class TrainConfig:
     """Name of the run directory under out_dir (None: <config stem>-<timestamp>)."""
     final_eval_episodes: int = 0
     """After training, evaluate the deterministic policy on this many episodes and draw a trace PNG (0: skip)."""
+    video_every: int = 0
+    """Record an evaluation video RUN/videos/iter_<k>.mp4 (MuJoCo off-screen) every this many iterations (0: never)."""
     tensorboard: bool = True
     """Write TensorBoard event files."""
     progress: bool = True
@@ -167,3 +169,4 @@ class TrainConfig:
         require(self.checkpoint_every >= 1, "train.checkpoint_every", f"must be >= 1, got {self.checkpoint_every}")
         require(self.log_every >= 1, "train.log_every", f"must be >= 1, got {self.log_every}")
         require(self.final_eval_episodes >= 0, "train.final_eval_episodes", "must be >= 0")
+        require(self.video_every >= 0, "train.video_every", f"must be >= 0 (0: no videos), got {self.video_every}")

@@ -10,10 +10,12 @@ Run directory::
     RUN/checkpoints/final.pt   end of training
     RUN/learning_curve.png     drawn at the end
     RUN/eval.json, RUN/trace.png   when train.final_eval_episodes > 0
+    RUN/videos/iter_<k>.mp4        every train.video_every iterations (when > 0)
 """
 
 from __future__ import annotations
 
+import copy
 import csv
 import json
 import math
@@ -33,6 +35,7 @@ from mjswarm.learn.checkpoint import CheckpointError, load_checkpoint, save_chec
 from mjswarm.learn.evaluate import evaluate
 from mjswarm.learn.policy import Policy
 from mjswarm.learn.ppo import PPO, NonFiniteLossError, resolve_device
+from mjswarm.record.training_video import maybe_record_training_video, prepare_training_video
 from mjswarm.typedconfig import to_dict
 
 METRIC_COLUMNS = (
@@ -93,6 +96,7 @@ def train(cfg: Config, run_dir: str | Path, resume: bool = False) -> dict[str, A
     seed_everything(cfg.train.seed)
     device = resolve_device(cfg.train.device)
     text = config_yaml(cfg)
+    prepare_training_video(cfg)  # video on: choose the GL backend before mujoco is imported, fail early
 
     env = make_env(cfg.env)
     learner = PPO(cfg.algo, cfg.env, device, seed=cfg.train.seed)
@@ -207,6 +211,8 @@ def train(cfg: Config, run_dir: str | Path, resume: bool = False) -> dict[str, A
                 checkpoint("best.pt")
             if counters["iteration"] % cfg.train.checkpoint_every == 0:
                 checkpoint("last.pt")
+            maybe_record_training_video(cfg, run_dir, counters["iteration"],
+                                        lambda: Policy(copy.deepcopy(learner.actor), cfg, device))
             if bar is not None:
                 bar.update(min(per_iter, total - bar.n))
                 bar.set_postfix(
