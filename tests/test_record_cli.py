@@ -72,14 +72,32 @@ def test_osmesa_fallback(tmp_path):
 @pytest.mark.slow
 def test_checkpoint_mujoco_backend_orbit(tmp_path):
     pytest.importorskip("mjswarm.envs.mujoco")
+    run = _tiny_run(tmp_path)
+    out = tmp_path / "ckpt.mp4"
+    assert main([str(run), "--out", str(out), "--backend", "mujoco", "--camera", "orbit", "--size", "128"]) == 0
+    assert probe_video(out).frames == 11
+
+
+def _tiny_run(tmp_path: Path) -> Path:
     from mjswarm.config import load_config
     from mjswarm.learn.trainer import train
 
     cfg = load_config(None, ["env.num_agents=3", "env.max_steps=10", "env.num_envs=2", "algo.name=ippo",
-                             "algo.batch_size=60", "train.total_samples=60", "train.tensorboard=false",
-                             "train.progress=false", "env.layout.num_targets=30"])
+                             "env.occupancy_grid=false", "algo.batch_size=60", "train.total_samples=60",
+                             "train.tensorboard=false", "train.progress=false", "env.layout.num_targets=30"])
     run = tmp_path / "run"
     train(cfg, run)
+    return run
+
+
+def test_eval_mcap_from_checkpoint(tmp_path, capsys):
+    from mjswarm.cli.eval import main as eval_main
+
+    run = _tiny_run(tmp_path)
+    log = tmp_path / "eval.mcap"
+    assert eval_main([str(run), "--episodes", "2", "--steps", "4", "--mcap", str(log)]) == 0, capsys.readouterr().err
+    topics = [topic for topic, *_ in read_mcap_messages(log)]
+    assert topics.count("/episode") == 2 and topics.count("/rover0/lidar") == 2 * 5
     out = tmp_path / "ckpt.mp4"
-    assert main([str(run), "--out", str(out), "--backend", "mujoco", "--camera", "orbit", "--size", "128"]) == 0
-    assert probe_video(out).frames == 11
+    assert main([str(run / "checkpoints" / "final.pt"), "--out", str(out), "--size", "64", "--steps", "3"]) == 0
+    assert probe_video(out).frames == 4

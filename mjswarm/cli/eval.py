@@ -2,6 +2,7 @@
 
 mjswarm-eval RUN_DIR|CHECKPOINT [--episodes K] [--agents N] [--targets M] [--steps T]
              [--layout fixed|rich] [--seed S] [--backend kinematic|mujoco] [--json OUT] [--trace PNG]
+             [--mcap FILE.mcap]
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--backend", choices=["kinematic", "mujoco"], help="env.backend (default: as trained)")
     p.add_argument("--json", help="write per-episode records and the summary here")
     p.add_argument("--trace", help="draw the first episode's trajectories to this PNG")
+    p.add_argument("--mcap", help="also log --episodes episodes (seeds S, S+1, ...) for Foxglove to this MCAP file")
     return p
 
 
@@ -80,6 +82,12 @@ def main(argv: list[str] | None = None) -> int:
             "episodes": args.episodes,
         }
         Path(args.json).write_text(json.dumps({"meta": meta, "summary": summary, "records": result.records}, indent=1))
+    if args.mcap:
+        from mjswarm.record.eval_video import record_episodes
+        from mjswarm.record.mcap_log import write_episodes_mcap
+
+        write_episodes_mcap(record_episodes(policy, env, args.episodes, seed=args.seed), args.mcap)
+        print(f"mcap: {args.mcap}")
     if args.trace:
         from mjswarm.record.plots import plot_trajectories
 
