@@ -103,7 +103,7 @@ def check_outputs(out: Path, expect_failed: bool) -> list[dict[str, str]]:
         assert blocked and all(r["train_cell"] == "train.kinematic.setup=broken.s0" for r in blocked)
         assert "train.kinematic.setup=broken.s0" in report and "failed" in report
     else:
-        assert not failed
+        assert not failed, [(r["cell"], r["error"]) for r in failed]
     return rows
 
 
@@ -160,6 +160,7 @@ def test_ray_local_instance(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> 
     pytest.importorskip("ray")
     grid = write_grid(tmp_path, "tiny_ray", ["kinematic"], broken=False)
     out = tmp_path / "out"
-    assert run_cli(monkeypatch, grid, "--out", out, "--ray", "local", "--workers", 2) == 0
+    code = run_cli(monkeypatch, grid, "--out", out, "--ray", "local", "--workers", 2)
     rows = check_outputs(out, expect_failed=False)
+    assert code == 0
     assert sum(r["status"] == "ok" for r in rows) == 1 + 6

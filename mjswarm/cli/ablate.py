@@ -5,8 +5,10 @@
 Cells run in a local process pool (spawn, ``--workers`` at a time, default: the machine's
 cores) or, with ``--ray ADDRESS``, as Ray tasks on an existing cluster (``--ray local`` starts
 a private instance). Each finished cell is stored in ``OUT/cells/<id>.json``; ``--resume``
-skips those. ``OUT`` defaults to ``results/<grid name>``. Exit status: 0 when every cell is
-ok, 1 when some failed (the report lists them), 2 for an invalid grid.
+skips those. On a multi-node Ray cluster ``OUT`` must be a path every node sees (a shared
+filesystem): trainings write checkpoints there and evaluations read them. ``OUT`` defaults
+to ``results/<grid name>``. Exit status: 0 when every cell is ok, 1 when some failed (the
+report lists them), 2 for an invalid grid.
 """
 
 from __future__ import annotations
