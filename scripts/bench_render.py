@@ -3,11 +3,13 @@
     .venv/bin/python scripts/bench_render.py [--steps 40] [--train-samples 2100]
 
 Prints JSON. Rendering: one recorded 7-rover episode of the default map (140 targets, 15 rocks),
-replayed in the MuJoCo scene with trails, one rover's beams and the banner; ``render_fps`` counts
-frames only, ``video_fps`` includes H.264 encoding; ``one_training_video`` is what a video every K
-iterations costs (a 100-step episode at 480 px). Training: the same short IPPO run in fresh
-processes, once plain and once after importing the recording module (what a train loop with a
-video hook switched off does); each reports whether mujoco, OpenGL or the renderer got loaded.
+replayed in the MuJoCo scene with trails, one rover's beams and the banner. ``render_fps`` counts
+frames only; ``render_cpu_ms_per_frame`` is this process's CPU time (all llvmpipe threads), which
+depends less on other load than wall time; ``video_fps`` includes H.264 encoding;
+``one_training_video`` is what a video every K iterations costs (a 100-step episode at 480 px).
+Training: the same short IPPO run in fresh processes, once plain and once after importing the
+recording module (what a train loop with its video hook switched off does); each reports whether
+mujoco, OpenGL or the renderer got loaded.
 """
 
 from __future__ import annotations
@@ -38,7 +40,7 @@ cfg = load_config(None, ["algo.name=ippo", "env.occupancy_grid=false", "env.num_
 train(cfg, sys.argv[1])
 loaded = sorted(m for m in sys.modules if m == "mujoco" or m.startswith(("OpenGL", "mjswarm.record.render",
                 "mjswarm.record.gl", "mjswarm.record.scene")))
-print(time.perf_counter() - t0, loaded)
+print(time.perf_counter() - t0, time.process_time(), loaded)
 """
 
 
@@ -54,10 +56,10 @@ def bench_render(steps: int, size: int) -> dict:
     frames = record.steps + 1
     with EpisodeRenderer(size, "top", trail=20, beams_of=0) as renderer:
         renderer.frame(record, 0)  # scene compile and GL context are a one-off cost
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for t in range(frames):
             renderer.frame(record, t)
-        render_s = time.perf_counter() - t0
+        render_s, render_cpu = time.perf_counter() - t0, time.process_time() - c0
         with tempfile.TemporaryDirectory() as tmp:
             out = Path(tmp) / "bench.mp4"
             t0 = time.perf_counter()
@@ -68,6 +70,7 @@ def bench_render(steps: int, size: int) -> dict:
             info = probe_video(out)
             size_kib = out.stat().st_size / 1024
     return {"size": size, "frames": frames, "render_fps": round(frames / render_s, 1),
+            "render_cpu_ms_per_frame": round(1000 * render_cpu / frames, 1),
             "video_fps": round(frames / video_s, 1), "codec": info.codec, "pix_fmt": info.pix_fmt,
             "decoded_frames": info.frames, "mp4_kib": round(size_kib, 1)}
 
@@ -94,8 +97,9 @@ def bench_train(samples: int, extra: str) -> dict:
         wall = time.perf_counter() - t0
     if proc.returncode != 0:
         raise RuntimeError(proc.stderr[-2000:])
-    inner, loaded = proc.stdout.strip().split(" ", 1)
-    return {"process_s": round(wall, 2), "train_s": round(float(inner), 2), "gl_or_renderer_loaded": eval(loaded)}
+    inner, cpu, loaded = proc.stdout.strip().split(" ", 2)
+    return {"process_s": round(wall, 2), "train_s": round(float(inner), 2), "cpu_s": round(float(cpu), 2),
+            "gl_or_renderer_loaded": eval(loaded)}
 
 
 def main() -> None:
