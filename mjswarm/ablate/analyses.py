@@ -135,9 +135,19 @@ def knob_ranking(grid: GridSpec, cells: list[Cell], records: Records) -> str:
                     rows.append((shrink, [", ".join(f"{k}={v}" for k, v in fam.items()) or "all", f"{a} -> {b}", value,
                                           ref.fmt(), g.fmt(), f"{shrink:+.1f}" if np.isfinite(shrink) else "n/a"]))
     rows.sort(key=lambda r: -r[0] if np.isfinite(r[0]) else np.inf)
+    effects: dict[str, list[float]] = {}
+    for shrink, row in rows:
+        if np.isfinite(shrink):
+            effects.setdefault(row[2], []).append(shrink)
+    biggest = sorted(effects, key=lambda v: -np.mean(np.abs(effects[v])))[:3]
+    summary = "; ".join(f"`{v}` (mean change of the absolute gap {-np.mean(effects[v]):+.1f})" for v in biggest)
     header = ["policy", "transfer", f"{axis.name} value", f"gap at {axis.reference}", "gap with value",
               "gap shrinks by (abs)"]
-    return md_table(header, [r for _, r in rows])
+    table = md_table(header, [r for _, r in rows])
+    if not biggest:
+        return table
+    return (f"{table}\n\nKnobs that move the gap most (mean absolute change over policies and directions; "
+            f"+ widens, - shrinks): {summary}.")
 
 
 def thesis_table(grid: GridSpec, cells: list[Cell], records: Records) -> str:

@@ -55,7 +55,10 @@ def _main() -> int:
     if args.report_only:
         store = CellStore(out)
         records = {c.id: r for c in cells if (r := store.read(c.id)) is not None}
+        command = f"{_run_command(out)}\n# report rewritten from OUT/cells with: {command}"
     else:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "command.txt").write_text(command + "\n")
         opts = RunOptions(str(out), args.workers, args.ray, args.resume, args.threads)
         records = run_cells(cells, opts)
     path = write_report(grid, str(args.grid), cells, records, out, command)
@@ -65,6 +68,16 @@ def _main() -> int:
         print(f"{len(bad)} cells not ok, e.g. {bad[0]}: see {path}", file=sys.stderr)
         return 1
     return 0
+
+
+def _run_command(out: Path) -> str:
+    """The command that ran the cells: OUT/command.txt, else the first code block of an older report."""
+    if (out / "command.txt").is_file():
+        return (out / "command.txt").read_text().strip()
+    report = out / "report.md"
+    if report.is_file() and "```\n" in report.read_text():
+        return report.read_text().split("```\n", 1)[1].split("\n```", 1)[0].split("\n#")[0].strip()
+    return "(unknown: no OUT/command.txt)"
 
 
 main = run_cli(_main)
