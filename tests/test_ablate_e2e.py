@@ -156,6 +156,7 @@ def test_refuses_to_overwrite_without_resume(local_run: tuple[Path, Path, int],
     assert run_cli(monkeypatch, grid, "--out", out) == 2
 
 
+@pytest.mark.slow  # ~30 s on an idle 2-core machine (Ray start-up and worker imports); CI runs slow tests
 def test_ray_local_instance(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     pytest.importorskip("ray")
     grid = write_grid(tmp_path, "tiny_ray", ["kinematic"], broken=False)
