@@ -42,7 +42,7 @@ budgets:
 report:
   knob_axis: knob
   notes: >
-    Budgets are tiny next to the thesis (~1.2-2 x 10^5 episodes of 4,900 samples): 96,000
+    Budgets are tiny next to the thesis (~1.2-2 x 10^5 episodes of 700 agent-samples): 96,000
     agent-samples per training is ~140 episodes, so the policies are early-training policies; the
     gaps measure how the same weights behave under each physics, not converged performance.
     Ground friction is not a config field yet (scene.py hard-codes friction 1.0), so it has no row.

@@ -70,9 +70,11 @@ def write_report(grid: GridSpec, grid_file: str, cells: list[Cell], records: Rec
         parts.append("## Transfer matrix\n\n" + text)
     if grid.report.knob_axis:
         parts.append(
-            f"## Which knobs explain the gap\n\nEach value of axis `{grid.report.knob_axis}` moves one fidelity knob "
-            "toward the kinematic model; ranked by how much it shrinks the absolute gap in targets explored "
-            "(the knob that shrinks it most explains most of it).\n\n" + analyses.knob_ranking(grid, cells, records))
+            f"## Which knobs explain the gap\n\nEach value of axis `{grid.report.knob_axis}` changes one fidelity knob "
+            "(toward or away from the kinematic model; see the grid file). Rows are ranked by how much the knob "
+            "shrinks the absolute gap in targets explored: a knob whose move toward the kinematic model closes the "
+            "gap, or whose move away opens it, explains that much of it.\n\n"
+            + analyses.knob_ranking(grid, cells, records))
     if grid.report.scalability_axis:
         for path in plots.plot_scalability(grid, cells, records, out):
             images.append(path.name)
