@@ -61,3 +61,9 @@ def test_missing_file_and_bad_override_syntax(tmp_path):
     (tmp_path / "list.yaml").write_text("- 1\n- 2\n")
     with pytest.raises(ConfigError, match="top level must be a mapping"):
         load_config(tmp_path / "list.yaml")
+
+
+def test_occupancy_auto_renders_on_mujoco_only():
+    assert load_config(None).env.occupancy_mode == "raster"
+    assert load_config(None, ["env.backend=mujoco"]).env.occupancy_mode == "rendered"
+    assert load_config(None, ["env.backend=mujoco", "env.occupancy=raster"]).env.occupancy_mode == "raster"

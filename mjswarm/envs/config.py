@@ -42,8 +42,8 @@ class EnvConfig:
     """Compute the critic's shared occupancy grid (MAPPO needs it; IPPO does not)."""
     grid_cells: tuple[int, int] = (100, 100)
     """Occupancy grid size (W, H) in cells."""
-    occupancy: Literal["raster", "rendered"] = "raster"
-    """raster: analytic; rendered: MuJoCo off-screen segmentation (mujoco backend only)."""
+    occupancy: Literal["auto", "raster", "rendered"] = "auto"
+    """raster: analytic; rendered: MuJoCo off-screen segmentation (mujoco only); auto: rendered on mujoco."""
     reward_type: Literal["local", "mixed", "global"] = "local"
     """Thesis Eq. 7: own targets, own + mixed_weight * team, or team targets."""
     collision_weight: float = 1.0 / 7.0
@@ -68,7 +68,7 @@ class EnvConfig:
         require(self.mixed_weight >= 0, "env.mixed_weight", f"must be >= 0, got {self.mixed_weight}")
         require(min(self.grid_cells) >= 1, "env.grid_cells", f"must be >= 1, got {list(self.grid_cells)}")
         require(
-            self.occupancy == "raster" or self.backend == "mujoco",
+            self.occupancy != "rendered" or self.backend == "mujoco",
             "env.occupancy",
             "'rendered' needs env.backend=mujoco; allowed with kinematic: ['raster']",
         )
@@ -79,6 +79,13 @@ class EnvConfig:
             f"a rover of radius {self.rover_radius} does not fit a {w} x {h} map",
         )
         self.layout.check_ring(self.num_agents, self.collision_radius)
+
+    @property
+    def occupancy_mode(self) -> str:
+        """The occupancy source in effect: 'raster' or 'rendered'."""
+        if self.occupancy == "auto":
+            return "rendered" if self.backend == "mujoco" else "raster"
+        return self.occupancy
 
     @property
     def obs_dim(self) -> int:

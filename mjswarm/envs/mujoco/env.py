@@ -120,13 +120,8 @@ class MujocoSwarmEnv(SwarmEnv):
             scans = [scan(w.model, w.data, w.index, p) for w, p in jobs]
         return np.stack(scans)
 
-    @property
-    def occupancy_mode(self) -> str:
-        """'raster' or 'rendered'; anything but 'raster' (e.g. a future 'auto') renders."""
-        return "raster" if self.cfg.occupancy == "raster" else "rendered"
-
     def _observe_grid(self) -> np.ndarray:
-        if self.occupancy_mode == "raster":
+        if self.cfg.occupancy_mode == "raster":
             return super()._observe_grid()
         renderer = self._occupancy_renderer()
         grids = []
