@@ -17,7 +17,9 @@ import numpy as np
 from mjswarm.cli.common import add_config_args, run_cli
 from mjswarm.config import load_config
 from mjswarm.envs import make_env
-from mjswarm.envs.core import SwarmEnv
+from mjswarm.envs.config import EnvConfig
+from mjswarm.record.episode import EpisodeRecord, run_episode
+from mjswarm.record.policies import load_named_policy
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -33,36 +35,14 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _actor(name: str, env: SwarmEnv, seed: int):
-    """Callable obs -> actions [1, N, 2] for the named policy."""
-    shape = (1, env.num_agents, 2)
-    if name == "zero":
-        return lambda obs: np.zeros(shape)
-    if name == "random":
-        rng = np.random.default_rng(seed)
-        return lambda obs: rng.uniform(-env.cfg.max_action, env.cfg.max_action, shape)
-    from mjswarm.learn.policy import load_policy  # the learner is only needed for checkpoints
+def inspect_json(rec: EpisodeRecord, cfg: EnvConfig) -> dict:
+    """The documented JSON view of a recorded episode (layout, params, reset, steps)."""
 
-    policy = load_policy(name)
-    return lambda obs: policy.act(obs, deterministic=True)
+    def remaining(t: int) -> list[int]:
+        return np.flatnonzero(rec.alive[t]).tolist()
 
-
-def _alive(env: SwarmEnv) -> list[int]:
-    return np.flatnonzero(env.targets_alive[0] & env.targets_valid[0]).tolist()
-
-
-def record_episode(env: SwarmEnv, act, seed: int, steps: int) -> dict:
-    """Reset with ``seed``, run up to ``steps`` steps and return the JSON-ready record."""
-    obs = env.reset(seed)
-    cfg = env.cfg
-    layout = env.layouts[0]
-    record = {
-        "layout": {
-            "map_size": list(layout.map_size),
-            "agents": layout.agents.tolist(),
-            "targets": layout.targets.tolist(),
-            "obstacles": layout.obstacles.tolist(),
-        },
+    return {
+        "layout": rec.layout.to_dict(),
         "params": {
             "backend": cfg.backend,
             "rover_radius": cfg.rover_radius,
@@ -75,30 +55,25 @@ def record_episode(env: SwarmEnv, act, seed: int, steps: int) -> dict:
             "collision_weight": cfg.collision_weight,
         },
         "reset": {
-            "positions": obs.positions[0].tolist(),
-            "lidar": obs.lidar[0].tolist(),
-            "targets_remaining": _alive(env),
+            "positions": rec.positions[0].tolist(),
+            "lidar": rec.lidar[0].tolist(),
+            "targets_remaining": remaining(0),
         },
-        "steps": [],
+        "steps": [
+            {
+                "actions": rec.actions[t].tolist(),
+                "positions": rec.positions[t + 1].tolist(),
+                "lidar": rec.lidar[t + 1].tolist(),
+                "targets_remaining": remaining(t + 1),
+                "found": rec.found[t].tolist(),
+                "collided": rec.collided[t].astype(int).tolist(),
+                "rewards": rec.rewards[t].tolist(),
+                "terminated": bool(rec.terminated[t]),
+                "truncated": bool(rec.truncated[t]),
+            }
+            for t in range(rec.steps)
+        ],
     }
-    for _ in range(steps):
-        actions = np.asarray(act(obs), dtype=np.float64)
-        result = env.step(actions)
-        obs = result.obs
-        record["steps"].append({
-            "actions": actions[0].tolist(),
-            "positions": obs.positions[0].tolist(),
-            "lidar": obs.lidar[0].tolist(),
-            "targets_remaining": _alive(env),
-            "found": result.info["found"][0].tolist(),
-            "collided": result.info["collided"][0].astype(int).tolist(),
-            "rewards": result.rewards[0].tolist(),
-            "terminated": bool(result.terminated[0]),
-            "truncated": bool(result.truncated[0]),
-        })
-        if result.done[0]:
-            break
-    return record
 
 
 @run_cli
@@ -112,11 +87,13 @@ def main() -> int:
         raise ValueError(f"--steps must be >= 0, got {args.steps}")
     if not 0 <= args.beams_of < cfg.env.num_agents:
         raise ValueError(f"--beams-of must lie in [0, {cfg.env.num_agents - 1}], got {args.beams_of}")
+    policy, _ = load_named_policy(args.policy, cfg.env.max_action, args.seed)
     env = make_env(cfg.env, autoreset=False)
     try:
-        record = record_episode(env, _actor(args.policy, env, args.seed), args.seed, args.steps)
+        rec = run_episode(env, lambda obs: policy.act(obs, deterministic=True), args.seed, max_steps=args.steps)
     finally:
         env.close()
+    record = inspect_json(rec, cfg.env)
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(record))
     if args.png is not None:

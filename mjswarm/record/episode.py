@@ -39,6 +39,12 @@ class EpisodeRecord:
     """[T] touching rover pairs."""
     obstacle_collisions: np.ndarray
     """[T] rovers that hit a rock or wall."""
+    actions: np.ndarray | None = None
+    """[T, N, 2] guidance actions as given (before clipping)."""
+    terminated: np.ndarray | None = None
+    """[T] bool: every reachable target was collected at that step."""
+    truncated: np.ndarray | None = None
+    """[T] bool: the step limit (or a physics reset) ended the episode at that step."""
     params: dict = field(default_factory=dict)
     """rover_radius, target_radius, lidar_beams, lidar_range, max_steps, guidance_period, backend, ..."""
     seed: int = 0
@@ -110,9 +116,13 @@ def run_episode(env: SwarmEnv, act: Actor, seed: int, max_steps: int | None = No
     m = len(env.layouts[i].targets)
     limit = env.cfg.max_steps if max_steps is None else max_steps
     pos, alive, lidar = [obs.positions[i].copy()], [env.targets_alive[i, :m].copy()], [obs.lidar[i].copy()]
-    rew, found, coll, pairs, hits = [], [], [], [], []
+    rew, found, coll, pairs, hits, acts, term, trunc = [], [], [], [], [], [], [], []
     for _ in range(limit):
-        result = env.step(np.asarray(act(obs), dtype=np.float64))
+        actions = np.asarray(act(obs), dtype=np.float64)
+        result = env.step(actions)
+        acts.append(actions[i].copy())
+        term.append(bool(result.terminated[i]))
+        trunc.append(bool(result.truncated[i]))
         obs = result.obs
         pos.append(obs.positions[i].copy())
         alive.append(env.targets_alive[i, :m].copy())
@@ -135,6 +145,9 @@ def run_episode(env: SwarmEnv, act: Actor, seed: int, max_steps: int | None = No
         collided=np.asarray(coll, dtype=bool).reshape(-1, n),
         agent_collisions=np.asarray(pairs, dtype=np.int64),
         obstacle_collisions=np.asarray(hits, dtype=np.int64),
+        actions=np.asarray(acts, dtype=np.float64).reshape(-1, n, 2),
+        terminated=np.asarray(term, dtype=bool),
+        truncated=np.asarray(trunc, dtype=bool),
         params=episode_params(env.cfg),
         seed=seed,
     )
