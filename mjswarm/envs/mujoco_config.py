@@ -47,6 +47,8 @@ class MujocoConfig:
     """diffdrive: turn rate limit (rad/s)."""
     goal_tolerance: float = 0.05
     """diffdrive: the rover stops within this distance of its setpoint (m)."""
+    ground_friction: float = 1.0
+    """Sliding friction of the ground; it governs every wheel contact (the ground has contact priority)."""
     rock_height: float = 1.5
     """Height of rock boxes and walls (m)."""
     wall_thickness: float = 1.0
@@ -75,7 +77,7 @@ class MujocoConfig:
             f"must be >= timestep ({self.timestep}), got {self.control_period}",
         )
         for name in ("rover_mass", "kp", "force_limit", "wheel_gain", "wheel_torque_limit", "max_speed",
-                     "max_turn_rate", "rock_height", "wall_thickness", "marker_height", "beam_height",
+                     "max_turn_rate", "ground_friction", "rock_height", "wall_thickness", "marker_height", "beam_height",
                      "runaway_speed"):
             value = getattr(self, name)
             require(value > 0, f"env.mujoco.{name}", f"must be > 0, got {value}")

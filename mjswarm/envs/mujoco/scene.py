@@ -102,9 +102,11 @@ def build_arena(spec: mujoco.MjSpec, map_size: tuple[float, float], cfg: EnvConf
     world = spec.worldbody
     spec.add_material(name="ground", rgba=[0.76, 0.6, 0.45, 1], specular=0.0, shininess=0.0)  # no headlight glare
     # Ground: wheels and casters (contype/conaffinity 1) stand on it; shells (2) never touch it.
+    # Its priority makes its friction, not the max over both geoms, the one every wheel contact uses.
     world.add_geom(
         name="ground", type=mujoco.mjtGeom.mjGEOM_PLANE, pos=[w / 2, h / 2, 0], size=[w / 2 + 5, h / 2 + 5, 1],
-        group=GROUND, contype=1, conaffinity=1, material="ground", friction=[1.0, 0.005, 0.0001],
+        group=GROUND, contype=1, conaffinity=1, material="ground", friction=[mj.ground_friction, 0.005, 0.0001],
+        priority=1,
     )
     t, z = mj.wall_thickness, mj.rock_height
     walls = {
