@@ -77,7 +77,8 @@ class MujocoConfig:
             f"must be >= timestep ({self.timestep}), got {self.control_period}",
         )
         for name in ("rover_mass", "kp", "force_limit", "wheel_gain", "wheel_torque_limit", "max_speed",
-                     "max_turn_rate", "ground_friction", "rock_height", "wall_thickness", "marker_height", "beam_height",
+                     "max_turn_rate",
+                     "ground_friction", "rock_height", "wall_thickness", "marker_height", "beam_height",
                      "runaway_speed"):
             value = getattr(self, name)
             require(value > 0, f"env.mujoco.{name}", f"must be > 0, got {value}")
