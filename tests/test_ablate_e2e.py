@@ -148,6 +148,11 @@ def test_resume_skips_finished_cells(local_run: tuple[Path, Path, int], monkeypa
         if name != f"{dropped}.json":
             assert after[name] == text, f"{name} was rerun"
     check_outputs(out, expect_failed=True)
+    # --report-only rewrites the report from the records and keeps the command that ran the cells
+    assert run_cli(monkeypatch, grid, "--out", out, "--report-only") == 1
+    report = (out / "report.md").read_text()
+    assert "--workers 2 --resume\n# report rewritten from OUT/cells with:" in report
+    assert after == {p.name: p.read_text() for p in (out / "cells").glob("*.json")}
 
 
 def test_refuses_to_overwrite_without_resume(local_run: tuple[Path, Path, int],
