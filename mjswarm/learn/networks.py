@@ -62,7 +62,8 @@ class Actor(nn.Module):
 
     def dist(self, lidar: torch.Tensor) -> torch.distributions.Normal:
         mean = self.net(lidar)
-        return torch.distributions.Normal(mean, self.log_std.exp().expand_as(mean))
+        # no argument validation: a NaN mean must reach the loss check (NonFiniteLossError), not raise here
+        return torch.distributions.Normal(mean, self.log_std.exp().expand_as(mean), validate_args=False)
 
 
 class LidarCritic(nn.Module):
