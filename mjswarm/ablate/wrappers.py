@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from mjswarm.ablate.latency import ActionLatency
 from mjswarm.envs.core import SwarmEnv
+from mjswarm.envs.latency import ActionLatency
 from mjswarm.typedconfig import require
 
 

@@ -9,16 +9,22 @@ BACKENDS = ("kinematic", "mujoco")
 
 
 def make_env(cfg: EnvConfig, autoreset: bool = True) -> SwarmEnv:
-    """Build the batched environment for ``cfg.backend``."""
+    """Build the batched environment for ``cfg.backend`` (with action latency if configured)."""
     if cfg.backend == "kinematic":
         from mjswarm.envs.kinematic import KinematicSwarmEnv
 
-        return KinematicSwarmEnv(cfg, autoreset=autoreset)
-    if cfg.backend == "mujoco":
+        env = KinematicSwarmEnv(cfg, autoreset=autoreset)
+    elif cfg.backend == "mujoco":
         from mjswarm.envs.mujoco import MujocoSwarmEnv
 
-        return MujocoSwarmEnv(cfg, autoreset=autoreset)
-    raise ValueError(f"env.backend: {cfg.backend!r} is not one of {list(BACKENDS)}")
+        env = MujocoSwarmEnv(cfg, autoreset=autoreset)
+    else:
+        raise ValueError(f"env.backend: {cfg.backend!r} is not one of {list(BACKENDS)}")
+    if cfg.action_latency > 0:
+        from mjswarm.envs.latency import ActionLatency
+
+        return ActionLatency(env, cfg.action_latency)  # type: ignore[return-value]
+    return env
 
 
 __all__ = ["BACKENDS", "EnvConfig", "GuidanceOutcome", "Observation", "StepResult", "SwarmEnv", "make_env"]

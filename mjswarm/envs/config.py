@@ -36,6 +36,8 @@ class EnvConfig:
     """Beam length; readings are divided by it (1.0 = nothing in range)."""
     lidar_occlusion: bool = False
     """If true a beam stops at its first hit of any class: farther channels read 1.0."""
+    action_latency: int = 0
+    """Guidance actions reach the rovers this many steps late (0: none); a fidelity knob."""
     lidar_noise: float = 0.0
     """Std of Gaussian noise added to normalised LIDAR readings (clipped to [0, 1])."""
     occupancy_grid: bool = True
@@ -63,6 +65,7 @@ class EnvConfig:
             require(value > 0, f"env.{name}", f"must be > 0, got {value}")
         require(self.max_steps >= 1, "env.max_steps", f"must be >= 1, got {self.max_steps}")
         require(self.lidar_beams >= 1, "env.lidar_beams", f"must be >= 1, got {self.lidar_beams}")
+        require(self.action_latency >= 0, "env.action_latency", f"must be >= 0, got {self.action_latency}")
         require(self.lidar_noise >= 0, "env.lidar_noise", f"must be >= 0, got {self.lidar_noise}")
         require(self.collision_weight >= 0, "env.collision_weight", f"must be >= 0, got {self.collision_weight}")
         require(self.mixed_weight >= 0, "env.mixed_weight", f"must be >= 0, got {self.mixed_weight}")

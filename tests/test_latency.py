@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from helpers import make_layout, small_env_config
 
-from mjswarm.ablate.latency import ActionLatency
 from mjswarm.envs import make_env
+from mjswarm.envs.latency import ActionLatency
 
 
 def moving_env(autoreset: bool = False, max_steps: int = 50):
@@ -48,3 +48,18 @@ def test_queue_restarts_with_each_episode() -> None:
 def test_negative_latency_is_refused() -> None:
     with pytest.raises(ValueError, match=">= 0"):
         ActionLatency(moving_env(), -1)
+
+
+def test_env_config_field_wraps_every_backend_built_by_make_env():
+    from mjswarm.config import load_config
+    from mjswarm.envs import make_env
+    from tests.helpers import make_layout
+
+    cfg = load_config(None, ["env.num_envs=1", "env.num_agents=1", "env.action_latency=2"])
+    env = make_env(cfg.env, autoreset=False)
+    env.set_layout(0, make_layout([[50, 50]], [[5, 95]]))
+    first = env.step(np.array([[[1.0, 0.0]]]))
+    second = env.step(np.array([[[1.0, 0.0]]]))
+    third = env.step(np.array([[[0.0, 0.0]]]))
+    assert first.obs.positions[0, 0, 0] == 50.0 and second.obs.positions[0, 0, 0] == 50.0
+    assert third.obs.positions[0, 0, 0] == 51.0  # the first action lands two steps late

@@ -1,6 +1,7 @@
 """Action latency: the batched environment applies each guidance action ``k`` steps late.
 
-Backend-agnostic: it wraps any :class:`~mjswarm.envs.core.SwarmEnv`. At the start of every
+Backend-agnostic: it wraps any :class:`~mjswarm.envs.core.SwarmEnv`; ``make_env`` puts it
+around the backend when ``env.action_latency > 0``, for training and evaluation alike. At the start of every
 episode the queue holds ``k`` zero actions (the rovers wait), so the policy's first action
 lands at step ``k``. Auto-reset environments get a fresh queue where an episode ended.
 """
