@@ -50,7 +50,7 @@ def write_grid(tmp: Path, name: str, train_backends: list[str], broken: bool) ->
         "axes": [
             {"name": "setup", "stage": "train", "backends": ["kinematic"], "values": setup},
             {"name": "knob", "stage": "eval", "backends": ["mujoco"],
-             "values": {"default": {}, "latency2": {"wrappers.action_latency": 2}}},
+             "values": {"default": {}, "latency2": {"env.action_latency": 2}}},
             {"name": "agents", "stage": "eval", "values": {"n2": {"env.num_agents": 2}, "n4": {"env.num_agents": 4}}},
         ],
         "eval_overrides": {"env.max_steps": 10},

@@ -21,7 +21,7 @@ BASE = {
         {"name": "reward", "stage": "train", "values": {"local": {"env.reward_type": "local"},
                                                         "global": {"env.reward_type": "global"}}},
         {"name": "knob", "stage": "eval", "backends": ["mujoco"],
-         "values": {"default": {}, "dt": {"env.mujoco.timestep": 0.002}, "lat": {"wrappers.action_latency": 1}}},
+         "values": {"default": {}, "dt": {"env.mujoco.timestep": 0.002}, "lat": {"env.action_latency": 1}}},
     ],
     "budgets": {"train_samples": 4800, "eval_episodes": 4},
 }
@@ -50,7 +50,7 @@ def test_expansion_counts_and_labels(tmp_path: Path) -> None:
     assert len(evals) == len(trains) * (1 + 3)  # kinematic: reference only; mujoco: every knob value
     assert len({c.id for c in cells}) == len(cells)
     lat = [c for c in evals if c.labels["knob"] == "lat"]
-    assert lat and all(c.wrappers["action_latency"] == 1 and c.labels["eval_backend"] == "mujoco" for c in lat)
+    assert lat and all(c.config["env"]["action_latency"] == 1 and c.labels["eval_backend"] == "mujoco" for c in lat)
     dt = next(c for c in evals if c.labels["knob"] == "dt")
     assert dt.config["env"]["mujoco"]["timestep"] == 0.002 and dt.config["env"]["backend"] == "mujoco"
     train = next(c for c in trains if c.id == dt.depends)
@@ -75,8 +75,8 @@ def test_digest_follows_the_config(tmp_path: Path) -> None:
         (("budgets", "train_sample"), 1, "did you mean 'budgets.train_samples'"),
         (("axes", 0, "stag"), "train", "did you mean 'axes[0].stage'"),
         (("overrides",), {"evn.num_envs": 2}, "did you mean 'env'"),
-        (("axes", 1, "values", "lat"), {"wrappers.latency": 1}, "did you mean 'wrappers.action_latency'"),
-        (("axes", 0, "values", "local"), {"wrappers.action_latency": 1}, "evaluation only"),
+        (("axes", 1, "values", "lat"), {"env.latency": 1}, "did you mean 'env.action_latency'"),
+        (("axes", 1, "values", "lat"), {"wrappers.action_latency": 1}, "unknown section 'wrappers'"),
         (("train_backends",), ["kinematik"], "not one of"),
         (("axes", 1, "stage"), "test", "not one of"),
         (("seeds",), [0, 0], "repeats"),

@@ -3,7 +3,8 @@
 # both backends. On the mujoco side one knob at a time is moved away from the default slide rover:
 # toward the kinematic model (stiffer gains / more force, longer guidance period, finer timestep:
 # the rover reaches its setpoint as the kinematic model assumes) or away from it (soft gains, low
-# force limit, short guidance period, differential drive, LIDAR noise, one step of action latency).
+# force limit, short guidance period, differential drive, differential drive on a slippery ground
+# (wheel friction 0.3), LIDAR noise, one step of action latency).
 # The report ranks the knobs by how much each shrinks the sim-to-sim gap in targets explored.
 name: fidelity
 description: >
@@ -34,7 +35,8 @@ axes:
       short_guidance: {env.mujoco.guidance_period: 0.25}
       diffdrive: {env.mujoco.rover: diffdrive}
       lidar_noise: {env.lidar_noise: 0.05}
-      latency1: {wrappers.action_latency: 1}
+      latency1: {env.action_latency: 1}
+      diffdrive_slippery: {env.mujoco.rover: diffdrive, env.mujoco.ground_friction: 0.3}
 budgets:
   train_samples: 96000
   eval_episodes: 10
@@ -45,4 +47,3 @@ report:
     Budgets are tiny next to the thesis (~1.2-2 x 10^5 episodes of 700 agent-samples): 96,000
     agent-samples per training is ~140 episodes, so the policies are early-training policies; the
     gaps measure how the same weights behave under each physics, not converged performance.
-    Ground friction is not a config field yet (scene.py hard-codes friction 1.0), so it has no row.

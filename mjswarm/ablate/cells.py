@@ -10,11 +10,10 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Literal
 
 from mjswarm.ablate.grid import AxisSpec, GridSpec, nest
-from mjswarm.ablate.wrappers import WrapperConfig
 from mjswarm.config import config_from_dict
 from mjswarm.envs.config import EnvConfig
 from mjswarm.typedconfig import ConfigError, from_dict, load_yaml, merge, to_dict, validate_tree
@@ -32,14 +31,12 @@ class Cell:
     """Axis name -> value name, plus train_backend, eval_backend (eval only) and seed."""
     config: dict[str, Any]
     """Resolved run config (train) or the evaluation's config (eval), as plain data."""
-    wrappers: dict[str, Any] = field(default_factory=dict)
-    """WrapperConfig fields for the evaluation env (eval only)."""
     depends: str | None = None
     """Id of the training cell whose checkpoint an evaluation runs."""
     episodes: int = 0
     """Evaluation episodes (eval only)."""
     eval_seed: int = 0
-    """Seed of the first evaluation round (eval only)."""
+    """Seed of ``mjswarm.learn.evaluate.evaluate`` (eval only)."""
     digest: str = ""
     """Hash of everything that decides this cell's result (a training's digest is part of its evaluations')."""
 
@@ -59,13 +56,6 @@ def _choices(axis: AxisSpec, backend: str) -> list[str]:
     if axis.backends is not None and backend not in axis.backends:
         return [axis.reference]
     return list(axis.values)
-
-
-def _split(sets: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
-    """(config overrides, wrapper fields)."""
-    config = {k: v for k, v in sets.items() if not k.startswith("wrappers.")}
-    wrappers = {k.split(".", 1)[1]: v for k, v in sets.items() if k.startswith("wrappers.")}
-    return config, wrappers
 
 
 def _excluded(grid: GridSpec, labels: dict[str, str]) -> bool:
@@ -116,26 +106,20 @@ def expand(grid: GridSpec) -> list[Cell]:
 
 
 def _eval_cell(grid: GridSpec, train: Cell, backend: str, picked: dict[str, str], eval_axes: list[AxisSpec]) -> Cell:
-    config_sets, wrapper_sets = _split(grid.eval_overrides)
     # the actor sees only LIDAR: evaluations skip the critic's grid
     data = merge(train.config, {"env": {"backend": backend, "occupancy_grid": False, "occupancy": "raster"}})
-    data = merge(data, nest(config_sets))
-    wrappers: dict[str, Any] = dict(wrapper_sets)
+    data = merge(data, nest(grid.eval_overrides))
     for axis in eval_axes:
-        c, w = _split(axis.values[picked[axis.name]])
-        data = merge(data, nest(c))
-        wrappers.update(w)
+        data = merge(data, nest(axis.values[picked[axis.name]]))
     episodes = grid.budgets.eval_episodes
     data = merge(data, {"env": {"num_envs": min(grid.budgets.eval_num_envs, episodes)}})
     cid = ".".join(p for p in (train.id, f"on-{backend}", _label(picked)) if p)
     try:
         env = from_dict(EnvConfig, data["env"], "env")
         validate_tree(env)
-        wrapper_cfg = from_dict(WrapperConfig, wrappers, "wrappers")
-        wrapper_cfg.validate()
     except ConfigError as exc:
         raise ConfigError(f"cell {cid}: {exc}") from exc
     config = {"env": to_dict(env)}
     labels = {**train.labels, "eval_backend": backend, **picked}
-    digest = _digest(["eval", train.digest, config, to_dict(wrapper_cfg), episodes, grid.budgets.eval_seed])
-    return Cell(cid, "eval", labels, config, to_dict(wrapper_cfg), train.id, episodes, grid.budgets.eval_seed, digest)
+    digest = _digest(["eval", train.digest, config, episodes, grid.budgets.eval_seed])
+    return Cell(cid, "eval", labels, config, train.id, episodes, grid.budgets.eval_seed, digest)

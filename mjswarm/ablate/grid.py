@@ -13,17 +13,16 @@
       - name: fidelity
         stage: eval
         backends: [mujoco]              # varied only where the eval backend is mujoco
-        values: {default: {}, latency2: {wrappers.action_latency: 2}}
+        values: {default: {}, latency2: {env.action_latency: 2}}
     eval_overrides: {env.max_steps: 70}  # evaluation environments only
     budgets: {train_samples: 48000, eval_episodes: 10}
 
-Override keys are config paths (``env.*``, ``algo.*``, ``train.*``) or ``wrappers.*``
-(:class:`mjswarm.ablate.wrappers.WrapperConfig`, applied around the evaluation env).
+Override keys are config paths (``env.*``, ``algo.*``, ``train.*``); an eval-stage axis or
+``eval_overrides`` changes only the evaluation env, a train-stage axis training and evaluation.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import difflib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,11 +30,10 @@ from typing import Any, Literal
 
 import yaml
 
-from mjswarm.ablate.wrappers import WrapperConfig
 from mjswarm.typedconfig import ConfigError, from_dict, require
 
 BACKENDS = ("kinematic", "mujoco")
-SECTIONS = ("env", "algo", "train", "wrappers")
+SECTIONS = ("env", "algo", "train")
 
 
 @dataclass
@@ -61,9 +59,6 @@ class AxisSpec:
             ok = isinstance(key, str) and _is_name(key)
             require(ok, path, f"value name {key!r} must use letters, digits, '_' or '-'")
             check_overrides(sets, f"{path}.{key}")
-            if self.stage == "train":
-                bad = [k for k in sets if k.startswith("wrappers.")]
-                require(not bad, f"{path}.{key}", f"wrappers apply to evaluation only; put {bad} on a stage: eval axis")
 
     @property
     def reference(self) -> str:
@@ -79,9 +74,9 @@ class BudgetSpec:
     eval_episodes: int = 10
     """Episodes per evaluation cell (deterministic policy)."""
     eval_num_envs: int = 10
-    """Environments stepped together in an evaluation (episodes run in rounds of this many)."""
+    """Environments stepped together in an evaluation (evaluate's ``batch``)."""
     eval_seed: int = 1000
-    """Seed of the first evaluation round (round r uses eval_seed + r); the same for every cell."""
+    """Seed of every evaluation (``mjswarm.learn.evaluate.evaluate``): all cells see the same layouts."""
     torch_threads: int | None = None
     """torch threads per cell; None: the machine's cores divided by the workers."""
 
@@ -162,8 +157,6 @@ class GridSpec:
         require(len(set(names)) == len(names), "axes", f"repeats an axis name: {names}")
         check_overrides(self.overrides, "overrides")
         check_overrides(self.eval_overrides, "eval_overrides")
-        bad = [k for k in self.overrides if k.startswith("wrappers.")]
-        require(not bad, "overrides", f"wrappers apply to evaluation only; move {bad} to eval_overrides")
         eval_axes = [a.name for a in self.axes if a.stage == "eval"]
         for key in ("scalability_axis", "knob_axis"):
             value = getattr(self.report, key)
@@ -210,10 +203,6 @@ def check_overrides(sets: Any, path: str) -> None:
             close = difflib.get_close_matches(head, SECTIONS, n=1, cutoff=0.5)
             hint = f"; did you mean '{close[0]}'?" if close else ""
             raise ConfigError(f"{path}: unknown section '{head}' in '{key}'{hint} (sections: {', '.join(SECTIONS)})")
-        if head == "wrappers":
-            names = [f.name for f in dataclasses.fields(WrapperConfig)]
-            from_dict(WrapperConfig, {key.split(".", 1)[1]: sets[key]}, "wrappers")
-            require(key.count(".") == 1, path, f"'{key}': wrappers fields are {names}")
 
 
 def nest(sets: dict[str, Any]) -> dict[str, Any]:

@@ -96,21 +96,17 @@ def _metrics(path: Path) -> list[dict[str, str]]:
 
 
 def _evaluate(cell: Cell, checkpoint: Path) -> dict[str, Any]:
-    from mjswarm.ablate.episodes import run_episodes
-    from mjswarm.ablate.wrappers import WrapperConfig, wrap
-    from mjswarm.envs import make_env
     from mjswarm.envs.config import EnvConfig
+    from mjswarm.learn.evaluate import evaluate
     from mjswarm.learn.policy import load_policy
     from mjswarm.typedconfig import from_dict, validate_tree
 
     env_cfg = from_dict(EnvConfig, cell.config["env"], "env")
     validate_tree(env_cfg)
     policy = load_policy(checkpoint)
-    env = wrap(make_env(env_cfg, autoreset=False), from_dict(WrapperConfig, cell.wrappers, "wrappers"))
     t0 = time.perf_counter()
-    try:
-        episodes = run_episodes(env, lambda obs: policy.act(obs, deterministic=True), cell.episodes, cell.eval_seed)
-    finally:
-        env.close()
+    result = evaluate(policy, env_cfg, cell.episodes, seed=cell.eval_seed, deterministic=True,
+                      batch=env_cfg.num_envs, trajectories=False)
+    episodes = result.records
     steps = sum(e["length"] for e in episodes)
     return {"episodes": episodes, "env_steps": steps, "steps_per_s": steps / max(time.perf_counter() - t0, 1e-9)}

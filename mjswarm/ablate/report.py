@@ -43,7 +43,7 @@ def write_report(grid: GridSpec, grid_file: str, cells: list[Cell], records: Rec
         f"Grid file: `{grid_file}`; base config: `{grid.base or '(defaults)'}`. "
         f"Written {time.strftime('%Y-%m-%d %H:%M')} on `{platform.node()}` ({platform.machine()}).",
         f"Budgets: **{b.train_samples:,} agent-samples per training cell**, {b.eval_episodes} deterministic evaluation "
-        f"episodes per evaluation cell (seeds {b.eval_seed}..), training seeds {grid.seeds}. "
+        f"episodes per evaluation cell (evaluation seed {b.eval_seed}), training seeds {grid.seeds}. "
         f"Cell compute summed over cells: {wall / 60:.1f} min.",
         grid.report.notes.strip(),
         "Settings common to every cell (`overrides`, then `eval_overrides` for evaluations):\n\n"
