@@ -39,7 +39,7 @@ cfg = load_config(None, ["algo.name=ippo", "env.occupancy_grid=false", "env.num_
                          "train.progress=false", "train.checkpoint_every=1000"])
 train(cfg, sys.argv[1])
 loaded = sorted(m for m in sys.modules if m == "mujoco" or m.startswith(("OpenGL", "mjswarm.record.render",
-                "mjswarm.record.gl", "mjswarm.record.scene")))
+                "mjswarm.record.gl", "mjswarm.envs.mujoco.replay")))
 print(time.perf_counter() - t0, time.process_time(), loaded)
 """
 

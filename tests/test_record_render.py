@@ -73,4 +73,19 @@ def test_mujoco_backend_replays_alike():
     assert record.params["backend"] == "mujoco"
     with EpisodeRenderer(size=96) as renderer:
         frames = list(renderer.frames(record))
+        replay = renderer.replay
+        np.testing.assert_allclose(replay.index.rovers.positions(replay.data), record.positions[-1], atol=1e-9)
     assert len(frames) == 4 and frames[-1].std() > 10
+
+
+def test_kinematic_episode_is_replayed_in_the_backend_scene():
+    """One scene for both backends: the replay's model is ``build_scene``'s (rover entities, named walls)."""
+    from mjswarm.record.render import EpisodeRenderer
+
+    record = _record(UniformPolicy(2.0, seed=1), steps=2)
+    with EpisodeRenderer(size=64, beams_of=None) as renderer:
+        renderer.frame(record, 2)
+        model, data = renderer.replay.model, renderer.replay.data
+        assert model.geom("wall_east").id >= 0 and model.geom("rover2/shell").id >= 0
+        assert model.ngeom > len(record.layout.targets) + len(record.layout.obstacles) + 4
+        np.testing.assert_allclose(renderer.replay.index.rovers.positions(data), record.positions[2], atol=1e-9)

@@ -4,7 +4,8 @@
                    [--size PIXELS] [--episodes K] [--seed S] [--mcap FILE.mcap] [--strip FILE.png]
     mjswarm-render --policy random|zero [--config FILE] [--set key=value ...] --out FILE.mp4 ...
 
-Both backends are replayed in the same MuJoCo scene of the episode's layout, so they look alike.
+Both backends are replayed in the mujoco backend's scene of the episode's layout (``build_scene``),
+so they look alike.
 Set MUJOCO_GL=osmesa to render through OSMesa instead of EGL.
 """
 

@@ -103,6 +103,7 @@ def episode_params(cfg: EnvConfig) -> dict:
         "wall_thickness": m.wall_thickness,
         "marker_height": m.marker_height,
         "beam_height": m.beam_height,
+        "rover": m.rover,
     }
 
 

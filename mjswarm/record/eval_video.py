@@ -39,8 +39,10 @@ def record_episodes(policy, cfg: Any, episodes: int = 1, seed: int = 0, backend:
 
 
 def render_video(records: list[EpisodeRecord], path: str | Path, size: int = 480, camera: str = "top",
-                 trail: int = 20, beams_of: int | None = 0, fps: float = 10.0) -> Path:
-    """Render ``records`` one after another into the mp4 at ``path`` (atomically)."""
+                 trail: int = 20, beams_of: int | None = 0, fps: float = 10.0,
+                 env_cfg: EnvConfig | None = None) -> Path:
+    """Render ``records`` one after another into the mp4 at ``path`` (atomically), each in the backend's
+    MuJoCo scene of its layout (settings: ``env_cfg`` with the records' params; default: defaults)."""
     from mjswarm.record.gl import select_gl_backend
 
     select_gl_backend()
@@ -51,7 +53,7 @@ def render_video(records: list[EpisodeRecord], path: str | Path, size: int = 480
         raise ValueError(f"--size must be even for H.264 (yuv420p), got {size}")
     if beams_of is not None and not 0 <= beams_of < records[0].num_agents:
         raise ValueError(f"beams_of must lie in [0, {records[0].num_agents - 1}], got {beams_of}")
-    with EpisodeRenderer(size, camera, trail, beams_of) as renderer, VideoWriter(path, fps) as video:
+    with EpisodeRenderer(size, camera, trail, beams_of, env_cfg) as renderer, VideoWriter(path, fps) as video:
         for record in records:
             for frame in renderer.frames(record):
                 video.write(frame)
@@ -74,7 +76,7 @@ def record_eval_video(policy, cfg: Any, path: str | Path, seed: int = 0, episode
     if mcap is not None:
         check_writable(mcap)
     records = record_episodes(policy, cfg, episodes, seed, backend, max_steps)
-    render_video(records, path, size, camera, trail, beams_of, fps)
+    render_video(records, path, size, camera, trail, beams_of, fps, episode_env_config(cfg, backend))
     if mcap is not None:
         from mjswarm.record.mcap_log import write_episodes_mcap
 

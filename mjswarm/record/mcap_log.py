@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from mjswarm.record.episode import EpisodeRecord
-from mjswarm.record.scene import ROCK_RGBA, ROVER_HEIGHT, TARGET_RGBA, WALL_RGBA, rover_colours
+from mjswarm.record.style import ROCK_RGBA, ROVER_HEIGHT, TARGET_RGBA, WALL_RGBA, rover_colours
 
 CHUNK_SIZE = 64 * 1024
 CLASS_MISS = 3

@@ -1,10 +1,13 @@
-"""Render recorded episodes to RGB frames through MuJoCo's off-screen renderer.
+"""Render recorded episodes to RGB frames inside the backend's MuJoCo scene of their layout.
 
-Import this module only after :func:`mjswarm.record.gl.select_gl_backend` (it imports mujoco).
+Every episode, kinematic or mujoco, is replayed through ``mjswarm.envs.mujoco.replay.SceneReplay``
+in the scene ``build_scene(record.layout, env_cfg)`` makes, so both backends look alike. Import
+this module only after :func:`mjswarm.record.gl.select_gl_backend` (it imports mujoco).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 from collections.abc import Iterator
 from typing import Literal
@@ -12,27 +15,55 @@ from typing import Literal
 import mujoco
 import numpy as np
 
+from mjswarm.envs.config import EnvConfig
+from mjswarm.envs.mujoco.replay import SceneReplay
 from mjswarm.layout import Layout
 from mjswarm.record.episode import EpisodeRecord
 from mjswarm.record.gl import create_renderer
 from mjswarm.record.overlay import add_beams, add_trails, draw_banner
-from mjswarm.record.scene import TARGETS, ReplayScene, rover_colours
+from mjswarm.record.style import TARGET_RGBA, rover_colours
 
 Camera = Literal["top", "follow", "orbit"]
 CAMERAS = ("top", "follow", "orbit")
 
 
-def _layout_key(layout: Layout) -> str:
+def replay_env_config(record: EpisodeRecord, cfg: EnvConfig | None = None) -> EnvConfig:
+    """The env config of the scene ``record`` is replayed in: ``cfg`` (default: defaults) with the
+    recorded sizes (``record.params``) and the layout's rover count."""
+    env = dataclasses.replace(cfg) if cfg is not None else EnvConfig()
+    p = record.params
+    env.num_agents = record.num_agents
+    for name in ("rover_radius", "target_radius", "collision_radius"):
+        if name in p:
+            setattr(env, name, float(p[name]))
+    mj = dataclasses.replace(env.mujoco)
+    for name in ("rock_height", "wall_thickness", "marker_height", "beam_height"):
+        if name in p:
+            setattr(mj, name, float(p[name]))
+    if "rover" in p:
+        mj.rover = p["rover"]
+    env.mujoco = mj
+    return env
+
+
+def _scene_key(record: EpisodeRecord, cfg: EnvConfig) -> str:
+    layout: Layout = record.layout
     h = hashlib.sha1()
     for a in (np.asarray(layout.map_size), layout.agents, layout.targets, layout.obstacles):
         h.update(np.ascontiguousarray(a, dtype=np.float64).tobytes())
+    h.update(repr(cfg).encode())
     return h.hexdigest()
 
 
 class EpisodeRenderer:
-    """Frames of episodes: the replay scene plus trails, one rover's beams and a step / targets banner."""
+    """Frames of episodes: the backend's scene plus trails, one rover's beams and a step / targets banner.
 
-    def __init__(self, size: int = 480, camera: Camera = "top", trail: int = 20, beams_of: int | None = 0) -> None:
+    ``env_cfg`` gives the scene's settings (rover model, physics sizes); by default they are rebuilt
+    from each record's ``params`` on top of ``EnvConfig()`` defaults.
+    """
+
+    def __init__(self, size: int = 480, camera: Camera = "top", trail: int = 20, beams_of: int | None = 0,
+                 env_cfg: EnvConfig | None = None) -> None:
         if camera not in CAMERAS:
             raise ValueError(f"camera must be one of {list(CAMERAS)}, got {camera!r}")
         if not 16 <= size <= 2160:
@@ -41,58 +72,54 @@ class EpisodeRenderer:
         self.camera = camera
         self.trail = trail
         self.beams_of = beams_of
+        self.env_cfg = env_cfg
         self._key: str | None = None
-        self._scene: ReplayScene | None = None
-        self._renderer = None
+        self._replay: SceneReplay | None = None
         self._headings: tuple[EpisodeRecord, np.ndarray] | None = None
-        self.option = mujoco.MjvOption()
-        self.option.geomgroup[:] = 0
-        self.option.geomgroup[:TARGETS + 1] = 1  # the renderer shows groups 0-2 only by default
 
-    def _prepare(self, record: EpisodeRecord) -> ReplayScene:
-        key = _layout_key(record.layout)
+    def _prepare(self, record: EpisodeRecord) -> SceneReplay:
+        cfg = replay_env_config(record, self.env_cfg)
+        key = _scene_key(record, cfg)
         if key != self._key:  # rich layouts change every episode: new model, new GL context
             self.close()
-            self._scene = ReplayScene(record.layout, record.params, max_size=max(self.size, 64))
-            self._renderer = create_renderer(self._scene.model, self.size, self.size)
-            self._key = key
-        return self._scene
+            replay = SceneReplay(record.layout, cfg, renderer_factory=create_renderer)
+            # Video palette (this model only): tab10 rover shells as in the figures and trails, opaque markers.
+            replay.model.geom_rgba[replay.index.rovers.shells] = rover_colours(record.num_agents)
+            replay.target_rgba[:] = TARGET_RGBA
+            replay.renderer(self.size, self.size)  # the GL context now: errors surface before any frame
+            self._replay, self._key = replay, key
+        return self._replay
 
-    def _camera(self, scene: ReplayScene, t: int, steps: int) -> int | mujoco.MjvCamera:
+    @property
+    def replay(self) -> SceneReplay | None:
+        """The replay (scene, model, data) of the episode drawn last; None before the first frame."""
+        return self._replay
+
+    def _camera(self, replay: SceneReplay, t: int, steps: int) -> str | mujoco.MjvCamera:
         if self.camera == "top":
-            return scene.model.camera("top").id
-        cam = mujoco.MjvCamera()
+            return "top"
         if self.camera == "follow":
-            rover = self.beams_of if self.beams_of is not None else 0
-            cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-            cam.trackbodyid = int(scene.rover_bodies[rover])
-            cam.distance, cam.elevation, cam.azimuth = 30.0, -55.0, 90.0
-        else:
-            cam.type = mujoco.mjtCamera.mjCAMERA_FREE
-            cam.lookat[:] = scene.centre
-            cam.distance = 0.85 * scene.extent
-            cam.elevation = -45.0
-            cam.azimuth = 90.0 + 360.0 * t / max(steps, 1)
-        return cam
+            return replay.track(self.beams_of if self.beams_of is not None else 0)
+        w, h = replay.map_size
+        return replay.orbit(azimuth=90.0 + 360.0 * t / max(steps, 1), elevation=-45.0,
+                            distance=0.85 * float(np.hypot(w, h)))
 
     def frame(self, record: EpisodeRecord, t: int) -> np.ndarray:
         """The RGB frame [size, size, 3] uint8 of state ``t`` of ``record``."""
-        scene = self._prepare(record)
+        replay = self._prepare(record)
         if self._headings is None or self._headings[0] is not record:
             self._headings = (record, record.headings())
-        scene.set_state(record.positions[t], record.alive[t], self._headings[1][t])
-        r = self._renderer
-        r.update_scene(scene.data, camera=self._camera(scene, t, record.steps), scene_option=self.option)
-        r.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0  # shadows cost ~4x on llvmpipe
-        r.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
-        r.scene.flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = 0
+        replay.set_state(record.positions[t], record.alive[t], self._headings[1][t])
         scale = self.size / 480
-        add_trails(r.scene, record.positions[: t + 1], rover_colours(record.num_agents), self.trail, scale=scale)
-        if self.beams_of is not None:
-            z = float(record.params.get("beam_height", 0.4))
-            add_beams(r.scene, record.positions[t, self.beams_of], record.scan(t, self.beams_of),
-                      float(record.params["lidar_range"]), z, scale=scale)
-        img = r.render().copy()
+
+        def decorate(scene: mujoco.MjvScene) -> None:
+            add_trails(scene, record.positions[: t + 1], rover_colours(record.num_agents), self.trail, scale=scale)
+            if self.beams_of is not None:
+                z = float(record.params.get("beam_height", 0.4))
+                add_beams(scene, record.positions[t, self.beams_of], record.scan(t, self.beams_of),
+                          float(record.params["lidar_range"]), z, scale=scale)
+
+        img = replay.render(self._camera(replay, t, record.steps), self.size, self.size, decorate)
         lines = [f"step {t}/{record.steps}", f"targets {record.found_by(t)}/{record.total_targets}"]
         return draw_banner(img, lines)
 
@@ -102,10 +129,9 @@ class EpisodeRenderer:
             yield self.frame(record, t)
 
     def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-        self._renderer = None
-        self._scene = None
+        if self._replay is not None:
+            self._replay.close()
+        self._replay = None
         self._key = None
 
     def __enter__(self) -> EpisodeRenderer:

@@ -26,6 +26,8 @@ GROUND, ROVER, ROCK, TARGET, WALL, HIDDEN = range(6)
 CLASS_OF_GROUP = {ROVER: 0, TARGET: 1, ROCK: 2}
 """Occupancy channel (agents, targets, rocks) of each sensed geom group."""
 
+GROUND_GRID = 10.0
+"""Render grid spacing of the ground plane in metres (visual only)."""
 _CAMERA_HEIGHT = 30.0
 _TARGET_RGBA = (1.0, 0.85, 0.1, 0.6)
 _ROCK_RGBA = (0.45, 0.38, 0.32, 1.0)
@@ -98,13 +100,18 @@ def build_arena(spec: mujoco.MjSpec, map_size: tuple[float, float], cfg: EnvConf
     vis.map.zfar = 4.0
     vis.headlight.ambient = [0.3, 0.3, 0.3]
     vis.headlight.diffuse = [0.3, 0.3, 0.3]
+    # No specular light: over an orthographic top view it leaves a white hot spot on the map centre.
+    vis.headlight.specular = [0.0, 0.0, 0.0]
 
     world = spec.worldbody
     spec.add_material(name="ground", rgba=[0.76, 0.6, 0.45, 1], specular=0.0, shininess=0.0)  # no headlight glare
     # Ground: wheels and casters (contype/conaffinity 1) stand on it; shells (2) never touch it.
     # Its priority makes its friction, not the max over both geoms, the one every wheel contact uses.
+    # size[2] is only the render grid spacing: a plane drawn as few quads, since a 1 m grid costs a
+    # software renderer (llvmpipe) ~50-100 ms a frame; contacts and rays see an infinite plane either way.
     world.add_geom(
-        name="ground", type=mujoco.mjtGeom.mjGEOM_PLANE, pos=[w / 2, h / 2, 0], size=[w / 2 + 5, h / 2 + 5, 1],
+        name="ground", type=mujoco.mjtGeom.mjGEOM_PLANE, pos=[w / 2, h / 2, 0],
+        size=[w / 2 + 5, h / 2 + 5, GROUND_GRID],
         group=GROUND, contype=1, conaffinity=1, material="ground", friction=[mj.ground_friction, 0.005, 0.0001],
         priority=1,
     )
@@ -118,7 +125,8 @@ def build_arena(spec: mujoco.MjSpec, map_size: tuple[float, float], cfg: EnvConf
     for name, (lo, hi) in walls.items():
         _add_box(world, f"wall_{name}", np.array(lo, float), np.array(hi, float), WALL, _WALL_RGBA)
     world.add_light(name="sun", pos=[w / 2, h / 2, 60], dir=[0.2, 0.3, -1],
-                    type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, diffuse=[0.5, 0.5, 0.5], castshadow=False)
+                    type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, diffuse=[0.5, 0.5, 0.5], specular=[0.0, 0.0, 0.0],
+                    castshadow=False)
     # Recording cameras: orthographic top view of the whole map and a perspective overview.
     world.add_camera(name="top", pos=[w / 2, h / 2, _CAMERA_HEIGHT],
                      proj=mujoco.mjtProjection.mjPROJ_ORTHOGRAPHIC, fovy=max(w, h))
