@@ -21,6 +21,7 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 
 from mjswarm.envs import EnvConfig, make_env  # noqa: E402
+from mjswarm.learn.buffer import RolloutBuffer  # noqa: E402
 
 THESIS_BYTES_PER_AGENT_SAMPLE = 4 * 100 * 100 * 4  # float32 4 x 100 x 100 tensor per agent-sample
 
@@ -46,9 +47,10 @@ def main() -> None:
     p.add_argument("--steps", type=int, default=300, help="steps per measurement (>= 3 episodes of 100)")
     args = p.parse_args()
     cfg = EnvConfig()
-    h, w = cfg.grid_cells[1], cfg.grid_cells[0]
-    # Per env step the buffer stores one 3 x H x W uint8 grid (shared by N rovers) and N positions.
-    shared = (3 * h * w + cfg.num_agents * 2 * 4) / cfg.num_agents
+    # What MAPPO's rollout buffer really allocates for the critic's input (shared uint8 grid once
+    # per env step, plus positions for the self channel), per agent-sample of a 4,900-sample batch.
+    buf = RolloutBuffer(100, 7, cfg.num_agents, cfg.obs_dim, (3, cfg.grid_cells[1], cfg.grid_cells[0]))
+    shared = (buf.grid.nbytes + buf.positions.nbytes) / (100 * 7 * cfg.num_agents)
     out = {
         "agent_steps_per_s": {str(e): round(measure(e, args.steps), 1) for e in args.envs},
         "critic_bytes_per_agent_sample": round(shared, 1),
