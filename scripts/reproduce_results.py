@@ -31,12 +31,13 @@ from mjswarm.record.plots import plot_curves, read_metrics  # noqa: E402
 LEARNERS = {
     "default": "configs/default.yaml",
     "thesis": "configs/thesis/mappo_mixed_rich.yaml",
+    "default_long": "configs/default.yaml",  # the default learner again, at --long-samples
 }
 METRICS = ("targets_explored", "agent_collisions", "obstacle_collisions")
 
 
 def train_run(label: str, seed: int, samples: int, out: Path) -> tuple[Path, float]:
-    run_dir = out / f"{label}_s{seed}"
+    run_dir = out / f"{label}_{samples}_s{seed}"  # the budget is in the name: a finished run is only reused as is
     if (run_dir / "checkpoints" / "final.pt").is_file():
         return run_dir, float(read_metrics(run_dir / "metrics.csv")["wall_s"][-1])
     sets = [
@@ -70,8 +71,12 @@ def main() -> None:
     p.add_argument("--eval-episodes", type=int, default=10)
     p.add_argument("--out", default="runs/results")
     p.add_argument("--results", default="RESULTS.md")
-    p.add_argument("--learners", nargs="+", default=list(LEARNERS), choices=list(LEARNERS))
+    p.add_argument("--learners", nargs="+", default=["default", "thesis"], choices=["default", "thesis"])
+    p.add_argument("--long-samples", type=int, default=0,
+                   help="also train the default learner for this many agent-samples (0: no)")
     args = p.parse_args()
+    if args.long_samples > 0:
+        args.learners.append("default_long")
     out = ROOT / args.out
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.time()
@@ -83,7 +88,8 @@ def main() -> None:
     for label in args.learners:
         runs[label], curves[label] = [], []
         for seed in args.seeds:
-            run_dir, wall = train_run(label, seed, args.samples, out)
+            budget = args.long_samples if label == "default_long" else args.samples
+            run_dir, wall = train_run(label, seed, budget, out)
             m = read_metrics(run_dir / "metrics.csv")
             ok = np.isfinite(m["targets_explored"])
             curves[label].append((m["samples"][ok], m["targets_explored"][ok]))
@@ -125,7 +131,8 @@ def main() -> None:
         "",
         "```",
         f".venv/bin/python scripts/reproduce_results.py --samples {args.samples} "
-        f"--seeds {' '.join(map(str, args.seeds))} --eval-episodes {args.eval_episodes}",
+        f"--seeds {' '.join(map(str, args.seeds))} --eval-episodes {args.eval_episodes}"
+        + (f" --long-samples {args.long_samples}" if args.long_samples else ""),
         "```",
         "",
         "Task: MAPPO, mixed reward, rich layouts, 7 rovers, 100 steps, "
@@ -133,6 +140,8 @@ def main() -> None:
         f"Learners: `{LEARNERS['default']}` (shared-grid critic, GAE, value norm, ...) and "
         f"`{LEARNERS['thesis']}` (Algorithm 1 exactly: Table A.2 CNN per agent-sample, rewards-to-go, lr 0.005).",
         f"Budget: **{args.samples:,} agent-samples per run** "
+        + (f"(default_long: {args.long_samples:,}) " if args.long_samples else "")
+        +
         f"(about {args.samples / 700:.0f} episodes of 7 rovers x 100 steps), seeds {args.seeds}, "
         "on a 2-core CPU machine shared with other work (wall times include that contention). "
         "The thesis trained for ~1.2-2 x 10^5 episodes, i.e. roughly "
