@@ -18,7 +18,7 @@ from mjswarm.cli.common import add_config_args, run_cli
 from mjswarm.config import load_config
 from mjswarm.envs import make_env
 from mjswarm.envs.config import EnvConfig
-from mjswarm.record.episode import EpisodeRecord, run_episode
+from mjswarm.record.episode import EpisodeRecord, episode_params, run_episode
 from mjswarm.record.policies import load_named_policy
 
 
@@ -35,25 +35,21 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+INSPECT_PARAMS = ("backend", "rover_radius", "target_radius", "collision_radius", "lidar_beams", "lidar_range",
+                  "max_action", "reward_type", "collision_weight")
+
+
 def inspect_json(rec: EpisodeRecord, cfg: EnvConfig) -> dict:
     """The documented JSON view of a recorded episode (layout, params, reset, steps)."""
+
+    params = episode_params(cfg)
 
     def remaining(t: int) -> list[int]:
         return np.flatnonzero(rec.alive[t]).tolist()
 
     return {
         "layout": rec.layout.to_dict(),
-        "params": {
-            "backend": cfg.backend,
-            "rover_radius": cfg.rover_radius,
-            "target_radius": cfg.target_radius,
-            "collision_radius": cfg.collision_radius,
-            "lidar_beams": cfg.lidar_beams,
-            "lidar_range": cfg.lidar_range,
-            "max_action": cfg.max_action,
-            "reward_type": cfg.reward_type,
-            "collision_weight": cfg.collision_weight,
-        },
+        "params": {k: params[k] for k in INSPECT_PARAMS},
         "reset": {
             "positions": rec.positions[0].tolist(),
             "lidar": rec.lidar[0].tolist(),

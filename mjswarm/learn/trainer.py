@@ -38,6 +38,9 @@ from mjswarm.learn.ppo import PPO, NonFiniteLossError, resolve_device
 from mjswarm.record.training_video import maybe_record_training_video, prepare_training_video
 from mjswarm.typedconfig import to_dict
 
+UPDATE_STATS = ("actor_loss", "critic_loss", "approx_kl", "clip_frac", "explained_variance", "action_std", "actor_lr")
+"""What ``PPO.update`` reports that metrics.csv keeps."""
+
 METRIC_COLUMNS = (
     "iteration",
     "samples",
@@ -48,13 +51,7 @@ METRIC_COLUMNS = (
     "agent_collisions",
     "obstacle_collisions",
     "episode_length",
-    "actor_loss",
-    "critic_loss",
-    "approx_kl",
-    "clip_frac",
-    "explained_variance",
-    "action_std",
-    "actor_lr",
+    *UPDATE_STATS,
     "samples_per_s",
     "iter_s",
     "wall_s",
@@ -183,18 +180,7 @@ def train(cfg: Config, run_dir: str | Path, resume: bool = False) -> dict[str, A
                 "agent_collisions": ep_mean("agent_collisions"),
                 "obstacle_collisions": ep_mean("obstacle_collisions"),
                 "episode_length": ep_mean("length"),
-                **{
-                    k: stats[k]
-                    for k in (
-                        "actor_loss",
-                        "critic_loss",
-                        "approx_kl",
-                        "clip_frac",
-                        "explained_variance",
-                        "action_std",
-                        "actor_lr",
-                    )
-                },
+                **{k: stats[k] for k in UPDATE_STATS},
                 "samples_per_s": per_iter / dt,
                 "iter_s": dt,
                 "wall_s": counters["wall_s"],
