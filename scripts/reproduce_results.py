@@ -188,8 +188,8 @@ def main() -> None:
         "## Where we stand",
         "",
         "The thesis's best 7-rover policies explore 113-115 of 141 targets in 100 steps on its fixed map, after "
-        f"~10^5 episodes on V100 GPUs. At this budget ({args.samples:,} samples) our policies explore "
-        + ", ".join(f"{best[k]:.1f} ({k})" for k in args.learners)
+        "~10^5 episodes on V100 GPUs. Our policies explore "
+        + ", ".join(f"{best[k]:.1f} ({k}, {runs[k][0]['samples']:,} samples)" for k in args.learners)
         + f" of {reach:.0f} reachable targets on our fixed layout; these are early-training numbers, not converged "
         "policies, so they say which learner is faster per sample, not where either plateaus.",
         f"Total wall time of this script: {time.time() - t_start:.0f} s.",
