@@ -114,9 +114,23 @@ def to_dict(obj: Any) -> Any:
     return obj
 
 
+def nest(sets: dict[str, Any]) -> dict[str, Any]:
+    """{'env.layout.seed': 3} -> {'env': {'layout': {'seed': 3}}}."""
+    out: dict[str, Any] = {}
+    for key, value in sets.items():
+        node = out
+        parts = key.split(".")
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+            if not isinstance(node, dict):
+                raise ConfigError(f"override '{key}' conflicts with another override")
+        node[parts[-1]] = value
+    return out
+
+
 def parse_overrides(items: list[str] | None) -> dict[str, Any]:
     """Turn ``["a.b=3", "c=x"]`` into a nested mapping; values are parsed as YAML scalars."""
-    nested: dict[str, Any] = {}
+    flat: dict[str, Any] = {}
     for item in items or []:
         if "=" not in item:
             raise ConfigError(f"override {item!r} must look like key.path=value")
@@ -124,15 +138,8 @@ def parse_overrides(items: list[str] | None) -> dict[str, Any]:
         key = key.strip()
         if not key:
             raise ConfigError(f"override {item!r} has an empty key")
-        value = yaml.safe_load(raw) if raw.strip() else ""
-        node = nested
-        parts = key.split(".")
-        for part in parts[:-1]:
-            node = node.setdefault(part, {})
-            if not isinstance(node, dict):
-                raise ConfigError(f"override {item!r} conflicts with another override")
-        node[parts[-1]] = value
-    return nested
+        flat[key] = yaml.safe_load(raw) if raw.strip() else ""
+    return nest(flat)
 
 
 def merge(base: dict[str, Any], update: dict[str, Any]) -> dict[str, Any]:

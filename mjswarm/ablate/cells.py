@@ -13,10 +13,10 @@ import json
 from dataclasses import dataclass
 from typing import Any, Literal
 
-from mjswarm.ablate.grid import AxisSpec, GridSpec, nest
+from mjswarm.ablate.grid import AxisSpec, GridSpec
 from mjswarm.config import config_from_dict
 from mjswarm.envs.config import EnvConfig
-from mjswarm.typedconfig import ConfigError, from_dict, load_yaml, merge, to_dict, validate_tree
+from mjswarm.typedconfig import ConfigError, from_dict, load_yaml, merge, nest, to_dict, validate_tree
 
 
 @dataclass

@@ -205,20 +205,6 @@ def check_overrides(sets: Any, path: str) -> None:
             raise ConfigError(f"{path}: unknown section '{head}' in '{key}'{hint} (sections: {', '.join(SECTIONS)})")
 
 
-def nest(sets: dict[str, Any]) -> dict[str, Any]:
-    """{'env.layout.seed': 3} -> {'env': {'layout': {'seed': 3}}}."""
-    out: dict[str, Any] = {}
-    for key, value in sets.items():
-        node = out
-        parts = key.split(".")
-        for part in parts[:-1]:
-            node = node.setdefault(part, {})
-            if not isinstance(node, dict):
-                raise ConfigError(f"override '{key}' conflicts with another override")
-        node[parts[-1]] = value
-    return out
-
-
 def load_grid(path: str | Path) -> GridSpec:
     """Read and validate a grid file (the cells' configs are validated by cells.expand)."""
     path = Path(path)
