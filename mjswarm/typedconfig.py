@@ -153,14 +153,21 @@ def merge(base: dict[str, Any], update: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def load_yaml(path: str | Path) -> dict[str, Any]:
-    """Read a YAML config; ``base: other.yaml`` (relative to the file) is merged underneath."""
+def read_mapping(path: str | Path, what: str = "config file") -> dict[str, Any]:
+    """A YAML file whose top level is a mapping, or a ConfigError saying what is wrong."""
     path = Path(path)
     if not path.is_file():
-        raise ConfigError(f"config file {str(path)!r} does not exist")
+        raise ConfigError(f"{what} {str(path)!r} does not exist")
     data = yaml.safe_load(path.read_text()) or {}
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: the top level must be a mapping")
+    return data
+
+
+def load_yaml(path: str | Path) -> dict[str, Any]:
+    """Read a YAML config; ``base: other.yaml`` (relative to the file) is merged underneath."""
+    path = Path(path)
+    data = read_mapping(path)
     base = data.pop("base", None)
     if base is not None:
         data = merge(load_yaml(path.parent / base), data)

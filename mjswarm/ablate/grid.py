@@ -28,9 +28,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-import yaml
-
-from mjswarm.typedconfig import ConfigError, from_dict, require
+from mjswarm.typedconfig import ConfigError, from_dict, read_mapping, require
 
 BACKENDS = ("kinematic", "mujoco")
 SECTIONS = ("env", "algo", "train")
@@ -208,11 +206,7 @@ def check_overrides(sets: Any, path: str) -> None:
 def load_grid(path: str | Path) -> GridSpec:
     """Read and validate a grid file (the cells' configs are validated by cells.expand)."""
     path = Path(path)
-    if not path.is_file():
-        raise ConfigError(f"grid file {str(path)!r} does not exist")
-    data = yaml.safe_load(path.read_text()) or {}
-    if not isinstance(data, dict):
-        raise ConfigError(f"{path}: the top level must be a mapping")
+    data = read_mapping(path, "grid file")
     data.pop("base_path", None)
     grid = from_dict(GridSpec, data)
     for axis in grid.axes:
