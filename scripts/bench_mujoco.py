@@ -1,20 +1,23 @@
 """Benchmark the MuJoCo backend; prints one JSON object.
 
 guidance_steps_per_s: env steps per wall-clock second of one env (7 rovers, 140 targets, 15 rocks, LIDAR and the
-occupancy grid included) per rover model and occupancy mode, on one core; rays_per_s: the
-mj_multiRay LIDAR alone; workers: total env steps/s of several envs stepped by 1, 2, ... threads.
-guidance_steps_per_cpu_s: the same per second of this process's CPU time (llvmpipe's render
-threads included), the fairer number when the machine is shared (see load_average_at_start).
+occupancy grid included) per rover model and occupancy mode, with the process pinned to one core
+(llvmpipe's render threads too); rays_per_s: the mj_multiRay LIDAR alone, on that core;
+workers: total env steps/s of several envs stepped by 1, 2, ... threads on every core.
+guidance_steps_per_cpu_s: the same per second of this process's CPU time, the fairer number
+when the machine is shared (see load_average_at_start). Each number is the median of --repeats runs.
 
-    .venv/bin/python scripts/bench_mujoco.py [--steps 200] [--envs 4] [--workers 1 2]
+    .venv/bin/python scripts/bench_mujoco.py [--steps 200] [--envs 4] [--workers 1 2] [--cpu 0] [--repeats 3]
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import time
+from collections.abc import Iterator
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
@@ -34,20 +37,25 @@ def env_config(rover: str, occupancy: str, num_envs: int = 1, workers: int = 1) 
     return cfg
 
 
-def steps_per_s(cfg: EnvConfig, steps: int, seed: int = 0) -> tuple[float, float]:
-    """(env steps per wall-clock second, per second of this process's CPU time)."""
+def steps_per_s(cfg: EnvConfig, steps: int, repeats: int = 1, seed: int = 0) -> tuple[float, float]:
+    """(env steps per wall-clock second, per second of this process's CPU time), each the median
+    over ``repeats`` timed runs of ``steps`` steps: the shared machine's speed drifts."""
     env = make_env(cfg)
     try:
         env.reset(seed=seed)
         rng = np.random.default_rng(seed)
-        actions = rng.uniform(-2, 2, (steps + 5, cfg.num_envs, cfg.num_agents, 2))
-        for k in range(5):  # warm-up: renderer, caches
-            env.step(actions[k])
-        start, cpu = time.perf_counter(), time.process_time()
-        for k in range(steps):
-            env.step(actions[5 + k])
+        for _ in range(5):  # warm-up: renderer, caches
+            env.step(rng.uniform(-2, 2, (cfg.num_envs, cfg.num_agents, 2)))
+        wall, cpu = [], []
         n = cfg.num_envs * steps
-        return n / (time.perf_counter() - start), n / (time.process_time() - cpu)
+        for _ in range(repeats):
+            actions = rng.uniform(-2, 2, (steps, cfg.num_envs, cfg.num_agents, 2))
+            start, cpu_start = time.perf_counter(), time.process_time()
+            for k in range(steps):
+                env.step(actions[k])
+            wall.append(n / (time.perf_counter() - start))
+            cpu.append(n / (time.process_time() - cpu_start))
+        return float(np.median(wall)), float(np.median(cpu))
     finally:
         env.close()
 
@@ -67,26 +75,42 @@ def rays_per_s(repeats: int = 200) -> float:
         env.close()
 
 
+@contextlib.contextmanager
+def pinned(cpu: int) -> Iterator[None]:
+    """Run the block on one core; threads started inside (llvmpipe's) inherit the pin."""
+    every = os.sched_getaffinity(0)
+    os.sched_setaffinity(0, {cpu})
+    try:
+        yield
+    finally:
+        os.sched_setaffinity(0, every)
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--steps", type=int, default=200, help="timed env steps per slide measurement")
     p.add_argument("--envs", type=int, default=4, help="environments for the worker scaling runs")
     p.add_argument("--workers", type=int, nargs="+", default=[1, 2], help="thread counts to compare")
+    p.add_argument("--cpu", type=int, default=0, help="the core the one-env measurements run on")
+    p.add_argument("--repeats", type=int, default=3, help="timed runs per measurement; the median is printed")
     args = p.parse_args()
     load = os.getloadavg()[0]
     result: dict = {"guidance_steps_per_s": {}, "guidance_steps_per_cpu_s": {}}
-    for rover in ("slide", "diffdrive"):
-        steps = args.steps if rover == "slide" else max(20, args.steps // 5)
-        for occupancy in ("raster", "rendered"):
-            wall, cpu = steps_per_s(env_config(rover, occupancy), steps)
-            result["guidance_steps_per_s"][f"{rover}_{occupancy}"] = round(wall, 1)
-            result["guidance_steps_per_cpu_s"][f"{rover}_{occupancy}"] = round(cpu, 1)
-    result["rays_per_s"] = round(rays_per_s())
+    with pinned(args.cpu):
+        for rover in ("slide", "diffdrive"):
+            steps = args.steps if rover == "slide" else max(20, args.steps // 5)
+            for occupancy in ("raster", "rendered"):
+                wall, cpu = steps_per_s(env_config(rover, occupancy), steps, args.repeats)
+                result["guidance_steps_per_s"][f"{rover}_{occupancy}"] = round(wall, 1)
+                result["guidance_steps_per_cpu_s"][f"{rover}_{occupancy}"] = round(cpu, 1)
+        result["rays_per_s"] = round(rays_per_s())
     result["workers"] = {
-        str(w): round(steps_per_s(env_config("slide", "raster", args.envs, w), max(20, args.steps // 2))[0], 1)
+        str(w): round(steps_per_s(env_config("slide", "raster", args.envs, w), args.steps // 2, args.repeats)[0], 1)
         for w in args.workers
     }
-    result["workers_setup"] = f"slide rover, raster occupancy, {args.envs} envs, total env steps/s"
+    result["workers_setup"] = (
+        f"slide rover, raster occupancy, {args.envs} envs, total env steps/s on {len(os.sched_getaffinity(0))} cores"
+    )
     result["guidance_period_s"] = {"slide": 0.5, "diffdrive": 0.5}
     result["cpu_count"] = os.cpu_count()
     result["load_average_at_start"] = round(load, 2)

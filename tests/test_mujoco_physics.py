@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 import pytest
 from helpers import make_layout
 
 from mjswarm.envs import make_env
 from mjswarm.envs.config import EnvConfig
+from mjswarm.envs.mujoco.controller import make_controller
 
 FAR = [[95.0, 5.0]]  # one target out of the way, so an episode does not end for want of targets
 
@@ -160,5 +162,53 @@ def test_tipped_over_rover_resets_the_environment():
         world.data.qpos[q + 3:q + 7] = (np.cos(np.pi / 4), np.sin(np.pi / 4), 0.0, 0.0)  # on its side
         r = env.step(np.zeros((1, 2, 2)))
         assert r.info["physics_reset"][0] and "tipped" in env.last_unstable_reasons[0]
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize("rover,control_period", [("slide", 0.02), ("diffdrive", 0.02), ("diffdrive", 0.03)])
+def test_guidance_rollout_matches_a_plain_mj_step_loop(rover, control_period):
+    """The rollout-based guidance step is mj_step bit for bit, and its contact sensors flag what
+    the contact list shows (0.03 s control periods leave a shorter last chunk of 4 steps)."""
+    cfg = mujoco_config(rover, num_agents=4, control_period=control_period)
+    env = make_env(cfg)
+    try:
+        # Two pairs side by side and a rock next to the first: pushes create every kind of contact.
+        rock = [40.0, 45.0, 45.0, 55.0]
+        env.set_layout(0, make_layout([[37.5, 50.0], [35.0, 50.0], [60.0, 50.0], [62.5, 50.0]],
+                                      targets=FAR, obstacles=[rock]))
+        world = env.worlds[0]
+        m, index = world.model, world.index
+        twin = mujoco.MjData(m)
+        mujoco.mj_copyData(twin, m, world.data)
+        twin_ctl = make_controller(m, index.rovers, cfg.mujoco)
+        owner, obstacle = index.shell_owner, index.is_obstacle
+        rng = np.random.default_rng(1)
+        flags_seen = np.zeros(2, dtype=bool)
+        push = np.array([[2.0, 0.0], [2.0, 0.0], [0.0, 0.0], [-2.0, 0.0]])  # into the rock, into each other
+        for step in range(4):
+            setpoints = world.positions() + (push if step < 2 else rng.uniform(-2, 2, (4, 2)))
+            report = world.guide(setpoints)
+            twin_ctl.set_goal(twin, setpoints)
+            hit, touch = np.zeros(4, dtype=bool), set()
+            for k in range(cfg.mujoco.substeps):
+                mujoco.mj_step(m, twin)
+                for g1, g2 in twin.contact.geom[: twin.ncon]:
+                    a, b = owner[g1], owner[g2]
+                    if a >= 0 and b >= 0:
+                        touch.add((min(a, b), max(a, b)))
+                    elif a >= 0 and obstacle[g2]:
+                        hit[a] = True
+                    elif b >= 0 and obstacle[g1]:
+                        hit[b] = True
+                if twin_ctl.needs_updates and (k + 1) % cfg.mujoco.control_substeps == 0:
+                    twin_ctl.update(twin)
+            mujoco.mj_kinematics(m, twin)  # as the guidance step does: the next goal sees the end state
+            np.testing.assert_array_equal(world.data.qpos, twin.qpos)
+            np.testing.assert_array_equal(report.obstacle_contact, hit)
+            assert report.agent_pairs == len(touch)
+            np.testing.assert_array_equal(np.flatnonzero(report.agent_contact), sorted({i for p in touch for i in p}))
+            flags_seen |= [hit.any(), bool(touch)]
+        assert flags_seen.all(), "the scene should produce rock and rover contacts"
     finally:
         env.close()

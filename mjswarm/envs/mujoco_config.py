@@ -62,7 +62,7 @@ class MujocoConfig:
     runaway_speed: float = 50.0
     """A rover faster than this (m/s) counts as diverged physics; its environment is reset."""
     workers: int = 1
-    """Threads that step environments in parallel (mj_step releases the GIL)."""
+    """Threads that step environments in parallel (a guidance step is one GIL-free rollout call)."""
 
     def validate(self) -> None:
         require(self.timestep > 0, "env.mujoco.timestep", f"must be > 0, got {self.timestep}")

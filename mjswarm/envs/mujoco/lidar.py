@@ -41,16 +41,15 @@ class RayLidar:
 
         Thread-safe for distinct scenes: the buffers are per call."""
         n = len(positions)
-        out = np.full((n, 3, self.num_beams), np.inf)
-        dist = np.zeros(self.num_beams)
-        geomid = np.zeros(self.num_beams, dtype=np.int32)
+        dist = np.empty((n, 3, self.num_beams))
+        geomid = np.empty((n, 3, self.num_beams), dtype=np.int32)
         pnt = np.array([0.0, 0.0, self.beam_height])
+        bodies = index.rovers.bodies.tolist()
         for i in range(n):
             pnt[:2] = positions[i]
-            body = int(index.rovers.bodies[i])
             for c, groups in enumerate(CHANNEL_GROUPS):
-                # flg_static=1: rocks, walls and markers live on the world body.
-                mujoco.mj_multiRay(model, data, pnt, self._vec, groups, 1, body, geomid, dist, None,
+                # flg_static=1: rocks, walls and markers live on the world body. Rows of the
+                # C-contiguous buffers are written in place.
+                mujoco.mj_multiRay(model, data, pnt, self._vec, groups, 1, bodies[i], geomid[i, c], dist[i, c], None,
                                    self.num_beams, self.max_range)
-                out[i, c] = np.where(geomid >= 0, dist, np.inf)
-        return out
+        return np.where(geomid >= 0, dist, np.inf)

@@ -9,6 +9,10 @@ attached from assets/. Geom groups tell classes apart for rays and segmentation:
 
 Walls get their own group so the top-down occupancy render (which must not show them) needs
 no per-geom filtering; the LIDAR's obstacle channel casts against groups 2 and 4 together.
+
+Collision flags come from contact sensors (``found``), evaluated at every physics step inside
+MuJoCo: one per rover for its shell against the world body (rocks and walls; the ground and
+markers never collide with a shell) and one per rover pair for shell against shell.
 """
 
 from __future__ import annotations
@@ -28,6 +32,8 @@ CLASS_OF_GROUP = {ROVER: 0, TARGET: 1, ROCK: 2}
 
 GROUND_GRID = 10.0
 """Render grid spacing of the ground plane in metres (visual only)."""
+_FOUND = 1 << int(mujoco.mjtConDataField.mjCONDATA_FOUND)
+"""Contact sensor data bit: the number of matching contacts."""
 _CAMERA_HEIGHT = 30.0
 _TARGET_RGBA = (1.0, 0.85, 0.1, 0.6)
 _ROCK_RGBA = (0.45, 0.38, 0.32, 1.0)
@@ -73,6 +79,19 @@ class SceneIndex:
         self.is_disc: list[bool] = (self.geom_class[:n] == 0).tolist()
         """Per geom id: rover shells, which the occupancy renderer draws as four offset discs."""
         self.target_rgba = model.geom_rgba[self.targets].copy()
+        self.obstacle_sensors = np.array(
+            [model.sensor_adr[model.sensor(f"contact/obstacle{i}").id] for i in range(num_rovers)], dtype=np.int64
+        )
+        """sensordata index of each rover's shell-against-rocks-and-walls contact count."""
+        self.rover_pairs = np.array(
+            [(i, j) for i in range(num_rovers) for j in range(i + 1, num_rovers)], dtype=np.int64
+        ).reshape(-1, 2)
+        """[P, 2] rover index pairs (i < j), in the order of ``pair_sensors``."""
+        self.pair_sensors = np.array(
+            [model.sensor_adr[model.sensor(f"contact/rovers{i}_{j}").id] for i, j in self.rover_pairs],
+            dtype=np.int64,
+        )
+        """sensordata index of each pair's shell-against-shell contact count."""
 
 
 def _add_box(body: mujoco.MjsBody, name: str, lo: np.ndarray, hi: np.ndarray, group: int, rgba: tuple) -> None:
@@ -159,6 +178,22 @@ def add_rovers(spec: mujoco.MjSpec, rover: mujoco.MjSpec, starts: np.ndarray) ->
         spec.attach(rover.copy(), prefix=f"rover{i}/", frame=frame)
 
 
+def add_contact_sensors(spec: mujoco.MjSpec, num_rovers: int) -> None:
+    """Contact counts per step: each shell against the world body, and each pair of shells."""
+
+    def contact(name: str, reftype: mujoco.mjtObj, refname: str, geom: str) -> None:
+        spec.add_sensor(
+            name=name, type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=mujoco.mjtObj.mjOBJ_GEOM, objname=geom,
+            reftype=reftype, refname=refname,
+            intprm=[_FOUND, 0, 1],  # data="found", no reduction, one slot
+        )
+
+    for i in range(num_rovers):
+        contact(f"contact/obstacle{i}", mujoco.mjtObj.mjOBJ_BODY, "world", f"rover{i}/shell")
+        for j in range(i + 1, num_rovers):
+            contact(f"contact/rovers{i}_{j}", mujoco.mjtObj.mjOBJ_GEOM, f"rover{j}/shell", f"rover{i}/shell")
+
+
 def build_scene(layout: Layout, cfg: EnvConfig) -> Scene:
     """Compile the MuJoCo scene of ``layout`` for the rover and settings in ``cfg``."""
     spec = mujoco.MjSpec()
@@ -166,10 +201,26 @@ def build_scene(layout: Layout, cfg: EnvConfig) -> Scene:
     add_rocks(spec, layout.obstacles, cfg.mujoco.rock_height)
     add_targets(spec, layout.targets, cfg.target_radius, cfg.mujoco.marker_height)
     add_rovers(spec, load_rover(cfg), layout.agents)
+    add_contact_sensors(spec, len(layout.agents))
     model = spec.compile()
     index = SceneIndex(model, len(layout.agents), len(layout.targets), len(layout.obstacles))
     _check_beams(model, index, cfg.mujoco.beam_height)
+    _check_shells_skip_ground(model, index)
     return Scene(spec, model, index)
+
+
+def _check_shells_skip_ground(model: mujoco.MjModel, index: SceneIndex) -> None:
+    """A shell touching the ground would count as an obstacle contact (both live on the world body)."""
+    ground = model.geom("ground").id
+    shells = index.rovers.shells
+    collide = (model.geom_contype[shells] & model.geom_conaffinity[ground]) | (
+        model.geom_contype[ground] & model.geom_conaffinity[shells]
+    )
+    if collide.any():
+        raise ValueError(
+            "the rover's 'shell' geom must not collide with the ground (contype/conaffinity bit 1 is the "
+            "ground's; shells use bit 2, wheels and casters bit 1)"
+        )
 
 
 def _check_beams(model: mujoco.MjModel, index: SceneIndex, beam_height: float) -> None:

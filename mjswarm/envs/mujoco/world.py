@@ -1,7 +1,7 @@
 """One environment's physics: a compiled scene, its MjData, the controller and the guidance step.
 
-A guidance step sets the controller goal, runs ``substeps`` physics steps, and watches every
-step's contacts (rover shell against shell, rock or wall). Physics health is checked at the end:
+A guidance step sets the controller goal, runs ``substeps`` physics steps, and reads every
+step's contact sensors (rover shell against shell, rock or wall). Physics health is checked at the end:
 new MuJoCo warnings, non-finite state, a runaway or a tipped-over rover mark the world unstable.
 """
 
@@ -11,10 +11,14 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+from mujoco import rollout
 
 from mjswarm.envs.mujoco.controller import make_controller
 from mjswarm.envs.mujoco.scene import HIDDEN, TARGET, Scene
 from mjswarm.envs.mujoco_config import MujocoConfig
+
+_STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+"""What a rollout starts from: time, qpos, qvel, act, plugin state (controls are passed apart)."""
 
 
 @dataclass
@@ -43,11 +47,17 @@ class World:
         self.cfg = cfg
         self.data = mujoco.MjData(self.model)
         self.controller = make_controller(self.model, self.index.rovers, cfg)
-        n = len(self.index.rovers.bodies)
         self.targets_grid: np.ndarray | None = None
         """Cached rendered target layer; None when markers changed since it was drawn."""
-        self._touch = np.zeros((n, n), dtype=bool)
-        self._obstacle = np.zeros(n, dtype=bool)
+        m = self.model
+        # The slide servos hold their setpoint: a whole guidance period is one open-loop rollout.
+        # The go-to-goal controller closes the loop every control period.
+        self._chunk = cfg.control_substeps if self.controller.needs_updates else cfg.substeps
+        self._rollout = rollout.Rollout(nthread=0)
+        self._state0 = np.empty((1, mujoco.mj_stateSize(m, _STATE)))
+        self._warmstart = np.empty((1, m.nv))
+        self._ctrl = np.empty((1, self._chunk, m.nu))
+        self._sensors = np.empty((1, self._chunk, m.nsensordata))
 
     def reset(self, positions: np.ndarray, yaw: np.ndarray) -> None:
         """Rest state with rovers at ``positions`` and every target marker visible."""
@@ -72,50 +82,53 @@ class World:
 
     def guide(self, setpoints: np.ndarray) -> GuidanceReport:
         """Drive towards ``setpoints`` [N, 2] for one guidance period."""
-        m, d, cfg = self.model, self.data, self.cfg
-        warnings_before = d.warning.number.copy()
-        self._touch[:] = False
-        self._obstacle[:] = False
-        ctl = self.controller
+        m, d, cfg, ctl = self.model, self.data, self.cfg, self.controller
         ctl.set_goal(d, setpoints)
-        every = cfg.control_substeps if ctl.needs_updates else cfg.substeps
-        contacts = []  # geom pairs of every step's contacts, classified once at the end
+        touched = np.zeros(m.nsensordata, dtype=bool)  # any contact during the step, per sensor slot
+        warned = np.zeros(len(d.warning), dtype=bool)
         done = 0
-        while done < cfg.substeps:
-            for _ in range(min(every, cfg.substeps - done)):
-                mujoco.mj_step(m, d)
-                if d.ncon:
-                    contacts.append(d.contact.geom.copy())
-                done += 1
+        while done < cfg.substeps and not warned.any():
+            n = min(self._chunk, cfg.substeps - done)
+            touched |= (self._run(n) > 0).any(axis=0)
+            warned |= d.warning.number > 0  # a rollout clears the counters when it starts
+            done += n
             if ctl.needs_updates:
                 ctl.update(d)
         mujoco.mj_kinematics(m, d)  # sensors read the end state, not the last step's start
-        if contacts:
-            self._record_contacts(np.concatenate(contacts), self.index.shell_owner, self.index.is_obstacle)
-        unstable, reason = self._health(warnings_before)
-        touch = self._touch | self._touch.T
+        index = self.index
+        pairs = index.rover_pairs[touched[index.pair_sensors]]
+        agent_contact = np.zeros(len(index.rovers.bodies), dtype=bool)
+        agent_contact[pairs.ravel()] = True
+        unstable, reason = self._health(warned)
         return GuidanceReport(
             positions=self.positions(),
-            obstacle_contact=self._obstacle.copy(),
-            agent_contact=touch.any(axis=1),
-            agent_pairs=int(np.triu(touch, 1).sum()),
+            obstacle_contact=touched[index.obstacle_sensors],
+            agent_contact=agent_contact,
+            agent_pairs=len(pairs),
             unstable=unstable,
             reason=reason,
         )
 
-    def _record_contacts(self, pairs: np.ndarray, owner: np.ndarray, obstacle: np.ndarray) -> None:
-        a, b = owner[pairs[:, 0]], owner[pairs[:, 1]]
-        both = (a >= 0) & (b >= 0)
-        if both.any():
-            self._touch[a[both], b[both]] = True
-        hit = (a >= 0) & obstacle[pairs[:, 1]]
-        self._obstacle[a[hit]] = True
-        hit = (b >= 0) & obstacle[pairs[:, 0]]
-        self._obstacle[b[hit]] = True
+    def _run(self, nstep: int) -> np.ndarray:
+        """``nstep`` physics steps at the current controls in one C call (no GIL, no Python per step).
 
-    def _health(self, warnings_before: np.ndarray) -> tuple[bool, str]:
+        ``mujoco.rollout`` starts from this data's state and warm start and leaves the data at the
+        final state, so stepping this way or with ``mj_step`` gives the same trajectory bit for bit.
+        Returns the sensor data after each step, [nstep, nsensordata]."""
+        m, d = self.model, self.data
+        mujoco.mj_getState(m, d, self._state0[0], _STATE)
+        self._warmstart[0] = d.qacc_warmstart
+        ctrl, sensors = self._ctrl[:, :nstep], self._sensors[:, :nstep]
+        ctrl[:] = d.ctrl
+        self._rollout.rollout(
+            [m], [d], initial_state=self._state0, control=ctrl, nstep=nstep, initial_warmstart=self._warmstart,
+            state=None, sensordata=sensors, skip_checks=True,
+        )
+        return sensors[0]
+
+    def _health(self, warned: np.ndarray) -> tuple[bool, str]:
         d = self.data
-        new = np.flatnonzero(d.warning.number > warnings_before)
+        new = np.flatnonzero(warned)
         if new.size:
             names = [mujoco.mjtWarning(int(w)).name for w in new]
             return True, f"MuJoCo warnings {names}"
