@@ -182,7 +182,10 @@ def test_guidance_rollout_matches_a_plain_mj_step_loop(rover, control_period):
         twin = mujoco.MjData(m)
         mujoco.mj_copyData(twin, m, world.data)
         twin_ctl = make_controller(m, index.rovers, cfg.mujoco)
-        owner, obstacle = index.shell_owner, index.is_obstacle
+        owner = np.full(m.ngeom, -1)
+        owner[index.rovers.shells] = np.arange(4)
+        obstacle = np.zeros(m.ngeom, dtype=bool)
+        obstacle[np.r_[index.rocks, index.walls]] = True
         rng = np.random.default_rng(1)
         flags_seen = np.zeros(2, dtype=bool)
         push = np.array([[2.0, 0.0], [2.0, 0.0], [0.0, 0.0], [-2.0, 0.0]])  # into the rock, into each other

@@ -11,8 +11,8 @@ Walls get their own group so the top-down occupancy render (which must not show 
 no per-geom filtering; the LIDAR's obstacle channel casts against groups 2 and 4 together.
 
 Collision flags come from contact sensors (``found``), evaluated at every physics step inside
-MuJoCo: one per rover for its shell against the world body (rocks and walls; the ground and
-markers never collide with a shell) and one per rover pair for shell against shell.
+MuJoCo, two per rover (linear in the swarm size): its shell against the world body (rocks and
+walls; the ground and markers never collide with a shell) and its shell against anything.
 """
 
 from __future__ import annotations
@@ -82,16 +82,11 @@ class SceneIndex:
         self.obstacle_sensors = np.array(
             [model.sensor_adr[model.sensor(f"contact/obstacle{i}").id] for i in range(num_rovers)], dtype=np.int64
         )
-        """sensordata index of each rover's shell-against-rocks-and-walls contact count."""
-        self.rover_pairs = np.array(
-            [(i, j) for i in range(num_rovers) for j in range(i + 1, num_rovers)], dtype=np.int64
-        ).reshape(-1, 2)
-        """[P, 2] rover index pairs (i < j), in the order of ``pair_sensors``."""
-        self.pair_sensors = np.array(
-            [model.sensor_adr[model.sensor(f"contact/rovers{i}_{j}").id] for i, j in self.rover_pairs],
-            dtype=np.int64,
+        """sensordata index of each rover's count of shell contacts with rocks and walls."""
+        self.shell_sensors = np.array(
+            [model.sensor_adr[model.sensor(f"contact/shell{i}").id] for i in range(num_rovers)], dtype=np.int64
         )
-        """sensordata index of each pair's shell-against-shell contact count."""
+        """sensordata index of each rover's count of all its shell contacts (rocks, walls, rovers)."""
 
 
 def _add_box(body: mujoco.MjsBody, name: str, lo: np.ndarray, hi: np.ndarray, group: int, rgba: tuple) -> None:
@@ -179,19 +174,16 @@ def add_rovers(spec: mujoco.MjSpec, rover: mujoco.MjSpec, starts: np.ndarray) ->
 
 
 def add_contact_sensors(spec: mujoco.MjSpec, num_rovers: int) -> None:
-    """Contact counts per step: each shell against the world body, and each pair of shells."""
-
-    def contact(name: str, reftype: mujoco.mjtObj, refname: str, geom: str) -> None:
-        spec.add_sensor(
-            name=name, type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=mujoco.mjtObj.mjOBJ_GEOM, objname=geom,
-            reftype=reftype, refname=refname,
-            intprm=[_FOUND, 0, 1],  # data="found", no reduction, one slot
-        )
-
+    """Contact counts per step and rover: shell against the world body (rocks and walls), and
+    shell against anything; the difference is its contacts with other rovers' shells."""
     for i in range(num_rovers):
-        contact(f"contact/obstacle{i}", mujoco.mjtObj.mjOBJ_BODY, "world", f"rover{i}/shell")
-        for j in range(i + 1, num_rovers):
-            contact(f"contact/rovers{i}_{j}", mujoco.mjtObj.mjOBJ_GEOM, f"rover{j}/shell", f"rover{i}/shell")
+        for name, reftype, refname in (("obstacle", mujoco.mjtObj.mjOBJ_BODY, "world"),
+                                       ("shell", mujoco.mjtObj.mjOBJ_UNKNOWN, "")):
+            spec.add_sensor(
+                name=f"contact/{name}{i}", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=mujoco.mjtObj.mjOBJ_GEOM,
+                objname=f"rover{i}/shell", reftype=reftype, refname=refname,
+                intprm=[_FOUND, 0, 1],  # data="found", no reduction, one slot
+            )
 
 
 def build_scene(layout: Layout, cfg: EnvConfig) -> Scene:

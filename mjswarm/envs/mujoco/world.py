@@ -54,10 +54,12 @@ class World:
         # The go-to-goal controller closes the loop every control period.
         self._chunk = cfg.control_substeps if self.controller.needs_updates else cfg.substeps
         self._rollout = rollout.Rollout(nthread=0)
-        self._state0 = np.empty((1, mujoco.mj_stateSize(m, _STATE)))
+        self._states = np.empty((1, self._chunk + 1, mujoco.mj_stateSize(m, _STATE)))
         self._warmstart = np.empty((1, m.nv))
         self._ctrl = np.empty((1, self._chunk, m.nu))
         self._sensors = np.empty((1, self._chunk, m.nsensordata))
+        self._scratch = mujoco.MjData(m)
+        """Where the poses of steps with three or more touching rovers are recomputed (never stepped)."""
 
     def reset(self, positions: np.ndarray, yaw: np.ndarray) -> None:
         """Rest state with rovers at ``positions`` and every target marker visible."""
@@ -82,49 +84,80 @@ class World:
 
     def guide(self, setpoints: np.ndarray) -> GuidanceReport:
         """Drive towards ``setpoints`` [N, 2] for one guidance period."""
-        m, d, cfg, ctl = self.model, self.data, self.cfg, self.controller
+        m, d, cfg, ctl, index = self.model, self.data, self.cfg, self.controller, self.index
         ctl.set_goal(d, setpoints)
-        touched = np.zeros(m.nsensordata, dtype=bool)  # any contact during the step, per sensor slot
+        n_rovers = len(index.rovers.bodies)
+        obstacle_contact = np.zeros(n_rovers, dtype=bool)
+        touched: set[tuple[int, int]] = set()
         warned = np.zeros(len(d.warning), dtype=bool)
         done = 0
         while done < cfg.substeps and not warned.any():
             n = min(self._chunk, cfg.substeps - done)
-            touched |= (self._run(n) > 0).any(axis=0)
+            sensors, states = self._run(n)
+            obstacle_contact |= (sensors[:, index.obstacle_sensors] > 0).any(axis=0)
+            self._add_rover_pairs(touched, sensors, states)
             warned |= d.warning.number > 0  # a rollout clears the counters when it starts
             done += n
             if ctl.needs_updates:
                 ctl.update(d)
         mujoco.mj_kinematics(m, d)  # sensors read the end state, not the last step's start
-        index = self.index
-        pairs = index.rover_pairs[touched[index.pair_sensors]]
-        agent_contact = np.zeros(len(index.rovers.bodies), dtype=bool)
-        agent_contact[pairs.ravel()] = True
+        agent_contact = np.zeros(n_rovers, dtype=bool)
+        agent_contact[[i for pair in touched for i in pair]] = True
         unstable, reason = self._health(warned)
         return GuidanceReport(
             positions=self.positions(),
-            obstacle_contact=touched[index.obstacle_sensors],
+            obstacle_contact=obstacle_contact,
             agent_contact=agent_contact,
-            agent_pairs=len(pairs),
+            agent_pairs=len(touched),
             unstable=unstable,
             reason=reason,
         )
 
-    def _run(self, nstep: int) -> np.ndarray:
+    def _run(self, nstep: int) -> tuple[np.ndarray, np.ndarray]:
         """``nstep`` physics steps at the current controls in one C call (no GIL, no Python per step).
 
         ``mujoco.rollout`` starts from this data's state and warm start and leaves the data at the
         final state, so stepping this way or with ``mj_step`` gives the same trajectory bit for bit.
-        Returns the sensor data after each step, [nstep, nsensordata]."""
+        Returns the sensor data of each step [nstep, nsensordata] and the states the steps started
+        from [nstep, nstate] (row 0: the state before this call)."""
         m, d = self.model, self.data
-        mujoco.mj_getState(m, d, self._state0[0], _STATE)
+        mujoco.mj_getState(m, d, self._states[0, 0], _STATE)
         self._warmstart[0] = d.qacc_warmstart
         ctrl, sensors = self._ctrl[:, :nstep], self._sensors[:, :nstep]
         ctrl[:] = d.ctrl
         self._rollout.rollout(
-            [m], [d], initial_state=self._state0, control=ctrl, nstep=nstep, initial_warmstart=self._warmstart,
-            state=None, sensordata=sensors, skip_checks=True,
+            [m], [d], initial_state=self._states[:, 0], control=ctrl, nstep=nstep, initial_warmstart=self._warmstart,
+            state=self._states[:, 1:nstep + 1], sensordata=sensors, skip_checks=True,
         )
-        return sensors[0]
+        return sensors[0], self._states[0, :nstep]
+
+    def _add_rover_pairs(self, touched: set[tuple[int, int]], sensors: np.ndarray, states: np.ndarray) -> None:
+        """Add the rover pairs whose shells touched at any of these steps.
+
+        A rover's shell contacts minus its obstacle contacts are contacts with other shells. At a
+        step where exactly two rovers have such contacts they touched each other; where three or
+        more do, MuJoCo's signed geom distance sorts out which of them touched, in the state the
+        step started from (what the sensors saw): exact pairs from two sensors per rover instead
+        of one sensor per pair."""
+        index = self.index
+        rover = sensors[:, index.shell_sensors] > sensors[:, index.obstacle_sensors]  # [nstep, N]
+        count = rover.sum(axis=1)
+        for t in np.flatnonzero(count == 2):
+            i, j = np.flatnonzero(rover[t]).tolist()
+            touched.add((i, j))
+        for t in np.flatnonzero(count > 2):
+            self._add_touching(touched, states[t], np.flatnonzero(rover[t]).tolist())
+
+    def _add_touching(self, touched: set[tuple[int, int]], state: np.ndarray, rovers: list[int]) -> None:
+        """Add the pairs among ``rovers`` whose shells penetrate in ``state``."""
+        m, d = self.model, self._scratch
+        mujoco.mj_setState(m, d, state, _STATE)
+        mujoco.mj_kinematics(m, d)
+        shells = self.index.rovers.shells
+        for a, i in enumerate(rovers):
+            for j in rovers[a + 1:]:
+                if (i, j) not in touched and mujoco.mj_geomDistance(m, d, shells[i], shells[j], 0.0, None) < 0:
+                    touched.add((i, j))
 
     def _health(self, warned: np.ndarray) -> tuple[bool, str]:
         d = self.data
