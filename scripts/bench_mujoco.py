@@ -5,7 +5,10 @@ occupancy grid included) per rover model and occupancy mode, with the process pi
 (llvmpipe's render threads too); rays_per_s: the mj_multiRay LIDAR alone, on that core;
 workers: total env steps/s of several envs stepped by 1, 2, ... threads on every core.
 guidance_steps_per_cpu_s: the same per second of this process's CPU time, the fairer number
-when the machine is shared (see load_average_at_start). Each number is the median of --repeats runs.
+when the machine is shared (see load_average_at_start). Each number is the median of --repeats runs;
+cpu_steal_percent is the time the hypervisor took for other guests meanwhile, and
+reference_bare_rovers_steps_per_s the same guidance step for 7 bare slide rovers (physics only),
+the machine-speed reference to read the other numbers against.
 
     .venv/bin/python scripts/bench_mujoco.py [--steps 200] [--envs 4] [--workers 1 2] [--cpu 0] [--repeats 3]
 """
@@ -22,10 +25,13 @@ from collections.abc import Iterator
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
 
+import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from mjswarm.envs import make_env  # noqa: E402
 from mjswarm.envs.config import EnvConfig  # noqa: E402
+from mjswarm.envs.mujoco.rover import load_rover  # noqa: E402
+from mjswarm.envs.mujoco.scene import add_rovers  # noqa: E402
 
 
 def env_config(rover: str, occupancy: str, num_envs: int = 1, workers: int = 1) -> EnvConfig:
@@ -75,6 +81,47 @@ def rays_per_s(repeats: int = 200) -> float:
         env.close()
 
 
+def bare_rovers_per_s(repeats: int = 3, steps: int = 200) -> float:
+    """Guidance steps/s of 7 slide rovers alone on a plane (no rocks, markers, sensors, LIDAR or
+    task logic): the machine-speed reference DESIGN.md quotes (~1,100 on this machine class)."""
+    cfg = env_config("slide", "raster")
+    spec = mujoco.MjSpec()
+    spec.option.timestep = cfg.mujoco.physics_timestep
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_PLANE, size=[60, 60, 1])
+    add_rovers(spec, load_rover(cfg), np.array([[20.0 + 10 * i, 50.0] for i in range(cfg.num_agents)]))
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    rng = np.random.default_rng(0)
+    best = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for _ in range(steps):
+            data.ctrl[:] = data.qpos + rng.uniform(-2, 2, model.nu)  # a fresh setpoint per guidance step
+            mujoco.mj_step(model, data, cfg.mujoco.substeps)
+        best.append(steps / (time.perf_counter() - start))
+    return float(np.median(best))
+
+
+def cpu_times() -> list[int] | None:
+    """The machine's aggregate CPU jiffies from /proc/stat (None where there is none)."""
+    try:
+        with open("/proc/stat") as f:
+            return [int(v) for v in f.readline().split()[1:]]
+    except OSError:
+        return None
+
+
+def steal_percent(before: list[int] | None, after: list[int] | None) -> float | None:
+    """Share of CPU time the hypervisor gave to other guests between two cpu_times() readings:
+    on a shared VM it slows every number here (index 7 of /proc/stat's cpu line is steal)."""
+    if before is None or after is None or len(before) < 8:
+        return None
+    delta = [b - a for a, b in zip(before, after, strict=True)]
+    total = sum(delta[:8])
+    return round(100.0 * delta[7] / total, 1) if total else None
+
+
 @contextlib.contextmanager
 def pinned(cpu: int) -> Iterator[None]:
     """Run the block on one core; threads started inside (llvmpipe's) inherit the pin."""
@@ -94,7 +141,7 @@ def main() -> None:
     p.add_argument("--cpu", type=int, default=0, help="the core the one-env measurements run on")
     p.add_argument("--repeats", type=int, default=3, help="timed runs per measurement; the median is printed")
     args = p.parse_args()
-    load = os.getloadavg()[0]
+    load, jiffies = os.getloadavg()[0], cpu_times()
     result: dict = {"guidance_steps_per_s": {}, "guidance_steps_per_cpu_s": {}}
     with pinned(args.cpu):
         for rover in ("slide", "diffdrive"):
@@ -104,6 +151,7 @@ def main() -> None:
                 result["guidance_steps_per_s"][f"{rover}_{occupancy}"] = round(wall, 1)
                 result["guidance_steps_per_cpu_s"][f"{rover}_{occupancy}"] = round(cpu, 1)
         result["rays_per_s"] = round(rays_per_s())
+        result["reference_bare_rovers_steps_per_s"] = round(bare_rovers_per_s(args.repeats), 1)
     result["workers"] = {
         str(w): round(steps_per_s(env_config("slide", "raster", args.envs, w), args.steps // 2, args.repeats)[0], 1)
         for w in args.workers
@@ -114,6 +162,7 @@ def main() -> None:
     result["guidance_period_s"] = {"slide": 0.5, "diffdrive": 0.5}
     result["cpu_count"] = os.cpu_count()
     result["load_average_at_start"] = round(load, 2)
+    result["cpu_steal_percent"] = steal_percent(jiffies, cpu_times())
     print(json.dumps(result))
 
 

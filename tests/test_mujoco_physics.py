@@ -215,3 +215,40 @@ def test_guidance_rollout_matches_a_plain_mj_step_loop(rover, control_period):
         assert flags_seen.all(), "the scene should produce rock and rover contacts"
     finally:
         env.close()
+
+
+@pytest.mark.parametrize("scenario", ["free", "rock"])
+def test_slide_default_timestep_tracks_a_fine_reference(scenario):
+    """The slide rover's 0.01 s default ends three guidance steps within 3 cm of a 0.001 s simulation
+    (free-space moves; pushing into a rock): the servo's own lag after 0.5 s is ~6 cm."""
+    if scenario == "free":
+        layout = make_layout([[30.0, 50.0], [60.0, 60.0]], targets=FAR)
+        actions = np.array([[[2.0, 0.0], [1.5, -1.0]], [[1.0, 1.0], [-2.0, 0.5]], [[0.0, -2.0], [0.5, 0.5]]])
+    else:
+        layout = make_layout([[37.5, 50.0], [60.0, 60.0]], targets=FAR, obstacles=[[40.0, 45.0, 45.0, 55.0]])
+        actions = np.array([[[2.0, 0.0], [0.0, 0.0]], [[2.0, 0.0], [0.0, 0.0]], [[2.0, 0.5], [0.0, 0.0]]])
+    ends = {}
+    for timestep in (None, 0.001):
+        env = make_env(mujoco_config("slide", timestep=timestep))
+        try:
+            env.set_layout(0, layout)
+            ends[timestep] = np.array([env.step(a[None]).obs.positions[0].copy() for a in actions])
+        finally:
+            env.close()
+    gap = np.abs(ends[None] - ends[0.001]).max()
+    assert gap < 0.03, f"the slide rover at 0.01 s ends {gap:.3f} m from the 0.001 s reference"
+
+
+def test_timestep_defaults_follow_the_rover():
+    cfg = mujoco_config("slide")
+    assert cfg.mujoco.physics_timestep == 0.01 and cfg.mujoco.substeps == 50
+    cfg = mujoco_config("diffdrive")
+    assert cfg.mujoco.physics_timestep == 0.005 and cfg.mujoco.control_substeps == 4
+    cfg = mujoco_config("slide", timestep=0.002)
+    assert cfg.mujoco.substeps == 250
+    env = make_env(mujoco_config("diffdrive"))
+    try:
+        env.reset(seed=0)
+        assert env.worlds[0].model.opt.timestep == 0.005
+    finally:
+        env.close()

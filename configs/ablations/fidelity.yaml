@@ -1,10 +1,11 @@
 # Sim-to-sim transfer and fidelity knobs (issue #6, items 2-3).
 # IPPO, mixed reward, rich layouts, 7 rovers, trained on each backend; every policy evaluated on
 # both backends. On the mujoco side one knob at a time is moved away from the default slide rover:
-# toward the kinematic model (stiffer gains / more force, longer guidance period, finer timestep:
-# the rover reaches its setpoint as the kinematic model assumes) or away from it (soft gains, low
-# force limit, short guidance period, differential drive, differential drive on a slippery ground
-# (wheel friction 0.3), LIDAR noise, one step of action latency).
+# toward the kinematic model (stiffer gains / more force, longer guidance period: the rover
+# reaches its setpoint as the kinematic model assumes), finer timesteps than the slide rover's
+# 0.01 s (0.005, 0.002), or away from it (soft gains, low force limit, short guidance period,
+# differential drive, differential drive on a slippery ground (wheel friction 0.3), LIDAR noise,
+# one step of action latency).
 # The report ranks the knobs by how much each shrinks the sim-to-sim gap in targets explored.
 name: fidelity
 description: >
@@ -30,6 +31,7 @@ axes:
       stiff_gains: {env.mujoco.kp: 11520.0, env.mujoco.kv: 960.0, env.mujoco.force_limit: 6000.0}
       long_guidance: {env.mujoco.guidance_period: 1.0}
       fine_timestep: {env.mujoco.timestep: 0.002}
+      timestep_5ms: {env.mujoco.timestep: 0.005}
       soft_gains: {env.mujoco.kp: 720.0, env.mujoco.kv: 240.0}
       low_force: {env.mujoco.force_limit: 200.0}
       short_guidance: {env.mujoco.guidance_period: 0.25}

@@ -6,6 +6,6 @@ env:
   occupancy: rendered
   mujoco:
     rover: slide
-    timestep: 0.005
+    # timestep: the rover's default (0.01 s for slide; env.mujoco.timestep overrides)
     guidance_period: 0.5
     workers: 2

@@ -8,6 +8,11 @@ from typing import Literal
 
 from mjswarm.typedconfig import require
 
+ROVER_TIMESTEPS = {"slide": 0.01, "diffdrive": 0.005}
+"""Default physics timestep of each rover model (s). The slide rover's servo (12 rad/s) and its
+shell contacts are resolved at 100 Hz; rolling wheels on the ground need 200 Hz for the go-to-goal
+controller to reach its setpoints (a 2 m move in 1.5 s misses by ~1 m at 100 Hz)."""
+
 
 @dataclass
 class MujocoConfig:
@@ -17,8 +22,8 @@ class MujocoConfig:
     """slide: x/y slide joints with position actuators; diffdrive: two driven wheels and a caster."""
     rover_file: str | None = None
     """MJCF file of the rover (a body named 'rover'); None: assets/rovers/<rover>.xml."""
-    timestep: float = 0.005
-    """Physics timestep in seconds."""
+    timestep: float | None = None
+    """Physics timestep in seconds; None: the rover model's default (ROVER_TIMESTEPS: slide 0.01, diffdrive 0.005)."""
     guidance_period: float = 0.5
     """Seconds the low-level controller runs per guidance action."""
     integrator: Literal["Euler", "implicitfast", "implicit", "RK4"] = "implicitfast"
@@ -65,16 +70,20 @@ class MujocoConfig:
     """Threads that step environments in parallel (a guidance step is one GIL-free rollout call)."""
 
     def validate(self) -> None:
-        require(self.timestep > 0, "env.mujoco.timestep", f"must be > 0, got {self.timestep}")
+        if self.timestep is not None:
+            require(
+                self.timestep > 0, "env.mujoco.timestep", f"must be > 0 (null: the rover default), got {self.timestep}"
+            )
+        dt = self.physics_timestep
         require(
-            self.guidance_period >= self.timestep,
+            self.guidance_period >= dt,
             "env.mujoco.guidance_period",
-            f"must be >= timestep ({self.timestep}), got {self.guidance_period}",
+            f"must be >= the physics timestep ({dt}), got {self.guidance_period}",
         )
         require(
-            self.control_period >= self.timestep,
+            self.control_period >= dt,
             "env.mujoco.control_period",
-            f"must be >= timestep ({self.timestep}), got {self.control_period}",
+            f"must be >= the physics timestep ({dt}), got {self.control_period}",
         )
         for name in ("rover_mass", "kp", "force_limit", "wheel_gain", "wheel_torque_limit", "max_speed",
                      "max_turn_rate",
@@ -99,11 +108,16 @@ class MujocoConfig:
             require(Path(self.rover_file).is_file(), "env.mujoco.rover_file", f"{self.rover_file!r} does not exist")
 
     @property
+    def physics_timestep(self) -> float:
+        """The timestep the scene is compiled with: ``timestep``, or the rover model's default."""
+        return self.timestep if self.timestep is not None else ROVER_TIMESTEPS[self.rover]
+
+    @property
     def substeps(self) -> int:
         """Physics steps per guidance step."""
-        return max(1, round(self.guidance_period / self.timestep))
+        return max(1, round(self.guidance_period / self.physics_timestep))
 
     @property
     def control_substeps(self) -> int:
         """Physics steps between controller updates."""
-        return max(1, round(self.control_period / self.timestep))
+        return max(1, round(self.control_period / self.physics_timestep))

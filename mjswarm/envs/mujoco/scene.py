@@ -102,7 +102,7 @@ def build_arena(spec: mujoco.MjSpec, map_size: tuple[float, float], cfg: EnvConf
     w, h = map_size
     mj = cfg.mujoco
     spec.modelname = "mjswarm"
-    spec.option.timestep = mj.timestep
+    spec.option.timestep = mj.physics_timestep
     spec.option.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{mj.integrator.upper()}")
     spec.stat.extent = max(w, h)
     spec.stat.center = [w / 2, h / 2, 0.0]
