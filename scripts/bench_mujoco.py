@@ -7,8 +7,8 @@ workers: total env steps/s of several envs stepped by 1, 2, ... threads on every
 guidance_steps_per_cpu_s: the same per second of this process's CPU time, the fairer number
 when the machine is shared (see load_average_at_start). Each number is the median of --repeats runs;
 cpu_steal_percent is the time the hypervisor took for other guests meanwhile, and
-reference_bare_rovers_steps_per_s the same guidance step for 7 bare slide rovers (physics only),
-the machine-speed reference to read the other numbers against.
+reference_bare_rovers_steps_per_s the guidance step of 7 bare slide rovers at 0.005 s (physics
+only), the machine-speed reference DESIGN.md quotes (~1,100) to read the other numbers against.
 
     .venv/bin/python scripts/bench_mujoco.py [--steps 200] [--envs 4] [--workers 1 2] [--cpu 0] [--repeats 3]
 """
@@ -81,24 +81,30 @@ def rays_per_s(repeats: int = 200) -> float:
         env.close()
 
 
+REFERENCE_TIMESTEP = 0.005
+"""DESIGN.md measured ~1,100 bare guidance steps/s at this timestep on this machine class."""
+
+
 def bare_rovers_per_s(repeats: int = 3, steps: int = 200) -> float:
-    """Guidance steps/s of 7 slide rovers alone on a plane (no rocks, markers, sensors, LIDAR or
-    task logic): the machine-speed reference DESIGN.md quotes (~1,100 on this machine class)."""
+    """Guidance steps/s of 7 slide rovers alone on a plane at 0.005 s (no rocks, markers, sensors,
+    LIDAR or task logic): the machine-speed reference DESIGN.md quotes (~1,100 on this machine
+    class), to read the other numbers against on a host whose speed drifts."""
     cfg = env_config("slide", "raster")
     spec = mujoco.MjSpec()
-    spec.option.timestep = cfg.mujoco.physics_timestep
+    spec.option.timestep = REFERENCE_TIMESTEP
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_PLANE, size=[60, 60, 1])
     add_rovers(spec, load_rover(cfg), np.array([[20.0 + 10 * i, 50.0] for i in range(cfg.num_agents)]))
     model = spec.compile()
     data = mujoco.MjData(model)
+    substeps = round(cfg.mujoco.guidance_period / REFERENCE_TIMESTEP)
     rng = np.random.default_rng(0)
     best = []
     for _ in range(repeats):
         start = time.perf_counter()
         for _ in range(steps):
             data.ctrl[:] = data.qpos + rng.uniform(-2, 2, model.nu)  # a fresh setpoint per guidance step
-            mujoco.mj_step(model, data, cfg.mujoco.substeps)
+            mujoco.mj_step(model, data, substeps)
         best.append(steps / (time.perf_counter() - start))
     return float(np.median(best))
 
@@ -159,7 +165,10 @@ def main() -> None:
     result["workers_setup"] = (
         f"slide rover, raster occupancy, {args.envs} envs, total env steps/s on {len(os.sched_getaffinity(0))} cores"
     )
-    result["guidance_period_s"] = {"slide": 0.5, "diffdrive": 0.5}
+    for rover in ("slide", "diffdrive"):
+        mj = env_config(rover, "raster").mujoco
+        result.setdefault("guidance_period_s", {})[rover] = mj.guidance_period
+        result.setdefault("timestep_s", {})[rover] = mj.physics_timestep
     result["cpu_count"] = os.cpu_count()
     result["load_average_at_start"] = round(load, 2)
     result["cpu_steal_percent"] = steal_percent(jiffies, cpu_times())
