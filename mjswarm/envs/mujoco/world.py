@@ -100,7 +100,7 @@ class World:
             done += n
             if ctl.needs_updates:
                 ctl.update(d)
-        mujoco.mj_kinematics(m, d)  # sensors read the end state, not the last step's start
+        mujoco.mj_kinematics(m, d)  # rays and positions read the end state, not the last step's start
         agent_contact = np.zeros(n_rovers, dtype=bool)
         agent_contact[[i for pair in touched for i in pair]] = True
         unstable, reason = self._health(warned)
@@ -141,6 +141,8 @@ class World:
         of one sensor per pair."""
         index = self.index
         rover = sensors[:, index.shell_sensors] > sensors[:, index.obstacle_sensors]  # [nstep, N]
+        if not rover.any():
+            return
         count = rover.sum(axis=1)
         for t in np.flatnonzero(count == 2):
             i, j = np.flatnonzero(rover[t]).tolist()
