@@ -217,38 +217,44 @@ def test_guidance_rollout_matches_a_plain_mj_step_loop(rover, control_period):
         env.close()
 
 
-@pytest.mark.parametrize("scenario", ["free", "rock"])
-def test_slide_default_timestep_tracks_a_fine_reference(scenario):
-    """The slide rover's 0.01 s default ends three guidance steps within 3 cm of a 0.001 s simulation
-    (free-space moves; pushing into a rock): the servo's own lag after 0.5 s is ~6 cm."""
+@pytest.mark.parametrize("rover,scenario", [("slide", "free"), ("slide", "rock"), ("diffdrive", "free")])
+def test_default_timesteps_track_a_fine_reference(rover, scenario):
+    """Each rover's default timestep ends guidance steps near a 0.0005 s simulation: the slide
+    rover three steps within 3 cm (free moves; pushing into a rock; its servo lags ~6 cm after
+    0.5 s), the diffdrive rover its first 1.5 s move within 6 cm (later moves diverge at any
+    timestep: its heading decisions amplify small differences)."""
     if scenario == "free":
         layout = make_layout([[30.0, 50.0], [60.0, 60.0]], targets=FAR)
         actions = np.array([[[2.0, 0.0], [1.5, -1.0]], [[1.0, 1.0], [-2.0, 0.5]], [[0.0, -2.0], [0.5, 0.5]]])
     else:
         layout = make_layout([[37.5, 50.0], [60.0, 60.0]], targets=FAR, obstacles=[[40.0, 45.0, 45.0, 55.0]])
         actions = np.array([[[2.0, 0.0], [0.0, 0.0]], [[2.0, 0.0], [0.0, 0.0]], [[2.0, 0.5], [0.0, 0.0]]])
+    if rover == "diffdrive":
+        actions, period, tolerance = actions[:1], 1.5, 0.06
+    else:
+        period, tolerance = 0.5, 0.03
     ends = {}
-    for timestep in (None, 0.001):
-        env = make_env(mujoco_config("slide", timestep=timestep))
+    for timestep in (None, 0.0005):
+        env = make_env(mujoco_config(rover, timestep=timestep, guidance_period=period))
         try:
             env.set_layout(0, layout)
             ends[timestep] = np.array([env.step(a[None]).obs.positions[0].copy() for a in actions])
         finally:
             env.close()
-    gap = np.abs(ends[None] - ends[0.001]).max()
-    assert gap < 0.03, f"the slide rover at 0.01 s ends {gap:.3f} m from the 0.001 s reference"
+    gap = np.linalg.norm(ends[None] - ends[0.0005], axis=-1).max()
+    assert gap < tolerance, f"{rover} at its default timestep ends {gap:.3f} m from the 0.0005 s reference"
 
 
 def test_timestep_defaults_follow_the_rover():
     cfg = mujoco_config("slide")
     assert cfg.mujoco.physics_timestep == 0.01 and cfg.mujoco.substeps == 50
     cfg = mujoco_config("diffdrive")
-    assert cfg.mujoco.physics_timestep == 0.005 and cfg.mujoco.control_substeps == 4
+    assert cfg.mujoco.physics_timestep == 0.002 and cfg.mujoco.control_substeps == 10
     cfg = mujoco_config("slide", timestep=0.002)
     assert cfg.mujoco.substeps == 250
     env = make_env(mujoco_config("diffdrive"))
     try:
         env.reset(seed=0)
-        assert env.worlds[0].model.opt.timestep == 0.005
+        assert env.worlds[0].model.opt.timestep == 0.002
     finally:
         env.close()

@@ -6,7 +6,7 @@ env:
   occupancy: rendered
   mujoco:
     rover: diffdrive
-    # timestep: the rover's default (0.005 s for diffdrive; env.mujoco.timestep overrides)
+    # timestep: the rover's default (0.002 s for diffdrive; env.mujoco.timestep overrides)
     guidance_period: 1.5
     control_period: 0.02
     workers: 2

@@ -8,10 +8,11 @@ from typing import Literal
 
 from mjswarm.typedconfig import require
 
-ROVER_TIMESTEPS = {"slide": 0.01, "diffdrive": 0.005}
-"""Default physics timestep of each rover model (s). The slide rover's servo (12 rad/s) and its
-shell contacts are resolved at 100 Hz; rolling wheels on the ground need 200 Hz for the go-to-goal
-controller to reach its setpoints (a 2 m move in 1.5 s misses by ~1 m at 100 Hz)."""
+ROVER_TIMESTEPS = {"slide": 0.01, "diffdrive": 0.002}
+"""Default physics timestep of each rover model (s), the coarsest that ends a guidance step within
+~5 cm of a 0.0005 s simulation (scripts/timestep_convergence.py): the slide rover's servo and
+shell contacts need 100 Hz; the diffdrive rover's wheels, near their traction limit, need 500 Hz
+(at 200 Hz its first 2 m move ends 0.6 m off)."""
 
 
 @dataclass
@@ -23,7 +24,7 @@ class MujocoConfig:
     rover_file: str | None = None
     """MJCF file of the rover (a body named 'rover'); None: assets/rovers/<rover>.xml."""
     timestep: float | None = None
-    """Physics timestep in seconds; None: the rover model's default (ROVER_TIMESTEPS: slide 0.01, diffdrive 0.005)."""
+    """Physics timestep (s); None: the rover model's default (ROVER_TIMESTEPS: slide 0.01, diffdrive 0.002)."""
     guidance_period: float = 0.5
     """Seconds the low-level controller runs per guidance action."""
     integrator: Literal["Euler", "implicitfast", "implicit", "RK4"] = "implicitfast"
