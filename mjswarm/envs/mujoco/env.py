@@ -85,12 +85,13 @@ class MujocoSwarmEnv(SwarmEnv):
     # ----------------------------------------------------------------- motion
     def _apply_guidance(self, actions: np.ndarray) -> GuidanceOutcome:
         setpoints = self.positions + actions
-        jobs = [(w, setpoints[i]) for i, w in enumerate(self.worlds)]
-        if self._pool is not None:
-            reports = list(self._pool.map(lambda job: job[0].guide(job[1]), jobs))
-        else:
-            reports = [w.guide(s) for w, s in jobs]
-        return self._collect(reports)
+        if self._pool is None:
+            return self._collect([w.guide(s) for w, s in zip(self.worlds, setpoints, strict=True)])
+        # One job per worker over a contiguous slice of envs: each guidance step is one GIL-free
+        # rollout call, so the threads overlap the physics.
+        slices = np.array_split(np.arange(self.num_envs), self.mj.workers)
+        parts = self._pool.map(lambda ids: [self.worlds[i].guide(setpoints[i]) for i in ids], slices)
+        return self._collect([r for part in parts for r in part])
 
     def _collect(self, reports: list[GuidanceReport]) -> GuidanceOutcome:
         e = self.num_envs
@@ -112,13 +113,10 @@ class MujocoSwarmEnv(SwarmEnv):
 
     # ----------------------------------------------------------------- sensing
     def _scan_lidar(self) -> np.ndarray:
-        jobs = list(zip(self.worlds, self.positions, strict=True))
+        # Serial on purpose: 21 ray casts of ~20 us per env hand the GIL back and forth too often
+        # for threads to win (measured slower with two threads).
         scan = self.lidar.scan
-        if self._pool is not None:  # mj_multiRay releases the GIL too
-            scans = list(self._pool.map(lambda job: scan(job[0].model, job[0].data, job[0].index, job[1]), jobs))
-        else:
-            scans = [scan(w.model, w.data, w.index, p) for w, p in jobs]
-        return np.stack(scans)
+        return np.stack([scan(w.model, w.data, w.index, p) for w, p in zip(self.worlds, self.positions, strict=True)])
 
     def _observe_grid(self) -> np.ndarray:
         if self.cfg.occupancy_mode == "raster":
