@@ -6,23 +6,14 @@ from pathlib import Path
 
 import pytest
 import yaml
+from helpers import two_axis_grid
 
 from mjswarm.ablate.cells import expand
 from mjswarm.ablate.grid import load_grid
 from mjswarm.typedconfig import ConfigError
 
 BASE = {
-    "name": "g",
-    "overrides": {"env.num_envs": 2, "env.num_agents": 3, "algo.name": "ippo", "env.occupancy_grid": False},
-    "train_backends": ["kinematic", "mujoco"],
-    "eval_backends": ["kinematic", "mujoco"],
-    "seeds": [0, 1],
-    "axes": [
-        {"name": "reward", "stage": "train", "values": {"local": {"env.reward_type": "local"},
-                                                        "global": {"env.reward_type": "global"}}},
-        {"name": "knob", "stage": "eval", "backends": ["mujoco"],
-         "values": {"default": {}, "dt": {"env.mujoco.timestep": 0.002}, "lat": {"env.action_latency": 1}}},
-    ],
+    **two_axis_grid("g", {"default": {}, "dt": {"env.mujoco.timestep": 0.002}, "lat": {"env.action_latency": 1}}),
     "budgets": {"train_samples": 4800, "eval_episodes": 4},
 }
 

@@ -6,23 +6,14 @@ import csv
 from pathlib import Path
 
 import yaml
+from helpers import two_axis_grid
 
 from mjswarm.ablate.cells import expand
 from mjswarm.ablate.grid import load_grid
 from mjswarm.ablate.report import write_report
 
 GRID = {
-    "name": "synthetic",
-    "overrides": {"env.num_envs": 2, "env.num_agents": 3, "algo.name": "ippo", "env.occupancy_grid": False},
-    "train_backends": ["kinematic", "mujoco"],
-    "eval_backends": ["kinematic", "mujoco"],
-    "seeds": [0, 1],
-    "axes": [
-        {"name": "reward", "stage": "train", "values": {"local": {"env.reward_type": "local"},
-                                                        "global": {"env.reward_type": "global"}}},
-        {"name": "knob", "stage": "eval", "backends": ["mujoco"],
-         "values": {"default": {}, "close": {"env.mujoco.kp": 9000.0}, "far": {"env.mujoco.kp": 100.0}}},
-    ],
+    **two_axis_grid("synthetic", {"default": {}, "close": {"env.mujoco.kp": 9000.0}, "far": {"env.mujoco.kp": 100.0}}),
     "exclude": [{"reward": "global", "train_backend": "mujoco"}],
     "budgets": {"eval_episodes": 3},
     "report": {"knob_axis": "knob",

@@ -8,17 +8,13 @@ import sys
 from pathlib import Path
 
 import pytest
+from helpers import TINY_RUN
 
 from mjswarm.config import load_config
 from mjswarm.learn.trainer import train
 
 ROOT = Path(__file__).resolve().parents[1]
-TINY = [
-    "env.num_envs=2", "env.num_agents=3", "env.max_steps=20", "env.layout.map_size=[40,40]", "env.grid_cells=[40,40]",
-    "env.layout.num_targets=30", "env.layout.num_obstacles=3", "env.layout.num_center_obstacles=1",
-    "env.layout.spawn_radius=5", "env.layout.center_obstacle_radius=10", "algo.batch_size=120",
-    "train.total_samples=240", "train.device=cpu", "train.progress=false", "train.tensorboard=false",
-]
+TINY = [*TINY_RUN, "train.total_samples=240", "train.progress=false", "train.tensorboard=false"]
 
 
 def eval_cli(args: list[str]) -> subprocess.CompletedProcess:

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from helpers import TINY_RUN, TINY_WORLD
 
 from mjswarm.config import load_config
 from mjswarm.envs import make_env
@@ -13,13 +14,8 @@ from mjswarm.learn.policy import load_policy
 from mjswarm.learn.trainer import train
 
 ROOT = Path(__file__).resolve().parents[1]
-TINY = [
-    "env.num_envs=2", "env.num_agents=3", "env.max_steps=20", "env.layout.map_size=[40,40]", "env.grid_cells=[40,40]",
-    "env.layout.num_targets=30", "env.layout.num_obstacles=3", "env.layout.num_center_obstacles=1",
-    "env.layout.spawn_radius=5", "env.layout.center_obstacle_radius=10", "algo.batch_size=120",
-    "train.total_samples=120", "train.device=cpu", "train.progress=false", "train.tensorboard=false",
-    "train.final_eval_episodes=0",
-]
+TINY = [*TINY_RUN, "train.total_samples=120", "train.progress=false", "train.tensorboard=false",
+        "train.final_eval_episodes=0"]
 
 
 def test_training_runs_an_iteration_on_mujoco_and_the_policy_crosses_backends(tmp_path):
@@ -33,14 +29,14 @@ def test_training_runs_an_iteration_on_mujoco_and_the_policy_crosses_backends(tm
     # the observation encoding is shared).
     policy = load_policy(tmp_path / "run")
     for backend in ("kinematic", "mujoco"):
-        env_cfg = load_config(None, TINY[:-6] + [f"env.backend={backend}"]).env
+        env_cfg = load_config(None, TINY_WORLD + [f"env.backend={backend}"]).env
         result = evaluate(policy, env_cfg, episodes=1, seed=3, trajectories=False)
         assert len(result.records) == 1 and 1 <= result.records[0]["length"] <= env_cfg.max_steps
 
 
 def test_same_actions_drive_both_backends_alike():
     """A policy's actions mean the same on both backends: free-space moves land within 0.2 m."""
-    over = TINY[:-6] + ["env.layout.mode=fixed", "env.num_envs=1"]
+    over = TINY_WORLD + ["env.layout.mode=fixed", "env.num_envs=1"]
     kin = make_env(load_config(None, over + ["env.backend=kinematic"]).env)
     mj = make_env(load_config(None, over + ["env.backend=mujoco", "env.occupancy=raster"]).env)
     try:

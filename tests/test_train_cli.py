@@ -12,14 +12,10 @@ import time
 from pathlib import Path
 
 import torch
+from helpers import TINY_RUN
 
 ROOT = Path(__file__).resolve().parents[1]
-TINY = [
-    "env.num_envs=2", "env.num_agents=3", "env.max_steps=20", "env.layout.map_size=[40,40]", "env.grid_cells=[40,40]",
-    "env.layout.num_targets=30", "env.layout.num_obstacles=3", "env.layout.num_center_obstacles=1",
-    "env.layout.spawn_radius=5", "env.layout.center_obstacle_radius=10", "algo.batch_size=120",
-    "train.checkpoint_every=1", "train.device=cpu", "train.torch_threads=1",
-]
+TINY = [*TINY_RUN, "train.checkpoint_every=1", "train.torch_threads=1"]
 
 
 def cli(name: str) -> list[str]:
