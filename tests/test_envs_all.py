@@ -15,7 +15,12 @@ VARIANTS = {
     "kinematic-fixed": ["env.backend=kinematic"],
     "kinematic-rich-occluded": ["env.backend=kinematic", "env.layout.mode=rich", "env.lidar_occlusion=true",
                                 "env.lidar_noise=0.05", "env.reward_type=mixed"],
+    "kinematic-rich-features": ["env.backend=kinematic", "env.layout.mode=rich", "env.features.position=true",
+                                "env.features.last_action=true", "env.features.time=true",
+                                "env.features.coverage=true"],
     "mujoco-slide-raster": ["env.backend=mujoco", "env.mujoco.rover=slide", "env.occupancy=raster"],
+    "mujoco-slide-features": ["env.backend=mujoco", "env.mujoco.rover=slide", "env.occupancy=raster",
+                              "env.features.position=true", "env.features.coverage=true"],
     "mujoco-slide-rendered": ["env.backend=mujoco", "env.mujoco.rover=slide", "env.occupancy=rendered",
                               "env.layout.mode=rich"],
     "mujoco-diffdrive": ["env.backend=mujoco", "env.mujoco.rover=diffdrive", "env.occupancy=raster"],
@@ -43,6 +48,12 @@ def test_reset_step_shapes_and_values(name):
             assert o.lidar.shape == (2, 4, 108) and o.lidar.dtype == np.float32
             assert np.isfinite(o.lidar).all() and (o.lidar >= 0).all() and (o.lidar <= 1).all()
             assert o.positions.shape == (2, 4, 2) and np.isfinite(o.positions).all()
+            f = cfg.env.features.dim
+            assert o.policy_input().shape == (2, 4, 108 + f) and o.policy_input().dtype == np.float32
+            if f:
+                assert np.isfinite(o.features).all() and (np.abs(o.features) <= 1).all()
+            else:
+                assert o.features is None
             assert o.grid.shape == (2, 3, 100, 100) and o.grid.dtype == np.uint8 and o.grid.max() <= 1
             assert o.grid[:, 0].any(axis=(1, 2)).all() and o.grid[:, 2].any(axis=(1, 2)).all()
             assert r.rewards.shape == (2, 4) and np.isfinite(r.rewards).all()

@@ -31,7 +31,10 @@ def test_thesis_grid_covers_every_setting():
 
 
 def test_thesis_preset_is_algorithm_1():
-    a = load_config(ROOT / "configs" / "thesis" / "mappo_mixed_fixed.yaml").algo
+    cfg = load_config(ROOT / "configs" / "thesis" / "mappo_mixed_fixed.yaml")
+    assert cfg.env.policy_dim == 108 and cfg.env.num_envs == 7  # LIDAR only
+    a = cfg.algo
+    assert a.entropy_coef == 0.0
     assert a.critic == "per_agent" and a.actor_hidden == (64, 64) and a.activation == "relu"
     assert a.action_var == 0.5 and not a.learn_log_std
     assert a.advantage == "rtg" and not a.bootstrap_truncation and a.normalize_advantage
@@ -53,6 +56,8 @@ def test_thesis_preset_is_algorithm_1():
         (["algo.batch_size=500"], "algo.batch_size"),  # smaller than one episode (7 x 100)
         (["algo.minibatches=200", "env.num_envs=8"], "algo.minibatches"),
         (["algo.critic=per_agent", "env.grid_cells=[50,50]"], "env.grid_cells"),
+        (["algo.entropy_coef=-0.1"], "algo.entropy_coef"),
+        (["algo.shared_critic_pool=0"], "algo.shared_critic_pool"),
     ],
 )
 def test_bad_input_names_the_field(overrides: list[str], field: str):

@@ -84,3 +84,21 @@ def test_shared_critic_encodes_the_grid_once_per_env_step():
     # the agent-specific part matters: two rovers in the same grid get different values
     lidar, pos, grid = batch(1, 2)
     assert not torch.isclose(critic(lidar, pos, grid)[0, 0], critic(lidar, pos, grid)[0, 1])
+
+
+def test_pooled_shared_critic_prepares_the_grid_once():
+    cfg = load_config("configs/default.yaml", ["algo.shared_critic_pool=5", "algo.shared_critic_stem=2",
+                                               "algo.shared_critic_channels=[8,16]"])
+    critic = SharedGridCritic(108, (100, 100), (100.0, 100.0), cfg.algo)
+    lidar, pos, grid = batch(3, 4)
+    prepared = critic.prepare_grid(grid.numpy())
+    assert prepared.shape == (3, 3, 20, 20) and prepared.dtype == np.float32
+    ref = torch.nn.functional.avg_pool2d(grid.float(), 5)
+    np.testing.assert_allclose(prepared, ref.numpy(), atol=1e-6)  # the occupied fraction of each 5 x 5 block
+    v_raw, v_prep = critic(lidar, pos, grid), critic(lidar, pos, torch.from_numpy(prepared))
+    torch.testing.assert_close(v_raw, v_prep)
+    # a grid that the factor does not divide: empty padding, as avg_pool2d's ceil mode
+    odd = (torch.rand(2, 3, 33, 47) < 0.3).to(torch.uint8)
+    critic_odd = SharedGridCritic(108, (33, 47), (47.0, 33.0), cfg.algo)
+    np.testing.assert_allclose(critic_odd.prepare_grid(odd.numpy()),
+                               torch.nn.functional.avg_pool2d(odd.float(), 5, ceil_mode=True).numpy(), atol=1e-6)

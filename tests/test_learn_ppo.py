@@ -87,7 +87,9 @@ def test_truncation_bootstraps_from_final_obs():
 def test_minibatched_update_with_every_switch_on():
     cfg = load_config(ROOT / "configs" / "default.yaml",
                       ["env.num_envs=2", "env.num_agents=3", "env.max_steps=20", "algo.batch_size=240",
-                       "algo.minibatches=4", "algo.epochs=2", "algo.chunk_size=60"])
+                       "algo.minibatches=4", "algo.epochs=2", "algo.chunk_size=60", "algo.entropy_coef=0.01",
+                       "algo.shared_critic_pool=5", "algo.shared_critic_stem=2", "env.features.position=true",
+                       "env.features.coverage=true"])
     _, _, stats = run_iteration(cfg)
     assert all(np.isfinite(v) for v in stats.values())
     assert 0.0 <= stats["clip_frac"] <= 1.0

@@ -18,7 +18,7 @@ def test_record_eval_video_with_learner_policy(tmp_path):
     from mjswarm.learn.policy import Policy
 
     cfg = load_config(None, ["env.num_agents=2", "env.max_steps=4", "env.layout.num_targets=20"])
-    policy = Policy(Actor(cfg.env.obs_dim, cfg.algo), cfg)
+    policy = Policy(Actor(cfg.env.policy_dim, cfg.algo), cfg)
     out = tmp_path / "videos" / "iter_000010.mp4"
     records = record_eval_video(policy, cfg, out, seed=5, episodes=1, size=64, mcap=tmp_path / "iter.mcap")
     assert len(records) == 1 and records[0].seed == 5

@@ -51,6 +51,14 @@ def test_tiny_run_writes_the_run_directory(tmp_path: Path):
     assert int(row["samples"]) == 360 and int(row["env_steps"]) == 120
     ckpt = torch.load(out / "checkpoints" / "final.pt", weights_only=True)
     assert "env:" in ckpt["config"] and ckpt["counters"]["iteration"] == 3
+    # policy.pt: the same actor, without optimiser states or critic, a fraction of the size
+    from mjswarm.envs import make_env
+    from mjswarm.learn.policy import load_policy
+
+    assert (out / "policy.pt").stat().st_size < (out / "checkpoints" / "final.pt").stat().st_size / 3
+    final, small = load_policy(out / "checkpoints" / "final.pt"), load_policy(out / "policy.pt")
+    obs = make_env(final.config.env).reset(5)
+    assert (final.act(obs) == small.act(obs)).all()
 
 
 def test_kill_resume_and_nan_stop(tmp_path: Path):

@@ -10,6 +10,11 @@ env:
   num_agents: 7
   layout:
     mode: fixed
+  features:  # the actor sees the 108 LIDAR values only
+    position: false
+    last_action: false
+    time: false
+    coverage: false
 algo:
   name: mappo
   critic: per_agent
@@ -18,6 +23,7 @@ algo:
   activation: relu
   action_var: 0.5
   learn_log_std: false
+  entropy_coef: 0.0
   gamma: 0.99
   advantage: rtg
   bootstrap_truncation: false

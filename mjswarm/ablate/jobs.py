@@ -84,7 +84,7 @@ def _train(cell: Cell, out: Path, threads: int) -> dict[str, Any]:
         "episodes": int(counters["episodes"]),
         "train_wall_s": float(counters["wall_s"]),
         "final": summary,
-        "curve": [{k: r[k] for k in ("iteration", "samples", "return", "targets_explored")} for r in rows],
+        "curve": [{k: r[k] for k in ("iteration", "samples", "return", "targets_explored", "wall_s")} for r in rows],
     }
 
 

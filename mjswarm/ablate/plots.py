@@ -93,25 +93,48 @@ def plot_scalability(grid: GridSpec, cells: list[Cell], records: Records, out: P
     return paths
 
 
+def seed_curve(curve: list[dict[str, Any]], x_key: str, window: int = 10) -> tuple[np.ndarray, np.ndarray]:
+    """(x, training targets explored) of one training, a trailing mean over ``window`` logged
+    iterations; iterations without a finished episode are skipped."""
+    pts = [(float(r[x_key]), float(r["targets_explored"])) for r in curve
+           if r.get(x_key) not in ("", None) and r.get("targets_explored") not in ("", None)]
+    if not pts:
+        return np.zeros(0), np.zeros(0)
+    x, y = np.array(pts).T
+    total = np.concatenate([[0.0], np.cumsum(y)])
+    start = np.maximum(np.arange(len(y)) + 1 - window, 0)
+    return x, (total[1:] - total[start]) / (np.arange(len(y)) + 1 - start)
+
+
 def plot_curves(grid: GridSpec, cells: list[Cell], records: Records, path: Path) -> bool:
-    """Training curves (targets explored per iteration), one line per training cell."""
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    """Training curves of targets explored against agent-samples and against training wall seconds:
+    per training family the mean over seeds (each smoothed over 10 iterations), with a band of +- 1 std."""
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.2))
     drawn = False
-    for cell in cells:
-        rec = records.get(cell.id, {})
-        if cell.kind != "train" or rec.get("status") != "ok":
+    families = groups([c for c in cells if c.kind == "train"], train_key_names(grid))
+    for key, members in families.items():
+        curves = [records[c.id]["result"].get("curve", []) for c in members
+                  if records.get(c.id, {}).get("status") == "ok"]
+        curves = [c for c in curves if c]
+        if not curves:
             continue
-        curve = rec["result"].get("curve", [])
-        x = [float(r["samples"]) for r in curve]
-        for ax, key in zip(axes, ("targets_explored", "return"), strict=True):
-            y = [float(r[key]) if r[key] not in ("", None) else np.nan for r in curve]
-            ax.plot(x, y, lw=1, label=cell.id.removeprefix("train."))
-        drawn = drawn or bool(curve)
-    for ax, key in zip(axes, ("targets explored", "return"), strict=True):
-        ax.set_xlabel("agent-samples")
-        ax.set_ylabel(f"training {key} (mean of finished episodes)")
-    if drawn and len(cells) <= 60:
-        axes[1].legend(fontsize=5, loc="best")
+        for ax, x_key in zip(axes, ("samples", "wall_s"), strict=True):
+            runs = [seed_curve(c, x_key) for c in curves]
+            runs = [(x, y) for x, y in runs if len(x) > 1]
+            if not runs:
+                continue
+            grid_x = np.linspace(max(x[0] for x, _ in runs), min(x[-1] for x, _ in runs), 200)
+            ys = np.stack([np.interp(grid_x, x, y) for x, y in runs])
+            mean, std = ys.mean(axis=0), ys.std(axis=0)
+            ax.plot(grid_x, mean, lw=1.3, label=f"{_name(key)} ({len(runs)} seeds)")
+            ax.fill_between(grid_x, mean - std, mean + std, alpha=0.2)
+            drawn = True
+    for ax, xlabel in zip(axes, ("agent-samples", "training wall seconds (one core per run)"), strict=True):
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel("training targets explored (finished episodes)")
+        ax.grid(alpha=0.3)
+    if drawn and len(families) <= 20:
+        axes[0].legend(fontsize=6, loc="lower right")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal
 
+from mjswarm.envs.features import FeatureConfig
 from mjswarm.envs.mujoco_config import MujocoConfig
 from mjswarm.layout import LayoutConfig
 from mjswarm.typedconfig import require
@@ -52,6 +53,8 @@ class EnvConfig:
     """Penalty per step in collision (always individual)."""
     mixed_weight: float = 0.2
     """Weight of the team's targets in the mixed reward."""
+    features: FeatureConfig = field(default_factory=FeatureConfig)
+    """Policy inputs beyond the LIDAR (own position, last action, time, the swarm's coverage memory)."""
     layout: LayoutConfig = field(default_factory=LayoutConfig)
     """How layouts are generated."""
     mujoco: MujocoConfig = field(default_factory=MujocoConfig)
@@ -92,4 +95,10 @@ class EnvConfig:
 
     @property
     def obs_dim(self) -> int:
+        """LIDAR values per rover."""
         return 3 * self.lidar_beams
+
+    @property
+    def policy_dim(self) -> int:
+        """Values per rover that the shared actor sees: the LIDAR, then ``features``."""
+        return self.obs_dim + self.features.dim

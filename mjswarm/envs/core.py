@@ -14,6 +14,7 @@ import numpy as np
 
 from mjswarm.envs import rules
 from mjswarm.envs.config import EnvConfig
+from mjswarm.envs.features import FeatureState
 from mjswarm.layout import Layout, LayoutGenerator
 from mjswarm.sensing.lidar import encode_lidar, lidar_scan
 from mjswarm.sensing.occupancy import OccupancyRaster
@@ -34,9 +35,22 @@ class Observation:
     """[E, N, 2] float32 rover centres in metres."""
     grid: np.ndarray | None
     """[E, 3, H, W] uint8 occupancy (agents, targets, rocks), or None when not computed."""
+    features: np.ndarray | None = None
+    """[E, N, F] float32 policy inputs beyond the LIDAR (``env.features``), or None when all are off."""
 
     def copy(self) -> Observation:
-        return Observation(self.lidar.copy(), self.positions.copy(), None if self.grid is None else self.grid.copy())
+        return Observation(
+            self.lidar.copy(),
+            self.positions.copy(),
+            None if self.grid is None else self.grid.copy(),
+            None if self.features is None else self.features.copy(),
+        )
+
+    def policy_input(self) -> np.ndarray:
+        """[E, N, 3 * B + F] what the shared actor sees: the LIDAR, then the features."""
+        if self.features is None:
+            return self.lidar
+        return np.concatenate([self.lidar, self.features], axis=-1)
 
     def take(self, mask: np.ndarray, source: Observation) -> None:
         """Overwrite the environments selected by ``mask`` with those of ``source``."""
@@ -44,6 +58,8 @@ class Observation:
         self.positions[mask] = source.positions[mask]
         if self.grid is not None and source.grid is not None:
             self.grid[mask] = source.grid[mask]
+        if self.features is not None and source.features is not None:
+            self.features[mask] = source.features[mask]
 
 
 @dataclass
@@ -111,6 +127,7 @@ class SwarmEnv:
         self._rock_grid = None if self.raster is None else np.zeros((e, *self.raster.shape), dtype=np.uint8)
         self._target_count = None if self.raster is None else np.zeros((e, *self.raster.shape), dtype=np.uint8)
         self._stats = {k: np.zeros(e) for k in EPISODE_KEYS}
+        self.memory = FeatureState(cfg.features, e, n, self.map_size, cfg.max_action, cfg.max_steps)
         self._rngs = [np.random.default_rng(s) for s in np.random.SeedSequence().spawn(e)]
         self._noise_rng = np.random.default_rng()
         self._started = False
@@ -142,6 +159,7 @@ class SwarmEnv:
         unstable = np.zeros(e, dtype=bool) if outcome.unstable is None else outcome.unstable.astype(bool)
         positions = np.where(unstable[:, None, None], previous, outcome.positions)
         self.positions = positions
+        self.memory.record_step(positions, np.where(unstable[:, None, None], 0.0, clipped))
         obstacle_flag = outcome.obstacle_contact.astype(bool) & ~unstable[:, None]
 
         if outcome.agent_contact is None or outcome.agent_pairs is None:
@@ -202,7 +220,8 @@ class SwarmEnv:
             lidar += self._noise_rng.normal(0.0, self.cfg.lidar_noise, lidar.shape).astype(np.float32)
             np.clip(lidar, 0.0, 1.0, out=lidar)
         grid = self._observe_grid() if self.raster is not None else None
-        return Observation(lidar, self.positions.astype(np.float32), grid)
+        features = self.memory.observe(self.positions, self.step_count)
+        return Observation(lidar, self.positions.astype(np.float32), grid, features)
 
     def close(self) -> None:
         """Release backend resources (nothing for the kinematic backend)."""
@@ -217,6 +236,7 @@ class SwarmEnv:
         self.step_count[env_ids] = 0
         self._stats["reachable_targets"][env_ids] = self.targets_reachable[env_ids].sum(axis=1)
         self._stats["total_targets"][env_ids] = self.targets_valid[env_ids].sum(axis=1)
+        self.memory.reset(np.asarray(env_ids), self.positions)
         if self.raster is not None:
             ids = np.asarray(env_ids)
             self._rock_grid[ids] = self.raster.rects(self.obstacles[ids], self.obstacles_valid[ids])

@@ -1,4 +1,4 @@
-"""Gymnasium view of one swarm: observations (N, 3B), actions (N, 2), team reward.
+"""Gymnasium view of one swarm: observations (N, 3B + F) (LIDAR, then ``env.features``), actions (N, 2), team reward.
 
 The batched ``SwarmEnv`` is the source of truth; this adapter runs one environment of it
 without auto-reset so that Gymnasium tools (``check_env``, wrappers) work unchanged.
@@ -33,8 +33,9 @@ class ExplorationEnv(gym.Env):
         validate_tree(config)
         self.cfg = config
         self.swarm = make_env(config, autoreset=False)
-        n, d = config.num_agents, config.obs_dim
-        self.observation_space = gym.spaces.Box(0.0, 1.0, shape=(n, d), dtype=np.float32)
+        n, d, f = config.num_agents, config.obs_dim, config.features.dim
+        low = np.concatenate([np.zeros((n, d)), -np.ones((n, f))], axis=1).astype(np.float32)
+        self.observation_space = gym.spaces.Box(low, np.ones_like(low), dtype=np.float32)
         self.action_space = gym.spaces.Box(-config.max_action, config.max_action, shape=(n, 2), dtype=np.float32)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
@@ -42,7 +43,7 @@ class ExplorationEnv(gym.Env):
         if seed is None:
             seed = int(self.np_random.integers(2**31))
         obs = self.swarm.reset(seed)
-        return obs.lidar[0].copy(), self._info(obs)
+        return obs.policy_input()[0].copy(), self._info(obs)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
         result = self.swarm.step(np.asarray(action, dtype=np.float64)[None])
@@ -52,7 +53,7 @@ class ExplorationEnv(gym.Env):
         info["collided"] = result.info["collided"][0].copy()
         if result.info["episode"] is not None:
             info["episode"] = {k: float(v[0]) for k, v in result.info["episode"].items()}
-        return (result.obs.lidar[0].copy(), float(result.rewards[0].sum()),
+        return (result.obs.policy_input()[0].copy(), float(result.rewards[0].sum()),
                 bool(result.terminated[0]), bool(result.truncated[0]), info)
 
     @staticmethod

@@ -1,6 +1,6 @@
 """Rollout storage and the return / advantage estimators.
 
-One slot per env step: per-rover LIDAR, positions, actions, log-probs and rewards, and the
+One slot per env step: per-rover policy inputs (LIDAR and features), positions, actions, log-probs and rewards, and the
 shared occupancy grid stored *once per env step* as uint8 (never a float 4 x H x W per
 agent-sample). Observations of truncated episodes (``info['final_obs']``) are kept for the
 bootstrap ``V(final_obs)``.
@@ -17,11 +17,12 @@ class RolloutBuffer:
     """T env steps x E environments x N rovers."""
 
     def __init__(
-        self, steps: int, num_envs: int, num_agents: int, obs_dim: int, grid_shape: tuple[int, ...] | None
+        self, steps: int, num_envs: int, num_agents: int, own_dim: int, grid_shape: tuple[int, ...] | None
     ) -> None:
         t, e, n = steps, num_envs, num_agents
         self.steps, self.num_envs, self.num_agents = t, e, n
-        self.lidar = np.zeros((t, e, n, obs_dim), dtype=np.float32)
+        self.own = np.zeros((t, e, n, own_dim), dtype=np.float32)
+        """What each rover's actor saw (``Observation.policy_input``)."""
         self.positions = np.zeros((t, e, n, 2), dtype=np.float32)
         self.grid = None if grid_shape is None else np.zeros((t, e, *grid_shape), dtype=np.uint8)
         self.actions = np.zeros((t, e, n, 2), dtype=np.float32)
@@ -45,7 +46,7 @@ class RolloutBuffer:
         final_obs: Observation | None,
     ) -> None:
         t = self.ptr
-        self.lidar[t] = obs.lidar
+        self.own[t] = obs.policy_input()
         self.positions[t] = obs.positions
         if self.grid is not None:
             self.grid[t] = obs.grid
@@ -62,6 +63,7 @@ class RolloutBuffer:
                         final_obs.lidar[e : e + 1].copy(),
                         final_obs.positions[e : e + 1].copy(),
                         None if final_obs.grid is None or self.grid is None else final_obs.grid[e : e + 1].copy(),
+                        None if final_obs.features is None else final_obs.features[e : e + 1].copy(),
                     )
                 )
         self.ptr += 1

@@ -1,8 +1,10 @@
 """Checkpoints: plain tensors and dicts, loadable with ``torch.load(..., weights_only=True)``.
 
-A checkpoint holds the resolved config as a YAML string, the learner state (weights, Adam
-states, value normaliser, RNG states) and the training counters. Writes are atomic (a
-temporary file renamed into place), so a run killed mid-save keeps its previous checkpoint.
+A training checkpoint holds the resolved config as a YAML string, the learner state (weights,
+Adam states, value normaliser, RNG states) and the training counters. A *policy file* holds the
+config, the actor's weights and the counters only (~50 KB instead of MBs): what a run deploys
+and what the repository commits. Writes are atomic (a temporary file renamed into place), so a
+run killed mid-save keeps its previous file.
 """
 
 from __future__ import annotations
@@ -15,6 +17,8 @@ import torch
 import yaml
 
 FORMAT = "mjswarm-checkpoint-v1"
+POLICY_FORMAT = "mjswarm-policy-v1"
+REQUIRED = {FORMAT: ("config", "learner", "counters"), POLICY_FORMAT: ("config", "actor", "counters")}
 
 
 class CheckpointError(RuntimeError):
@@ -24,14 +28,25 @@ class CheckpointError(RuntimeError):
 def save_checkpoint(path: str | Path, config_yaml: str, learner: dict[str, Any], counters: dict[str, Any]) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    payload = {"format": FORMAT, "config": config_yaml, "learner": learner, "counters": counters}
+    _save_atomic(path, {"format": FORMAT, "config": config_yaml, "learner": learner, "counters": counters})
+
+
+def save_policy(path: str | Path, config_yaml: str, actor: dict[str, Any], counters: dict[str, Any]) -> None:
+    """The deployable part of a run: config, actor weights and counters."""
+    _save_atomic(Path(path), {"format": POLICY_FORMAT, "config": config_yaml, "actor": actor, "counters": counters})
+
+
+def _save_atomic(path: Path, payload: dict[str, Any]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
     torch.save(payload, tmp)
     os.replace(tmp, path)
 
 
-def load_checkpoint(path: str | Path, map_location: str | torch.device = "cpu") -> dict[str, Any]:
-    """Read and check a checkpoint; raises CheckpointError with the reason."""
+def load_checkpoint(
+    path: str | Path, map_location: str | torch.device = "cpu", formats: tuple[str, ...] = (FORMAT,)
+) -> dict[str, Any]:
+    """Read and check a file of one of ``formats``; raises CheckpointError with the reason."""
     path = Path(path)
     if not path.is_file():
         raise CheckpointError(f"checkpoint {str(path)!r} does not exist")
@@ -39,12 +54,13 @@ def load_checkpoint(path: str | Path, map_location: str | torch.device = "cpu") 
         data = torch.load(path, map_location=map_location, weights_only=True)
     except Exception as exc:  # torch raises many types for truncated / foreign files
         raise CheckpointError(f"checkpoint {str(path)!r} is corrupt or not a torch file: {exc}") from exc
-    if not isinstance(data, dict) or data.get("format") != FORMAT:
+    if not isinstance(data, dict) or data.get("format") not in formats:
         found = data.get("format") if isinstance(data, dict) else type(data).__name__
+        expected = " or ".join(repr(f) for f in formats)
         raise CheckpointError(
-            f"checkpoint {str(path)!r} is not an mjswarm checkpoint (format {found!r}, expected {FORMAT!r})"
+            f"checkpoint {str(path)!r} is not an mjswarm checkpoint (format {found!r}, expected {expected})"
         )
-    for key in ("config", "learner", "counters"):
+    for key in REQUIRED[data["format"]]:
         if key not in data:
             raise CheckpointError(f"checkpoint {str(path)!r} lacks {key!r}")
     return data

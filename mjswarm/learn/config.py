@@ -32,6 +32,9 @@ class AlgoConfig:
     """Hidden activation of the MLPs (thesis: ReLU)."""
     shared_critic_channels: tuple[int, ...] = (16, 32, 64)
     """shared critic: channels of its conv trunk (the first layer is the stem, then 3x3 stride-2 convs)."""
+    shared_critic_pool: int = 1
+    """shared critic: average-pool the grid by this factor first (5: a 100 x 100 grid becomes 20 x 20 cells
+    holding the occupied fraction of 5 x 5 m); 1: the full grid."""
     shared_critic_stem: int = 4
     """shared critic: kernel size and stride of the first conv (4: a 100 x 100 grid becomes 25 x 25)."""
     shared_critic_hidden: int = 256
@@ -42,6 +45,8 @@ class AlgoConfig:
     """Variance of the Gaussian exploration noise (initial variance if learn_log_std)."""
     learn_log_std: bool = True
     """Learn a state-independent log-std per action dimension (thesis: fixed variance)."""
+    entropy_coef: float = 0.0
+    """Weight of the policy-entropy bonus in the actor loss (thesis: none)."""
     gamma: float = 0.99
     """Discount factor."""
     advantage: Literal["gae", "rtg"] = "gae"
@@ -82,9 +87,11 @@ class AlgoConfig:
         require(min(self.actor_hidden) >= 1, "algo.actor_hidden", f"sizes must be >= 1, got {list(self.actor_hidden)}")
         require(len(self.lidar_critic_hidden) >= 1, "algo.lidar_critic_hidden", "needs at least one hidden layer")
         require(len(self.shared_critic_channels) >= 1, "algo.shared_critic_channels", "needs at least one conv layer")
+        require(self.shared_critic_pool >= 1, "algo.shared_critic_pool", f"must be >= 1, got {self.shared_critic_pool}")
         require(self.shared_critic_stem >= 1, "algo.shared_critic_stem", "must be >= 1")
         require(self.shared_critic_hidden >= 1, "algo.shared_critic_hidden", "must be >= 1")
         require(self.action_var > 0, "algo.action_var", f"must be > 0, got {self.action_var}")
+        require(self.entropy_coef >= 0, "algo.entropy_coef", f"must be >= 0, got {self.entropy_coef}")
         require(0 < self.gamma <= 1, "algo.gamma", f"must lie in (0, 1], got {self.gamma}")
         require(0 <= self.gae_lambda <= 1, "algo.gae_lambda", f"must lie in [0, 1], got {self.gae_lambda}")
         require(0 < self.clip < 1, "algo.clip", f"must lie in (0, 1), got {self.clip}")

@@ -1,6 +1,7 @@
 """Actor and critics, all shared by every rover.
 
-Every critic takes the same batch - ``lidar [B, N, 108]``, ``positions [B, N, 2]`` and the shared
+Every critic takes the same batch - ``own [B, N, D]`` (each rover's policy input: its LIDAR, then
+``env.features``), ``positions [B, N, 2]`` and the shared
 ``grid [B, 3, H, W]`` (uint8, or None for IPPO) - and returns values ``[B, N]``, where B counts
 env steps. That lets the thesis's per-agent CNN and the cheaper shared-trunk critic be swapped
 without the PPO update knowing which one runs.
@@ -10,6 +11,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import torch
 import torch.nn.functional as F
 from torch import nn
@@ -44,7 +46,7 @@ def count_parameters(module: nn.Module) -> int:
 
 
 class Actor(nn.Module):
-    """LIDAR -> mean of a diagonal Gaussian over (dx, dy); the mean is the deployed action."""
+    """Policy input (LIDAR, then features) -> mean of a diagonal Gaussian over (dx, dy), deployed as is."""
 
     def __init__(self, obs_dim: int, cfg: AlgoConfig) -> None:
         super().__init__()
@@ -57,17 +59,17 @@ class Actor(nn.Module):
         if cfg.ortho_init:
             orthogonal_init(self.net, self.net[-1], 0.01)
 
-    def forward(self, lidar: torch.Tensor) -> torch.Tensor:
-        return self.net(lidar)
+    def forward(self, own: torch.Tensor) -> torch.Tensor:
+        return self.net(own)
 
-    def dist(self, lidar: torch.Tensor) -> torch.distributions.Normal:
-        mean = self.net(lidar)
+    def dist(self, own: torch.Tensor) -> torch.distributions.Normal:
+        mean = self.net(own)
         # no argument validation: a NaN mean must reach the loss check (NonFiniteLossError), not raise here
         return torch.distributions.Normal(mean, self.log_std.exp().expand_as(mean), validate_args=False)
 
 
 class LidarCritic(nn.Module):
-    """IPPO: V(o) on the rover's own LIDAR (108-64-64-1)."""
+    """IPPO: V(o) on the rover's own policy input (thesis: its LIDAR, 108-64-64-1)."""
 
     def __init__(self, obs_dim: int, cfg: AlgoConfig) -> None:
         super().__init__()
@@ -75,8 +77,8 @@ class LidarCritic(nn.Module):
         if cfg.ortho_init:
             orthogonal_init(self.net, self.net[-1], 1.0)
 
-    def forward(self, lidar: torch.Tensor, positions: torch.Tensor, grid: torch.Tensor | None) -> torch.Tensor:
-        return self.net(lidar).squeeze(-1)
+    def forward(self, own: torch.Tensor, positions: torch.Tensor, grid: torch.Tensor | None) -> torch.Tensor:
+        return self.net(own).squeeze(-1)
 
 
 def self_channel(
@@ -118,7 +120,7 @@ class ThesisCNNCritic(nn.Module):
         if cfg.ortho_init:
             orthogonal_init(self, self.fc[-1], 1.0)
 
-    def forward(self, lidar: torch.Tensor, positions: torch.Tensor, grid: torch.Tensor | None) -> torch.Tensor:
+    def forward(self, own: torch.Tensor, positions: torch.Tensor, grid: torch.Tensor | None) -> torch.Tensor:
         b, n, _ = positions.shape
         shared = grid.float()[:, None].expand(b, n, *grid.shape[1:])  # [B, N, 3, H, W] view
         own = self_channel(positions.reshape(b * n, 2), self.grid_hw, self.map_size, self.rover_radius)
@@ -129,9 +131,10 @@ class ThesisCNNCritic(nn.Module):
 class SharedGridCritic(nn.Module):
     """MAPPO critic that encodes the shared [3, H, W] grid once per env step.
 
-    A conv trunk (a patchify stem, then stride-2 3x3 convs) turns the grid into a feature map and
+    An average pool (``shared_critic_pool``) and a conv trunk (a patchify stem, then stride-2 3x3
+    convs) turn the grid into a feature map and
     a global embedding; each rover then adds cheap agent-specific features: the feature-map cell
-    under it (bilinear), its normalised position and, optionally, its own LIDAR.
+    under it (bilinear), its normalised position and, optionally, its own policy input.
     Conv work is per env step, not per agent.
     """
 
@@ -139,6 +142,7 @@ class SharedGridCritic(nn.Module):
         super().__init__()
         self.map_size = map_size
         self.use_lidar = cfg.critic_agent_lidar
+        self.pool = cfg.shared_critic_pool
         act = ACTIVATIONS[cfg.activation]
         layers: list[nn.Module] = []
         c_in = 3
@@ -151,7 +155,7 @@ class SharedGridCritic(nn.Module):
             c_in = c_out
         self.trunk = nn.Sequential(*layers)
         with torch.no_grad():
-            fmap = self.trunk(torch.zeros(1, 3, *grid_hw))
+            fmap = self.trunk(self._pooled(torch.zeros(1, 3, *grid_hw)))
         hid = cfg.shared_critic_hidden
         self.global_fc = nn.Sequential(nn.Flatten(), nn.Linear(fmap.numel(), hid), act())
         agent_in = c_in + 2 + (obs_dim if self.use_lidar else 0)
@@ -160,9 +164,30 @@ class SharedGridCritic(nn.Module):
         if cfg.ortho_init:
             orthogonal_init(self, self.head[-1], 1.0)
 
-    def forward(self, lidar: torch.Tensor, positions: torch.Tensor, grid: torch.Tensor | None) -> torch.Tensor:
+    def _pooled(self, grid: torch.Tensor) -> torch.Tensor:
+        return grid if self.pool == 1 else F.avg_pool2d(grid, self.pool, ceil_mode=True)
+
+    def prepare_grid(self, grid: np.ndarray) -> np.ndarray:
+        """The float32 input of the trunk from uint8 grids [B, 3, H, W]: pooled once, so that every
+        epoch's forward pass skips the pooling (``forward`` takes either form)."""
+        p = self.pool
+        if p == 1:
+            return grid.astype(np.float32)
+        b, c, h, w = grid.shape
+        hp, wp = -(-h // p), -(-w // p)
+        if (hp * p, wp * p) != (h, w):  # ceil_mode: pad with empty cells, average over the cells inside
+            return self._pooled(torch.from_numpy(grid.astype(np.float32))).numpy()
+        # block sums as p strided adds per axis, in small integers: ~3x faster than a float reduction
+        acc = np.uint8 if p * p <= 255 else np.uint16
+        cols = grid.reshape(b, c, h, wp, p)
+        rows = sum((cols[..., k].astype(acc) for k in range(1, p)), cols[..., 0].astype(acc)).reshape(b, c, hp, p, wp)
+        total = sum((rows[:, :, :, k] for k in range(1, p)), rows[:, :, :, 0])
+        return total.astype(np.float32) / (p * p)
+
+    def forward(self, own: torch.Tensor, positions: torch.Tensor, grid: torch.Tensor | None) -> torch.Tensor:
         b, n, _ = positions.shape
-        fmap = self.trunk(grid.float())  # [B, C, h, w], once per env step
+        x = self._pooled(grid.float()) if grid.dtype == torch.uint8 else grid  # raw, or from prepare_grid
+        fmap = self.trunk(x)  # [B, C, h, w], once per env step
         glob = self.global_fc(fmap)  # [B, hid]
         # grid row index grows with y, column with x; grid_sample wants (x, y) in [-1, 1]
         w, h = self.map_size
@@ -170,7 +195,7 @@ class SharedGridCritic(nn.Module):
         local = F.grid_sample(fmap, (2 * uv - 1)[:, :, None, :], align_corners=False).squeeze(-1)  # [B, C, N]
         feats = [local.transpose(1, 2), uv]
         if self.use_lidar:
-            feats.append(lidar)
+            feats.append(own)
         agent = self.agent_fc(torch.cat(feats, dim=-1))  # [B, N, hid]
         joint = torch.cat([glob[:, None].expand(b, n, -1), agent], dim=-1)
         return self.head(joint).squeeze(-1)

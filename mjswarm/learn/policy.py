@@ -13,7 +13,14 @@ import torch
 
 from mjswarm.config import Config, config_from_dict
 from mjswarm.envs.core import Observation
-from mjswarm.learn.checkpoint import CheckpointError, checkpoint_config, load_checkpoint, resolve_checkpoint
+from mjswarm.learn.checkpoint import (
+    FORMAT,
+    POLICY_FORMAT,
+    CheckpointError,
+    checkpoint_config,
+    load_checkpoint,
+    resolve_checkpoint,
+)
 from mjswarm.learn.networks import Actor
 
 
@@ -31,7 +38,7 @@ class Policy:
     @torch.no_grad()
     def act(self, obs: Observation, deterministic: bool = True) -> np.ndarray:
         """Actions [E, N, 2]: the Gaussian mean (deployment) or a sample from it."""
-        dist = self.actor.dist(torch.as_tensor(obs.lidar, device=self.device))
+        dist = self.actor.dist(torch.as_tensor(obs.policy_input(), device=self.device))
         if deterministic:
             return dist.mean.cpu().numpy()
         noise = torch.randn(dist.mean.shape, generator=self.gen).to(self.device)
@@ -51,12 +58,12 @@ class RandomPolicy:
 
 
 def load_policy(path: str | Path, device: str | torch.device = "cpu") -> Policy:
-    """Policy from a checkpoint file or a run directory (final.pt, else best.pt, else last.pt)."""
-    data = load_checkpoint(resolve_checkpoint(path), map_location=device)
+    """Policy from a policy file, a checkpoint file or a run directory (final.pt, else best.pt, else last.pt)."""
+    data = load_checkpoint(resolve_checkpoint(path), map_location=device, formats=(FORMAT, POLICY_FORMAT))
     cfg = config_from_dict(checkpoint_config(data))
-    actor = Actor(cfg.env.obs_dim, cfg.algo)
+    actor = Actor(cfg.env.policy_dim, cfg.algo)
     try:
-        actor.load_state_dict(data["learner"]["actor"])
+        actor.load_state_dict(data["actor"] if data["format"] == POLICY_FORMAT else data["learner"]["actor"])
     except (RuntimeError, KeyError) as exc:
         raise CheckpointError(f"checkpoint {str(path)!r}: actor weights do not match its config: {exc}") from exc
     return Policy(actor, cfg, device)

@@ -49,9 +49,9 @@ class PPO:
         torch.manual_seed(seed)
         grid_hw = (env_cfg.grid_cells[1], env_cfg.grid_cells[0]) if env_cfg.occupancy_grid else None
         self.uses_grid = cfg.name == "mappo"
-        self.actor = Actor(env_cfg.obs_dim, cfg).to(self.device)
+        self.actor = Actor(env_cfg.policy_dim, cfg).to(self.device)
         map_size = tuple(float(v) for v in env_cfg.layout.map_size)
-        self.critic = build_critic(cfg, env_cfg.obs_dim, grid_hw, map_size, env_cfg.rover_radius).to(self.device)
+        self.critic = build_critic(cfg, env_cfg.policy_dim, grid_hw, map_size, env_cfg.rover_radius).to(self.device)
         self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.actor_lr)
         self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.critic_lr)
         self.value_norm = ValueNormalizer(cfg.value_norm)
@@ -62,10 +62,18 @@ class PPO:
     def _t(self, x: np.ndarray) -> torch.Tensor:
         return torch.as_tensor(x, device=self.device)
 
-    @torch.no_grad()
+    def _prepared(self, grid: np.ndarray) -> np.ndarray:
+        # to float32 in NumPy (torch's CPU conversion into a fresh tensor was ~10x slower here), pooled once
+        prepare = getattr(self.critic, "prepare_grid", None)
+        return prepare(grid) if prepare is not None else grid.astype(np.float32)
+
+    def _grid(self, grid: np.ndarray) -> torch.Tensor:
+        return self._t(self._prepared(grid))
+
+    @torch.inference_mode()
     def act(self, obs: Observation, deterministic: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """Actions [E, N, 2] and their log-probabilities [E, N] under the current policy."""
-        dist = self.actor.dist(self._t(obs.lidar))
+        dist = self.actor.dist(self._t(obs.policy_input()))
         if deterministic:
             action = dist.mean
         else:
@@ -73,15 +81,17 @@ class PPO:
             action = dist.mean + dist.stddev * noise
         return action.cpu().numpy(), dist.log_prob(action).sum(-1).cpu().numpy()
 
-    @torch.no_grad()
-    def values(self, lidar: np.ndarray, positions: np.ndarray, grid: np.ndarray | None) -> np.ndarray:
-        """V [B, N] in return units for B env steps, computed in chunks."""
-        b, n = lidar.shape[:2]
+    @torch.inference_mode()
+    def values(self, own: np.ndarray, positions: np.ndarray, grid: np.ndarray | None) -> np.ndarray:
+        """V [B, N] in return units for B env steps, computed in chunks; ``grid`` raw (uint8) or prepared."""
+        b, n = own.shape[:2]
         step = max(1, self.cfg.chunk_size // n)
         out = []
         for s in range(0, b, step):
-            g = None if grid is None or not self.uses_grid else self._t(grid[s : s + step])
-            v = self.critic(self._t(lidar[s : s + step]), self._t(positions[s : s + step]), g)
+            g = None
+            if grid is not None and self.uses_grid:
+                g = self._t(grid[s : s + step]) if grid.dtype == np.float32 else self._grid(grid[s : s + step])
+            v = self.critic(self._t(own[s : s + step]), self._t(positions[s : s + step]), g)
             out.append(self.value_norm.denormalize(v).cpu().numpy())
         return np.concatenate(out).astype(np.float32)
 
@@ -89,7 +99,7 @@ class PPO:
     def collect(self, env: SwarmEnv, obs: Observation, steps: int) -> tuple[RolloutBuffer, Observation, list[dict]]:
         """Run the stochastic policy for ``steps`` env steps; returns (buffer, next obs, finished episodes)."""
         grid_shape = env.grid_shape if self.uses_grid else None
-        buf = RolloutBuffer(steps, env.num_envs, env.num_agents, env.obs_dim, grid_shape)
+        buf = RolloutBuffer(steps, env.num_envs, env.num_agents, env.cfg.policy_dim, grid_shape)
         episodes: list[dict] = []
         for _ in range(steps):
             actions, logp = self.act(obs)
@@ -105,18 +115,23 @@ class PPO:
         return buf, obs, episodes
 
     # ------------------------------------------------------------------ advantages
-    def advantages(self, buf: RolloutBuffer) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(advantages, returns, values), each [T, E, N]; advantages z-scored if configured."""
+    def advantages(
+        self, buf: RolloutBuffer, grid: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(advantages, returns, values), each [T, E, N]; advantages z-scored if configured.
+        ``grid``: the buffer's grids [T * E, ...] already prepared for the critic (else taken from ``buf``)."""
         t, e, n = buf.rewards.shape
         flat = lambda x: None if x is None else x.reshape(t * e, *x.shape[2:])  # noqa: E731
-        values = self.values(flat(buf.lidar), flat(buf.positions), flat(buf.grid)).reshape(t, e, n)
+        grid = flat(buf.grid) if grid is None else grid
+        values = self.values(flat(buf.own), flat(buf.positions), grid).reshape(t, e, n)
         last = buf.last_obs
-        last_value = self.values(last.lidar, last.positions, last.grid if self.uses_grid else None)
+        last_value = self.values(last.policy_input(), last.positions, last.grid if self.uses_grid else None)
         bootstrap = np.zeros((t, e, n), dtype=np.float32)
         if self.cfg.bootstrap_truncation and buf.final_obs:
             fo = buf.final_obs
             grid = np.concatenate([o.grid for o in fo]) if self.uses_grid else None
-            v = self.values(np.concatenate([o.lidar for o in fo]), np.concatenate([o.positions for o in fo]), grid)
+            own = np.concatenate([o.policy_input() for o in fo])
+            v = self.values(own, np.concatenate([o.positions for o in fo]), grid)
             for (ti, ei), vi in zip(buf.final_index, v, strict=True):
                 bootstrap[ti, ei] = vi
         dones = np.broadcast_to(buf.dones[:, :, None], (t, e, n))
@@ -142,15 +157,17 @@ class PPO:
     def update(self, buf: RolloutBuffer) -> dict[str, float]:
         """Estimate advantages, then ``epochs`` x ``minibatches`` PPO-clip steps on actor and critic."""
         cfg = self.cfg
-        adv, returns, values = self.advantages(buf)
-        self.value_norm.update(torch.as_tensor(returns))
         t, e, n = buf.rewards.shape
         steps = t * e  # minibatches split env steps, so each grid is encoded once with all its rovers
+        prepared = self._prepared(buf.grid.reshape(steps, *buf.grid.shape[2:])) if self.uses_grid else None
+        adv, returns, values = self.advantages(buf, prepared)
+        self.value_norm.update(torch.as_tensor(returns))
 
         def flat(x: np.ndarray | None) -> torch.Tensor | None:
             return None if x is None else self._t(x.reshape(steps, *x.shape[2:]))
 
-        lidar, positions, grid = flat(buf.lidar), flat(buf.positions), flat(buf.grid) if self.uses_grid else None
+        own, positions = flat(buf.own), flat(buf.positions)
+        grid = None if prepared is None else self._t(prepared)
         actions, old_logp = flat(buf.actions), flat(buf.logp)
         adv_t = flat(adv)
         target = self.value_norm.normalize(flat(returns))
@@ -167,10 +184,12 @@ class PPO:
                 self.actor_opt.zero_grad(set_to_none=True)
                 actor_loss = kl = clipped = 0.0
                 for idx in mb.split(chunk):
-                    dist = self.actor.dist(lidar[idx])
+                    dist = self.actor.dist(own[idx])
                     logp = dist.log_prob(actions[idx]).sum(-1)
                     log_ratio = logp - old_logp[idx]
                     surrogate, ratio = clipped_surrogate(log_ratio, adv_t[idx], cfg.clip)
+                    if cfg.entropy_coef > 0:
+                        surrogate = surrogate + cfg.entropy_coef * dist.entropy().sum(-1)
                     loss = -surrogate.sum() / count
                     loss.backward()
                     actor_loss += loss.item()
@@ -183,7 +202,7 @@ class PPO:
                 self.critic_opt.zero_grad(set_to_none=True)
                 critic_loss = 0.0
                 for idx in mb.split(chunk):
-                    v = self.critic(lidar[idx], positions[idx], None if grid is None else grid[idx])
+                    v = self.critic(own[idx], positions[idx], None if grid is None else grid[idx])
                     loss = ((v - target[idx]) ** 2).sum() / count
                     loss.backward()
                     critic_loss += loss.item()

@@ -8,6 +8,7 @@ Run directory::
     RUN/checkpoints/last.pt    periodic (every train.checkpoint_every iterations) - resume point
     RUN/checkpoints/best.pt    best mean targets explored in an iteration's finished episodes
     RUN/checkpoints/final.pt   end of training
+    RUN/policy.pt              the final actor alone with its config (what to deploy or commit)
     RUN/learning_curve.png     drawn at the end
     RUN/eval.json, RUN/trace.png   when train.final_eval_episodes > 0
     RUN/videos/iter_<k>.mp4        every train.video_every iterations (when > 0)
@@ -31,7 +32,7 @@ import yaml
 
 from mjswarm.config import Config
 from mjswarm.envs import make_env
-from mjswarm.learn.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from mjswarm.learn.checkpoint import CheckpointError, load_checkpoint, save_checkpoint, save_policy
 from mjswarm.learn.evaluate import evaluate
 from mjswarm.learn.policy import Policy
 from mjswarm.learn.ppo import PPO, NonFiniteLossError, resolve_device
@@ -218,6 +219,7 @@ def train(cfg: Config, run_dir: str | Path, resume: bool = False) -> dict[str, A
 
     checkpoint("last.pt")
     checkpoint("final.pt")
+    save_policy(run_dir / "policy.pt", text, learner.actor.state_dict(), dict(counters))
     from mjswarm.record.plots import plot_learning_curve, plot_trajectories
 
     plot_learning_curve(metrics_path, run_dir / "learning_curve.png", title=run_dir.name)

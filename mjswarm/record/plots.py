@@ -52,9 +52,13 @@ def plot_learning_curve(
 
 
 def plot_curves(
-    curves: dict[str, list[tuple[np.ndarray, np.ndarray]]], out_png: str | Path, ylabel: str, title: str | None = None
+    curves: dict[str, list[tuple[np.ndarray, np.ndarray]]],
+    out_png: str | Path,
+    ylabel: str,
+    title: str | None = None,
+    xlabel: str = "agent-samples",
 ) -> Path:
-    """Mean +- std band over seeds for each label; curves[label] = [(x, y) per seed]."""
+    """Mean +- std band over seeds for each label; curves[label] = [(x, y) per seed] on a shared x."""
     fig, ax = plt.subplots(figsize=(6, 4))
     for label, runs in curves.items():
         n = min(len(x) for x, _ in runs)
@@ -63,7 +67,7 @@ def plot_curves(
         mean, std = np.nanmean(ys, 0), np.nanstd(ys, 0)
         ax.plot(x, mean, label=f"{label} ({len(runs)} seeds)")
         ax.fill_between(x, mean - std, mean + std, alpha=0.25)
-    ax.set_xlabel("agent-samples")
+    ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     if title:
         ax.set_title(title)

@@ -1,0 +1,175 @@
+"""What a rover's policy sees beyond its LIDAR: own position, last action, time, and a memory of
+where the swarm has been.
+
+A LIDAR-only policy cannot tell explored ground from unexplored: once no target is within
+range, every direction looks the same. The *coverage memory* fixes that. The map is cut into
+square cells; a cell is covered once any rover's centre has come within ``coverage_radius`` of
+its centre this episode (the swarm shares its tracks, as a planetary swarm sharing a map
+would). Each rover then reads, per (sector, ring) bin of an egocentric polar grid, how much
+uncovered map lies there: the uncovered cells in the bin divided by the cells the bin's area
+would hold, clipped to 1. For speed the bin of every cell is looked up in a table over 1 m
+tiles of rover position (a cell's bin is computed from the centre of the rover's tile). The
+encoding does not depend on the swarm size, so one policy runs with any number of rovers.
+
+Every feature is a switch; the thesis preset turns all of them off (LIDAR only).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from mjswarm.typedconfig import require
+
+TILE = 1.0
+"""Side in metres of the rover-position tiles over which the coverage bins are tabulated."""
+
+
+@dataclass
+class FeatureConfig:
+    """Policy inputs beyond the LIDAR (all off: the thesis's 108 LIDAR values only)."""
+
+    position: bool = False
+    """The rover's own position, scaled to [-1, 1] over the map (2 values)."""
+    last_action: bool = False
+    """The guidance action the rover executed last step, divided by env.max_action (2 values; 0 at reset)."""
+    time: bool = False
+    """Fraction of the episode's step budget used so far (1 value)."""
+    coverage: bool = False
+    """The swarm's coverage memory: uncovered map per egocentric (sector, ring) bin (sectors x rings values)."""
+    coverage_cell: float = 5.0
+    """Side of a coverage cell in metres."""
+    coverage_radius: float = 10.0
+    """A cell is covered once a rover's centre passes this close to the cell's centre. The default is
+    about where 36 beams stop missing a 1 m target (beam spacing 2 m at 11.5 m)."""
+    coverage_sectors: int = 8
+    """Angular sectors of the egocentric grid (the first centred on +x, counter-clockwise)."""
+    coverage_rings: tuple[float, ...] = (15.0, 40.0)
+    """Inner ring edges in metres; the last ring reaches the map's far corner."""
+
+    def validate(self) -> None:
+        require(self.coverage_cell > 0, "env.features.coverage_cell", f"must be > 0, got {self.coverage_cell}")
+        require(self.coverage_radius >= 0, "env.features.coverage_radius", f"must be >= 0, got {self.coverage_radius}")
+        require(
+            1 <= self.coverage_sectors <= 64,
+            "env.features.coverage_sectors",
+            f"must lie in [1, 64], got {self.coverage_sectors}",
+        )
+        edges = list(self.coverage_rings)
+        require(
+            all(e > 0 for e in edges) and edges == sorted(set(edges)),
+            "env.features.coverage_rings",
+            f"must be positive and strictly increasing, got {edges}",
+        )
+
+    @property
+    def dim(self) -> int:
+        """Number of feature values per rover."""
+        n = 2 * self.position + 2 * self.last_action + self.time
+        if self.coverage:
+            n += self.coverage_sectors * (len(self.coverage_rings) + 1)
+        return n
+
+
+class FeatureState:
+    """Per-environment memory behind the features (the coverage grid, last actions) for E x N rovers."""
+
+    def __init__(self, cfg: FeatureConfig, num_envs: int, num_agents: int, map_size: tuple[float, float],
+                 max_action: float, max_steps: int) -> None:
+        self.cfg = cfg
+        self.map_size = map_size
+        self.max_action = max_action
+        self.max_steps = max_steps
+        self.last_action = np.zeros((num_envs, num_agents, 2), dtype=np.float32)
+        w, h = map_size
+        gx, gy = max(1, math.ceil(w / cfg.coverage_cell)), max(1, math.ceil(h / cfg.coverage_cell))
+        xs = (np.arange(gx) + 0.5) * (w / gx)
+        ys = (np.arange(gy) + 0.5) * (h / gy)
+        self.centres = np.stack(np.meshgrid(xs, ys), axis=-1).reshape(-1, 2)  # [C, 2]
+        self.covered = np.zeros((num_envs, len(self.centres)), dtype=bool)
+        self.grid = (gx, gy)
+        reach = (math.ceil(cfg.coverage_radius / (w / gx)) + 1, math.ceil(cfg.coverage_radius / (h / gy)) + 1)
+        self.window = np.stack(
+            np.meshgrid(np.arange(-reach[0], reach[0] + 1), np.arange(-reach[1], reach[1] + 1)), axis=-1
+        ).reshape(-1, 2)  # cell offsets (column, row) that can hold a covered cell
+        self.num_bins = cfg.coverage_sectors * (len(cfg.coverage_rings) + 1)
+        outer = math.hypot(w, h)
+        radii = np.array([0.0, *cfg.coverage_rings, max(outer, cfg.coverage_rings[-1] + 1.0)])
+        ring_area = math.pi * np.diff(radii**2) / cfg.coverage_sectors  # area of one (sector, ring) bin
+        cell_area = (w / gx) * (h / gy)
+        self.expected = np.tile(ring_area / cell_area, cfg.coverage_sectors)  # indexed sector * rings + ring
+        self.tiles = (max(1, math.ceil(w / TILE)), max(1, math.ceil(h / TILE)))
+        self.bin_table = self._bin_table() if cfg.coverage else None  # [tiles_y * tiles_x, C]
+
+    def reset(self, env_ids: np.ndarray, positions: np.ndarray) -> None:
+        """New episodes in ``env_ids``: forget the coverage and last actions, cover the start cells."""
+        self.covered[env_ids] = False
+        self.last_action[env_ids] = 0.0
+        self._cover(env_ids, positions[env_ids])
+
+    def record_step(self, positions: np.ndarray, actions: np.ndarray) -> None:
+        """After a step: remember the executed actions and cover the cells around the new positions."""
+        self.last_action[:] = actions / self.max_action
+        self._cover(np.arange(len(positions)), positions)
+
+    def _cover(self, env_ids: np.ndarray, positions: np.ndarray) -> None:
+        if not self.cfg.coverage or len(env_ids) == 0:
+            return
+        # only the cells of a window around each rover can lie within the radius
+        gx, gy = self.grid
+        cw, ch = self.map_size[0] / gx, self.map_size[1] / gy
+        col = np.floor(positions[..., 0] / cw).astype(np.int64)[..., None] + self.window[:, 0]  # [e, N, K]
+        row = np.floor(positions[..., 1] / ch).astype(np.int64)[..., None] + self.window[:, 1]
+        inside = (col >= 0) & (col < gx) & (row >= 0) & (row < gy)
+        cell = np.where(inside, row * gx + col, 0)
+        d2 = ((self.centres[cell] - positions[:, :, None]) ** 2).sum(-1)
+        hit = inside & (d2 <= self.cfg.coverage_radius**2)
+        env = np.broadcast_to(np.asarray(env_ids)[:, None, None], cell.shape)
+        self.covered[env[hit], cell[hit]] = True
+
+    def observe(self, positions: np.ndarray, step_count: np.ndarray) -> np.ndarray | None:
+        """Features [E, N, dim] float32 in [-1, 1], or None when every feature is off."""
+        cfg = self.cfg
+        if cfg.dim == 0:
+            return None
+        e, n = positions.shape[:2]
+        parts = []
+        if cfg.position:
+            size = np.asarray(self.map_size)
+            parts.append(2.0 * positions / size - 1.0)
+        if cfg.last_action:
+            parts.append(self.last_action)
+        if cfg.time:
+            parts.append(np.broadcast_to((step_count / self.max_steps)[:, None, None], (e, n, 1)))
+        if cfg.coverage:
+            parts.append(self._coverage_bins(positions))
+        return np.concatenate(parts, axis=-1).astype(np.float32)
+
+    def _bin_table(self) -> np.ndarray:
+        """Bin (sector * rings + ring) of every cell, seen from the centre of every 1 m position tile."""
+        cfg = self.cfg
+        tx, ty = self.tiles
+        w, h = self.map_size
+        xs, ys = (np.arange(tx) + 0.5) * (w / tx), (np.arange(ty) + 0.5) * (h / ty)
+        origins = np.stack(np.meshgrid(xs, ys), axis=-1).reshape(-1, 1, 2)
+        rel = self.centres[None] - origins  # [tiles, C, 2]
+        width = 2 * math.pi / cfg.coverage_sectors
+        sector = np.floor((np.arctan2(rel[..., 1], rel[..., 0]) + width / 2) / width).astype(np.int64)
+        sector %= cfg.coverage_sectors
+        ring = np.searchsorted(np.asarray(cfg.coverage_rings), np.hypot(rel[..., 0], rel[..., 1]), side="right")
+        dtype = np.uint8 if self.num_bins <= 256 else np.int32
+        return (sector * (len(cfg.coverage_rings) + 1) + ring).astype(dtype)
+
+    def _coverage_bins(self, positions: np.ndarray) -> np.ndarray:
+        e, n = positions.shape[:2]
+        tx, ty = self.tiles
+        w, h = self.map_size
+        ix = np.clip((positions[..., 0] * (tx / w)).astype(np.int64), 0, tx - 1)
+        iy = np.clip((positions[..., 1] * (ty / h)).astype(np.int64), 0, ty - 1)
+        bins = self.bin_table[iy * tx + ix]  # [E, N, C]
+        rover = (np.arange(e * n) * self.num_bins).reshape(e, n, 1)
+        weights = np.broadcast_to(~self.covered[:, None, :], bins.shape).ravel().astype(np.float64)
+        counts = np.bincount((rover + bins).ravel(), weights=weights, minlength=e * n * self.num_bins)
+        return np.minimum(counts.reshape(e, n, self.num_bins) / self.expected, 1.0)

@@ -1,0 +1,110 @@
+"""Policy inputs beyond the LIDAR: own position, last action, time and the coverage memory."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from mjswarm.config import ConfigError, load_config
+from mjswarm.envs import make_env
+from mjswarm.envs.features import FeatureConfig, FeatureState
+from tests.helpers import make_layout, small_env_config
+
+ALL_ON = dict(position=True, last_action=True, time=True, coverage=True)
+
+
+def brute_force_covered(state: FeatureState, tracks: list[np.ndarray]) -> np.ndarray:
+    """Cells within the radius of any position ever held, from the definition."""
+    covered = np.zeros_like(state.covered)
+    for pos in tracks:
+        d2 = ((state.centres[None, None] - pos[:, :, None]) ** 2).sum(-1)
+        covered |= (d2 <= state.cfg.coverage_radius**2).any(axis=1)
+    return covered
+
+
+def brute_force_bins(state: FeatureState, positions: np.ndarray) -> np.ndarray:
+    """Uncovered cells per (sector, ring) bin seen from each rover's 1 m tile centre, over the expected count."""
+    cfg = state.cfg
+    rings = len(cfg.coverage_rings) + 1
+    e, n = positions.shape[:2]
+    out = np.zeros((e, n, state.num_bins))
+    for i in range(e):
+        for j in range(n):
+            origin = np.minimum(np.floor(positions[i, j]), np.array(state.tiles) - 1) + 0.5  # edge: last tile
+            for c, centre in enumerate(state.centres):
+                if state.covered[i, c]:
+                    continue
+                dx, dy = centre - origin
+                width = 2 * math.pi / cfg.coverage_sectors
+                sector = int(math.floor((math.atan2(dy, dx) + width / 2) / width)) % cfg.coverage_sectors
+                ring = int(np.searchsorted(cfg.coverage_rings, math.hypot(dx, dy), side="right"))
+                out[i, j, sector * rings + ring] += 1
+    return np.minimum(out / state.expected, 1.0)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_coverage_matches_brute_force(seed):
+    rng = np.random.default_rng(seed)
+    cfg = FeatureConfig(coverage=True, coverage_cell=float(rng.uniform(2, 9)),
+                        coverage_radius=float(rng.uniform(0, 20)), coverage_sectors=int(rng.integers(1, 12)),
+                        coverage_rings=(float(rng.uniform(5, 20)), 45.0))
+    state = FeatureState(cfg, 3, 4, (100.0, 80.0), 2.0, 100)
+    tracks = [rng.uniform(0, [100, 80], (3, 4, 2))]
+    state.reset(np.arange(3), tracks[0])
+    for _ in range(3):
+        tracks.append(np.clip(tracks[-1] + rng.uniform(-6, 6, (3, 4, 2)), 0, [100, 80]))
+        state.record_step(tracks[-1], np.zeros((3, 4, 2)))
+    np.testing.assert_array_equal(state.covered, brute_force_covered(state, tracks))
+    np.testing.assert_allclose(state._coverage_bins(tracks[-1]), brute_force_bins(state, tracks[-1]))
+
+
+def test_features_layout_and_values():
+    cfg = small_env_config(num_agents=2, max_action=2.0)
+    cfg.features = FeatureConfig(**ALL_ON)
+    env = make_env(cfg)
+    env.set_layout(0, make_layout([[20.0, 30.0], [80.0, 30.0]], targets=[[50, 90]], obstacles=[[19, 32, 24, 36]]))
+    obs = env.observe()
+    assert obs.features.shape == (1, 2, 2 + 2 + 1 + 8 * 3)
+    np.testing.assert_allclose(obs.features[0, 0, :2], [-0.6, -0.4], atol=1e-6)  # (20, 30) on a 100 x 100 map
+    np.testing.assert_array_equal(obs.features[0, :, 2:5], 0.0)  # no action yet, no time used
+    # rover 0 is sent into the rock (cancelled), rover 1 moves: both report the action they were given
+    r = env.step(np.array([[[0.0, 12.0], [-1.0, 0.5]]]))
+    np.testing.assert_allclose(r.obs.features[0, :, 2:4], [[0.0, 1.0], [-0.5, 0.25]])
+    np.testing.assert_allclose(r.obs.features[0, :, 4], 0.01)
+    assert r.info["collided"][0, 0]
+    # the coverage of the west corner around rover 0 is partly gone; far east it is full
+    assert 0 <= r.obs.features[0, 0, 5:].min() and r.obs.features[0, 0, 5:].max() <= 1
+
+
+def test_coverage_forgets_at_reset_and_shrinks_while_exploring():
+    cfg = load_config(None, ["env.num_envs=2", "env.max_steps=3", "env.features.coverage=true"])
+    env = make_env(cfg.env)
+    env.reset(seed=0)
+    start = env.memory.covered.sum(axis=1)
+    assert (start > 0).all()
+    rng = np.random.default_rng(0)
+    for _ in range(2):
+        before = env.memory.covered.sum()
+        env.step(rng.uniform(-2, 2, (2, 7, 2)))
+        assert env.memory.covered.sum() >= before
+    r = env.step(rng.uniform(-2, 2, (2, 7, 2)))  # step 3: truncated, auto-reset
+    assert r.truncated.all()
+    # only the new episodes' start ring is covered
+    np.testing.assert_array_equal(env.memory.covered, brute_force_covered(env.memory, [env.positions]))
+    np.testing.assert_array_equal(env.memory.last_action, 0.0)
+    # the final observation of the ended episode kept its memory
+    assert r.info["final_obs"].features.shape == (2, 7, 24)
+
+
+@pytest.mark.parametrize(
+    ("override", "field"),
+    [("env.features.coverage_cell=0", "env.features.coverage_cell"),
+     ("env.features.coverage_sectors=0", "env.features.coverage_sectors"),
+     ("env.features.coverage_rings=[40,15]", "env.features.coverage_rings"),
+     ("env.features.coverage_radius=-1", "env.features.coverage_radius")],
+)
+def test_bad_feature_settings_name_the_field(override, field):
+    with pytest.raises(ConfigError, match=field.replace(".", r"\.")):
+        load_config(None, [override])
