@@ -5,12 +5,14 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
+import pytest
 import yaml
 from helpers import two_axis_grid
 
 from mjswarm.ablate.cells import expand
 from mjswarm.ablate.grid import load_grid
 from mjswarm.ablate.report import write_report
+from mjswarm.typedconfig import ConfigError
 
 GRID = {
     **two_axis_grid("synthetic", {"default": {}, "close": {"env.mujoco.kp": 9000.0}, "far": {"env.mujoco.kp": 100.0}}),
@@ -77,3 +79,46 @@ def test_report_numbers_follow_the_records(tmp_path: Path) -> None:
     assert "boom / here" in report  # failures are listed, pipes escaped
     for name in ("targets.png", "transfer.png", "training_curves.png"):
         assert (tmp_path / "out" / name).stat().st_size > 1000
+
+
+def test_learner_table_against_the_reference(tmp_path: Path) -> None:
+    """Two learner arms with known curves and evaluations: the table reports the gap, the training
+    targets along the budget, the rate and when the threshold was reached."""
+    grid_data = {
+        "name": "learner", "train_backends": ["kinematic"], "eval_backends": ["kinematic"], "seeds": [0, 1],
+        "overrides": {"algo.name": "ippo", "env.occupancy_grid": False},
+        "axes": [{"name": "arm", "stage": "train",
+                  "values": {"ref": {}, "fast": {"algo.epochs": 3}}}],
+        "budgets": {"train_samples": 1000, "eval_episodes": 3},
+        "report": {"learner_axis": "arm", "learner_threshold": 40},
+    }
+    path = tmp_path / "grid.yaml"
+    path.write_text(yaml.safe_dump(grid_data, sort_keys=False))
+    grid = load_grid(path)
+    cells = expand(grid)
+    records = {}
+    for c in cells:
+        fast = c.labels["arm"] == "fast"
+        rec = {"id": c.id, "kind": c.kind, "labels": c.labels, "digest": c.digest, "status": "ok", "wall_s": 1.0}
+        if c.kind == "train":  # targets rise 10 per 100 samples (fast: 20), one second per 100 samples
+            curve = [{"iteration": str(i), "samples": str(100 * i), "return": "0", "wall_s": str(float(i)),
+                      "targets_explored": str((20 if fast else 10) * i)} for i in range(1, 11)]
+            rec["result"] = {"samples": 1000, "train_wall_s": 10.0, "curve": curve, "final": {}}
+        else:
+            t = 60.0 if fast else 50.0
+            rec["result"] = {"episodes": [{"targets_explored": t + d, "agent_collisions": 0.0,
+                                           "obstacle_collisions": 0.0, "return": t, "length": 100.0,
+                                           "reachable_targets": 140.0} for d in (-1.0, 0.0, 1.0)]}
+        records[c.id] = rec
+    report = write_report(grid, str(path), cells, records, tmp_path / "out", "mjswarm-ablate grid.yaml").read_text()
+    lines = report.splitlines()
+    rows = {line.split(" | ")[0].strip("| "): line for line in lines if line.startswith(("| ref", "| fast"))}
+    # trailing 10-iteration means of 10 i: 17.5 at 250 samples (between 15 and 20), 30 at 500, 55 at 1000;
+    # they reach 40 at i = 7 (mean of 10..70): 700 samples, 7 s. Twice as fast: 40 at i = 3. Rate: 100 / s.
+    assert rows["ref"] == "| ref | 2/2 | 50.0 [49.3, 50.7] | reference | 17.5 / 30.0 / 55.0 | 100 | 700 | 7 |"
+    assert rows["fast"].startswith("| fast | 2/2 | 60.0 [59.3, 60.7] | 10.0 [")  # fast - ref = +10
+    assert rows["fast"].endswith("| 35.0 / 60.0 / 110.0 | 100 | 300 | 3 |")
+    with pytest.raises(ConfigError, match=r"report\.learner_axis"):
+        bad = {**grid_data, "report": {"learner_axis": "nope"}}
+        path.write_text(yaml.safe_dump(bad, sort_keys=False))
+        load_grid(path)

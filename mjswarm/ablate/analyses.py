@@ -171,3 +171,61 @@ def thesis_table(grid: GridSpec, cells: list[Cell], records: Records) -> str:
     header = ["setting", "eval backend", "thesis targets", "ours: targets [95% CI]", "ours per seed",
               "ours: train return (last 10%)"]
     return md_table(header, rows)
+
+
+def _reach(train: dict[str, Any], level: float) -> tuple[float, float]:
+    """(agent-samples, wall seconds) at the first logged iteration whose 10-iteration mean reaches ``level``;
+    records without per-iteration wall times get the run's mean rate."""
+    from mjswarm.ablate.plots import seed_curve
+
+    curve = train["curve"]
+    x, y = seed_curve(curve, "samples")
+    hit = np.flatnonzero(y >= level)
+    if not len(hit):
+        return float("nan"), float("nan")
+    sample = x[hit[0]]
+    walls = [float(r["wall_s"]) for r in curve if r.get("wall_s") not in ("", None) and float(r["samples"]) >= sample]
+    return float(sample), (walls[0] if walls else sample * train["train_wall_s"] / train["samples"])
+
+
+def _at_fraction(curve: list[dict[str, Any]], fraction: float) -> float:
+    """Training targets (10-iteration mean) at ``fraction`` of the run's samples."""
+    from mjswarm.ablate.plots import seed_curve
+
+    x, y = seed_curve(curve, "samples")
+    return float(np.interp(fraction * x[-1], x, y)) if len(x) else float("nan")
+
+
+def learner_table(grid: GridSpec, cells: list[Cell], records: Records) -> str:
+    """One row per value of the learner axis: evaluation targets and the gap to the reference value, training
+    targets along the budget, throughput, and samples / wall seconds to reach the threshold."""
+    axis = grid.axis(grid.report.learner_axis)
+    level = grid.report.learner_threshold
+    ref_evals = select(cells, "eval", **{axis.name: axis.reference})
+    rows = []
+    for value in axis.values:
+        evals = select(cells, "eval", **{axis.name: value})
+        trains = [records[c.id]["result"] for c in select(cells, "train", **{axis.name: value})
+                  if records.get(c.id, {}).get("status") == "ok"]
+        ev = estimate(samples(evals, records, "targets_explored"))
+        delta = gap(samples(evals, records, "targets_explored"), samples(ref_evals, records, "targets_explored"))
+        curves = [t["curve"] for t in trains if t.get("curve")]
+        fractions = [np.mean([_at_fraction(c, f) for c in curves]) if curves else float("nan") for f in (0.25, 0.5, 1)]
+        rate = [t["samples"] / t["train_wall_s"] for t in trains if t.get("train_wall_s")]
+        reach = np.array([_reach(t, level) for t in trains if t.get("curve")]) if curves else np.full((1, 2), np.nan)
+
+        def fmt(v: float, digits: int = 0) -> str:
+            return f"{v:,.{digits}f}" if np.isfinite(v) else "not reached"
+
+        all_reached = bool(curves) and np.isfinite(reach).all()
+        versus = "reference" if value == axis.reference else delta.fmt()
+        rows.append([
+            value, f"{len(trains)}/{len(grid.seeds)}", ev.fmt(), versus,
+            " / ".join(f"{v:.1f}" for v in fractions), f"{np.mean(rate):,.0f}" if rate else "n/a",
+            fmt(reach[:, 0].mean()) if all_reached else "not reached",
+            fmt(reach[:, 1].mean()) if all_reached else "not reached",
+        ])
+    header = [axis.name, "seeds", "eval targets [95% CI]", "vs reference [95% CI]",
+              "train targets at 25% / 50% / 100% of samples", "agent-samples / s",
+              f"samples to {level:g} train targets", f"wall s to {level:g}"]
+    return md_table(header, rows)

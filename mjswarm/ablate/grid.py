@@ -105,6 +105,11 @@ class ReportSpec:
     """Eval axis whose values are swarm sizes: box plots of targets and collisions per size (Figs. 17-19)."""
     knob_axis: str | None = None
     """Eval axis of fidelity knobs: rank its values by how much they shrink the sim-to-sim gap."""
+    learner_axis: str | None = None
+    """Train axis of learner settings: a table of targets per agent-sample and per wall-second, each value
+    against the axis's reference."""
+    learner_threshold: float = 80.0
+    """learner_axis: the training targets-explored level whose samples and wall seconds to reach are reported."""
     thesis: list[ThesisRow] = field(default_factory=list)
     """Thesis numbers to put beside the evaluation results."""
     thesis_eval: Any = None
@@ -160,6 +165,11 @@ class GridSpec:
             value = getattr(self.report, key)
             if value is not None:
                 require(value in eval_axes, f"report.{key}", f"{value!r} is not an eval axis; eval axes: {eval_axes}")
+        train_axes = [a.name for a in self.axes if a.stage == "train"]
+        learner = self.report.learner_axis
+        if learner is not None:
+            require(learner in train_axes, "report.learner_axis",
+                    f"{learner!r} is not a train axis; train axes: {train_axes}")
         selectable = {a.name: list(a.values) for a in self.axes}
         selectable["train_backend"] = list(self.train_backends)
         selectable["eval_backend"] = list(self.eval_backends)

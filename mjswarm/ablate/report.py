@@ -75,6 +75,13 @@ def write_report(grid: GridSpec, grid_file: str, cells: list[Cell], records: Rec
             "shrinks the absolute gap in targets explored: a knob whose move toward the kinematic model closes the "
             "gap, or whose move away opens it, explains that much of it.\n\n"
             + analyses.knob_ranking(grid, cells, records))
+    if grid.report.learner_axis:
+        parts.append(
+            f"## Learner settings\n\nEach value of axis `{grid.report.learner_axis}` changes the learner (see the grid "
+            "file). Evaluation targets: mean [95% seed-clustered bootstrap CI] over seeds x episodes; training "
+            "targets: the stochastic policy's finished episodes, a 10-iteration trailing mean, averaged over seeds; "
+            "throughput and wall seconds are those of the training loop (collection + updates).\n\n"
+            + analyses.learner_table(grid, cells, records))
     if grid.report.scalability_axis:
         for path in plots.plot_scalability(grid, cells, records, out):
             images.append(path.name)

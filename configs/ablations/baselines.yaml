@@ -1,0 +1,36 @@
+# The committed baselines (issue #10, items 3-4): default MAPPO (configs/default.yaml) and default
+# IPPO (configs/ippo.yaml) on the thesis task - 7 rovers, 140 targets, rich layouts, mixed reward,
+# 100 steps - 3 seeds each, evaluated deterministically on 100 fresh rich layouts on both backends.
+#   mjswarm-ablate configs/ablations/baselines.yaml --resume --workers 2
+#   .venv/bin/python scripts/export_baselines.py      # policies, manifest.json, curves
+name: baselines
+description: >
+  Default MAPPO and default IPPO on the thesis task (7 rovers, 140 targets, rich layouts, mixed
+  reward, 100 steps), 3 seeds each; every policy evaluated on 100 rich layouts never used in
+  training, on the kinematic and on the MuJoCo (slide rover) backend.
+base: ../default.yaml
+overrides:
+  train.device: cpu
+  train.checkpoint_every: 20
+train_backends: [kinematic]
+eval_backends: [kinematic, mujoco]
+seeds: [0, 1, 2]
+axes:
+  - name: algo
+    stage: train
+    values:
+      mappo: {}
+      ippo: {algo.name: ippo, env.occupancy_grid: false}
+budgets:
+  train_samples: 10000000
+  eval_episodes: 100
+  eval_num_envs: 16
+  eval_seed: 20261215
+  torch_threads: 1
+report:
+  notes: >
+    Evaluation: deterministic actions (the Gaussian mean), 100 rich layouts from evaluation seed
+    20261215 in batches of 16 (exactly what `mjswarm-eval POLICY --episodes 100 --seed 20261215`
+    runs); training resets use seeds train.seed + 1,000,003 k and the environments' own streams,
+    so no evaluation layout was seen in training. Each training ran on one torch thread, two at a
+    time on the 2-core machine.

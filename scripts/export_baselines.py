@@ -1,0 +1,169 @@
+"""Export the trained baselines of an ablation grid as committed policies and a manifest.
+
+    .venv/bin/mjswarm-ablate configs/ablations/baselines.yaml --resume --workers 2
+    .venv/bin/python scripts/export_baselines.py [--grid configs/ablations/baselines.yaml] [--out results/baselines]
+
+For every finished training cell, copies its actor-only policy file (``RUN/policy.pt``, ~100 KB)
+to ``OUT/policies/<task>_<algo>_s<seed>.pt`` and writes ``OUT/manifest.json``::
+
+    {"runs": [{"task", "algo", "seed", "checkpoint", "agent_samples", "wall_s", "command",
+               "eval": {backend: {"targets_explored": mean, "ci95", "episodes", "command"}},
+               "curve_flat": {...}}]}
+
+``command`` is the ``mjswarm-train`` call that trains the same run outside the grid; each eval's
+``command`` the ``mjswarm-eval`` call that reproduces its number. ``curve_flat`` compares the
+training curve's last tenth of samples with the tenth before it, so a reader sees whether it had
+flattened. Also writes ``OUT/baselines.md``, the table of those numbers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from mjswarm.ablate.cells import expand  # noqa: E402
+from mjswarm.ablate.grid import load_grid  # noqa: E402
+from mjswarm.ablate.plots import seed_curve  # noqa: E402
+from mjswarm.ablate.store import CellStore  # noqa: E402
+from mjswarm.config import load_config  # noqa: E402
+from mjswarm.learn.evaluate import mean_ci95  # noqa: E402
+from mjswarm.typedconfig import to_dict  # noqa: E402
+
+TASK = "thesis_rich"
+"""7 rovers, 140 targets, rich layouts, 100 steps, mixed reward (THESIS.md, Table 1)."""
+CONFIGS = {"mappo": "configs/default.yaml", "ippo": "configs/ippo.yaml"}
+RUN_ONLY = {"train.torch_threads", "train.progress", "train.tensorboard", "train.final_eval_episodes",
+            "train.checkpoint_every", "train.device", "train.out_dir", "train.run_name", "train.log_every"}
+"""Settings that change how a run is executed, not what it learns."""
+
+
+def flat(data: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in data.items():
+        path = f"{prefix}{key}"
+        if isinstance(value, dict):
+            out.update(flat(value, path + "."))
+        else:
+            out[path] = value
+    return out
+
+
+def yaml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (list, tuple)):
+        return "[" + ",".join(yaml_value(v) for v in value) + "]"
+    return str(value)
+
+
+def train_command(algo: str, config: dict[str, Any]) -> str:
+    """The mjswarm-train call whose resolved config equals ``config`` (up to RUN_ONLY settings)."""
+    base = flat(to_dict(load_config(ROOT / CONFIGS[algo])))
+    sets = [f"{k}={yaml_value(v)}" for k, v in flat(config).items() if k not in RUN_ONLY and base.get(k) != v]
+    return f"mjswarm-train --config {CONFIGS[algo]} --set {' '.join(sets)}"
+
+
+def flatness(curve: list[dict[str, Any]]) -> dict[str, float]:
+    """Mean training targets over the last tenth of samples and over the tenth before it."""
+    x, y = seed_curve(curve, "samples", window=1)
+    total = x[-1]
+    last = y[x > 0.9 * total]
+    before = y[(x > 0.8 * total) & (x <= 0.9 * total)]
+    return {"last_tenth": float(np.mean(last)), "previous_tenth": float(np.mean(before)),
+            "change": float(np.mean(last) - np.mean(before))}
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--grid", default="configs/ablations/baselines.yaml")
+    p.add_argument("--out", default="results/baselines", help="the grid's output directory (mjswarm-ablate --out)")
+    args = p.parse_args()
+    grid = load_grid(ROOT / args.grid)
+    out = ROOT / args.out
+    store = CellStore(out)
+    cells = expand(grid)
+    runs = []
+    for cell in (c for c in cells if c.kind == "train"):
+        rec = store.read(cell.id)
+        if rec is None or rec.get("status") != "ok":
+            print(f"skipping {cell.id}: not finished", file=sys.stderr)
+            continue
+        algo, seed = cell.labels["algo"], int(cell.labels["seed"])
+        source = out / Path(rec["result"]["checkpoint"]).parents[1] / "policy.pt"
+        target = out / "policies" / f"{TASK}_{algo}_s{seed}.pt"
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(source, target)
+        evals = {}
+        for ev in (c for c in cells if c.kind == "eval" and c.depends == cell.id):
+            erec = store.read(ev.id)
+            if erec is None or erec.get("status") != "ok":
+                continue
+            values = [e["targets_explored"] for e in erec["result"]["episodes"]]
+            mean, ci = mean_ci95(values)
+            backend = ev.labels["eval_backend"]
+            env = ev.config["env"]
+            evals[backend] = {
+                "targets_explored": round(mean, 2), "ci95": round(ci, 2), "episodes": len(values),
+                "command": (f"mjswarm-eval {target.relative_to(ROOT)} --episodes {ev.episodes} --seed {ev.eval_seed} "
+                            f"--agents {env['num_agents']} --targets {env['layout']['num_targets']} "
+                            f"--steps {env['max_steps']} --layout {env['layout']['mode']} --backend {backend}"),
+            }
+        runs.append({
+            "task": TASK, "algo": algo, "seed": seed, "checkpoint": str(target.relative_to(ROOT)),
+            "agent_samples": int(rec["result"]["samples"]), "wall_s": round(float(rec["result"]["train_wall_s"]), 1),
+            "command": train_command(algo, cell.config), "eval": evals,
+            "curve_flat": {k: round(v, 2) for k, v in flatness(rec["result"]["curve"]).items()},
+        })
+    (out / "manifest.json").write_text(json.dumps({"runs": runs}, indent=1) + "\n")
+    write_table(out / "baselines.md", runs, grid)
+    print(f"{len(runs)} policies -> {out / 'manifest.json'}", file=sys.stderr)
+
+
+def write_table(path: Path, runs: list[dict[str, Any]], grid: Any) -> None:
+    lines = [
+        "# Baselines: default MAPPO and default IPPO on the thesis task",
+        "",
+        "Written by `scripts/export_baselines.py` from the grid `configs/ablations/baselines.yaml`"
+        " (`mjswarm-ablate configs/ablations/baselines.yaml --resume --workers 2`).",
+        f"Evaluation: {grid.budgets.eval_episodes} deterministic episodes per policy on rich layouts of evaluation "
+        f"seed {grid.budgets.eval_seed}, never used in training. `flat`: mean training targets (stochastic policy) "
+        "over the last tenth of the samples minus the tenth before it.",
+        "",
+        "| algo | seed | agent-samples | train wall s | targets (kinematic) | targets (mujoco) | flat |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in runs:
+        cols = []
+        for backend in ("kinematic", "mujoco"):
+            e = r["eval"].get(backend)
+            cols.append(f"{e['targets_explored']:.1f} ± {e['ci95']:.1f}" if e else "n/a")
+        lines.append(f"| {r['algo']} | {r['seed']} | {r['agent_samples']:,} | {r['wall_s']:.0f} | {cols[0]} "
+                     f"| {cols[1]} | {r['curve_flat']['change']:+.1f} |")
+    lines += ["", "Mean over seeds (± 95% CI over the 3 seed means, Student t):", "",
+              "| algo | seeds | targets (kinematic) | targets (mujoco) | train wall s |",
+              "| --- | --- | --- | --- | --- |"]
+    for algo in dict.fromkeys(r["algo"] for r in runs):
+        mine = [r for r in runs if r["algo"] == algo]
+        cols = []
+        for backend in ("kinematic", "mujoco"):
+            vals = [r["eval"][backend]["targets_explored"] for r in mine if backend in r["eval"]]
+            m, ci = mean_ci95(vals)
+            cols.append(f"{m:.1f} ± {ci:.1f}" if vals else "n/a")
+        wall = np.mean([r["wall_s"] for r in mine])
+        lines.append(f"| {algo} | {len(mine)} | {cols[0]} | {cols[1]} | {wall:.0f} |")
+    lines += ["", "Training curves (mean ± std over seeds, against agent-samples and wall seconds): "
+              "[training_curves.png](training_curves.png); the grid's full report: [report.md](report.md).", ""]
+    path.write_text("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
