@@ -2,9 +2,11 @@
 
     .venv/bin/python scripts/bench_train.py [--iters 2] [--only mappo_default ...]
 
-Each config runs in a fresh subprocess so peak RSS is its own. Prints one JSON object keyed
-ippo_thesis, mappo_thesis, ippo_default, mappo_default with iter_s (the last timed iteration),
-first_iter_s (includes one-time warm-up), samples_per_s and peak_rss_mib.
+Each config runs in a fresh subprocess so peak RSS is its own. Prints one JSON object keyed by
+config (ippo_thesis, ippo_previous, mappo_previous, ippo_default, mappo_default; mappo_thesis with
+--only) with iter_s (the median of the iterations after the first), first_iter_s (includes one-time
+warm-up), collect_s, samples_per_s and peak_rss_mib, and ``ratios``: each default's samples/s over
+its previous default's, measured in this run.
 """
 
 from __future__ import annotations
@@ -17,13 +19,20 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = {
     "ippo_thesis": ("configs/thesis/ippo_mixed_rich.yaml", []),
     "mappo_thesis": ("configs/thesis/mappo_mixed_rich.yaml", []),
-    "ippo_default": ("configs/default.yaml", ["algo.name=ippo", "env.occupancy_grid=false"]),
+    "ippo_previous": ("configs/previous.yaml", ["algo.name=ippo", "env.occupancy_grid=false"]),
+    "mappo_previous": ("configs/previous.yaml", []),
+    "ippo_default": ("configs/ippo.yaml", []),
     "mappo_default": ("configs/default.yaml", []),
 }
+"""``*_previous``: the defaults before issue #10's studies, timed in the same run for the ratios."""
+DEFAULT_RUN = ["ippo_thesis", "ippo_previous", "mappo_previous", "ippo_default", "mappo_default"]
+"""What a plain run times (mappo_thesis takes minutes per iteration: ask for it with --only)."""
 
 
 def bench_one(name: str, iters: int) -> dict:
@@ -55,10 +64,10 @@ def bench_one(name: str, iters: int) -> dict:
         "overrides": overrides,
         "samples": samples,
         "iters": iters,
-        "iter_s": round(times[-1], 3),
+        "iter_s": round(float(np.median(times[1:] or times)), 3),
         "first_iter_s": round(times[0], 3),
-        "collect_s": round(collect_s[-1], 3),
-        "samples_per_s": round(samples / times[-1], 1),
+        "collect_s": round(float(np.median(collect_s[1:] or collect_s)), 3),
+        "samples_per_s": round(samples / float(np.median(times[1:] or times)), 1),
         "peak_rss_mib": round(rss_kib / 1024, 1),
         "torch_threads": cfg.train.torch_threads,
     }
@@ -66,15 +75,15 @@ def bench_one(name: str, iters: int) -> dict:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__)
-    p.add_argument("--iters", type=int, default=2, help="iterations per config; the last is reported")
+    p.add_argument("--iters", type=int, default=4, help="iterations per config; the median after the first is reported")
     p.add_argument("--only", nargs="+", choices=list(CONFIGS), help="bench these configs only")
     p.add_argument("--one", choices=list(CONFIGS), help=argparse.SUPPRESS)  # the child process
     args = p.parse_args()
     if args.one:
         print(json.dumps(bench_one(args.one, args.iters)))
         return
-    out = {}
-    for name in args.only or CONFIGS:
+    out: dict = {}
+    for name in args.only or DEFAULT_RUN:
         child = subprocess.run(
             [sys.executable, __file__, "--one", name, "--iters", str(args.iters)],
             capture_output=True,
@@ -85,6 +94,11 @@ def main() -> None:
             raise SystemExit(f"{name} failed:\n{child.stderr}")
         out[name] = json.loads(child.stdout.strip().splitlines()[-1])
         print(f"{name}: {out[name]['iter_s']} s/iter", file=sys.stderr)
+    out["ratios"] = {
+        f"{algo}_default/{algo}_previous": round(out[f"{algo}_default"]["samples_per_s"]
+                                                 / out[f"{algo}_previous"]["samples_per_s"], 2)
+        for algo in ("ippo", "mappo") if f"{algo}_default" in out and f"{algo}_previous" in out
+    }
     print(json.dumps(out, indent=1))
 
 

@@ -117,3 +117,20 @@ def test_exclude_drops_matching_cells_only(tmp_path: Path) -> None:
     assert lat and all(c.labels["reward"] == "global" for c in lat)
     with pytest.raises(ConfigError, match="did you mean 'knob'"):
         load_grid(write(tmp_path, with_change(("exclude",), [{"knobb": "lat"}])))
+
+
+def test_digest_survives_a_new_config_field_but_not_a_changed_default() -> None:
+    """Digests hash only the values that differ from the dataclass defaults: a config that grows a field
+    (at a default that keeps the old behaviour) keeps its finished cells; a changed default that a cell
+    relied on, or a changed value, changes the digest."""
+    from mjswarm.ablate.cells import _non_default
+
+    old_defaults = {"algo": {"clip": 0.2, "epochs": 5}, "env": {"num_envs": 8}}
+    cell = {"algo": {"clip": 0.2, "epochs": 10}, "env": {"num_envs": 8}}
+    before = _non_default(cell, old_defaults)
+    assert before == {"algo": {"epochs": 10}}
+    grown_defaults = {**old_defaults, "algo": {**old_defaults["algo"], "entropy_coef": 0.0}}
+    assert _non_default({**cell, "algo": {**cell["algo"], "entropy_coef": 0.0}}, grown_defaults) == before
+    changed_default = {**old_defaults, "algo": {"clip": 0.3, "epochs": 5}}
+    assert _non_default(cell, changed_default) != before
+    assert _non_default({**cell, "env": {"num_envs": 16}}, old_defaults) != before

@@ -6,11 +6,11 @@ import math
 
 import numpy as np
 import pytest
+from helpers import TINY_RUN, make_layout, small_env_config
 
 from mjswarm.config import ConfigError, load_config
 from mjswarm.envs import make_env
 from mjswarm.envs.features import FeatureConfig, FeatureState
-from tests.helpers import make_layout, small_env_config
 
 ALL_ON = dict(position=True, last_action=True, time=True, coverage=True)
 
@@ -108,3 +108,19 @@ def test_coverage_forgets_at_reset_and_shrinks_while_exploring():
 def test_bad_feature_settings_name_the_field(override, field):
     with pytest.raises(ConfigError, match=field.replace(".", r"\.")):
         load_config(None, [override])
+
+
+def test_a_trained_policy_brings_its_inputs_to_any_environment(tmp_path):
+    """Evaluating a policy in an env config written without features still feeds it what it was trained on."""
+    from mjswarm.learn.evaluate import evaluate
+    from mjswarm.learn.policy import load_policy
+    from mjswarm.learn.trainer import train
+
+    cfg = load_config("configs/default.yaml", [*TINY_RUN, "train.total_samples=120", "train.progress=false",
+                                               "train.tensorboard=false"])
+    assert cfg.env.features.dim > 0
+    train(cfg, tmp_path / "run")
+    policy = load_policy(tmp_path / "run" / "policy.pt")
+    bare = load_config(None, ["env.num_agents=4", "env.max_steps=5"]).env  # features off
+    result = evaluate(policy, bare, episodes=2, seed=1, trajectories=False)
+    assert [r["length"] for r in result.records] == [5.0, 5.0]

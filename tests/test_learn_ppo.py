@@ -71,7 +71,7 @@ def test_truncation_bootstraps_from_final_obs():
     assert not np.allclose(buf.final_obs[0].positions, buf.positions[5, 0])
     adv, returns, values = learner.advantages(buf)
     fo = buf.final_obs
-    v_final = learner.values(np.concatenate([o.lidar for o in fo]), np.concatenate([o.positions for o in fo]),
+    v_final = learner.values(np.concatenate([o.policy_input() for o in fo]), np.concatenate([o.positions for o in fo]),
                              np.concatenate([o.grid for o in fo]))
     np.testing.assert_allclose(returns[4], buf.rewards[4] + cfg.algo.gamma * v_final, rtol=1e-5)
     np.testing.assert_allclose(adv, returns - values, rtol=1e-5, atol=1e-6)

@@ -52,6 +52,30 @@ def _digest(payload: Any) -> str:
     return hashlib.sha256(json.dumps(payload, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
+def _non_default(config: dict[str, Any], defaults: dict[str, Any]) -> dict[str, Any]:
+    """``config`` without the values that equal the dataclass defaults: digests of it survive adding a config
+    field (whose default keeps the old behaviour), while any changed value, or changed default, changes them."""
+    out = {}
+    for key, value in config.items():
+        default = defaults.get(key)
+        if isinstance(value, dict) and isinstance(default, dict):
+            inner = _non_default(value, default)
+            if inner:
+                out[key] = inner
+        elif key not in defaults or value != default:
+            out[key] = value
+    return out
+
+
+_DEFAULTS: dict[str, Any] = {}
+
+
+def _config_defaults() -> dict[str, Any]:
+    if not _DEFAULTS:
+        _DEFAULTS.update(to_dict(config_from_dict({})))
+    return _DEFAULTS
+
+
 def _choices(axis: AxisSpec, backend: str) -> list[str]:
     if axis.backends is not None and backend not in axis.backends:
         return [axis.reference]
@@ -93,7 +117,8 @@ def expand(grid: GridSpec) -> list[Cell]:
                     raise ConfigError(f"cell {cid}: {exc}") from exc
                 config = to_dict(cfg)
                 labels = {"train_backend": backend, **picked, "seed": str(seed)}
-                trainings.append(Cell(cid, "train", labels, config, digest=_digest(["train", config])))
+                digest = _digest(["train", _non_default(config, _config_defaults())])
+                trainings.append(Cell(cid, "train", labels, config, digest=digest))
     cells.extend(trainings)
     for train in trainings:
         for backend in grid.eval_backends:
@@ -121,5 +146,6 @@ def _eval_cell(grid: GridSpec, train: Cell, backend: str, picked: dict[str, str]
         raise ConfigError(f"cell {cid}: {exc}") from exc
     config = {"env": to_dict(env)}
     labels = {**train.labels, "eval_backend": backend, **picked}
-    digest = _digest(["eval", train.digest, config, episodes, grid.budgets.eval_seed])
+    essential = _non_default(config, {"env": _config_defaults()["env"]})
+    digest = _digest(["eval", train.digest, essential, episodes, grid.budgets.eval_seed])
     return Cell(cid, "eval", labels, config, train.id, episodes, grid.budgets.eval_seed, digest)

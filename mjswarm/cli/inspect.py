@@ -18,6 +18,7 @@ from mjswarm.cli.common import add_config_args, run_cli
 from mjswarm.config import load_config
 from mjswarm.envs import make_env
 from mjswarm.envs.config import EnvConfig
+from mjswarm.envs.features import as_seen_by
 from mjswarm.record.episode import EpisodeRecord, episode_params, run_episode
 from mjswarm.record.policies import load_named_policy
 
@@ -84,7 +85,7 @@ def main() -> int:
     if not 0 <= args.beams_of < cfg.env.num_agents:
         raise ValueError(f"--beams-of must lie in [0, {cfg.env.num_agents - 1}], got {args.beams_of}")
     policy, _ = load_named_policy(args.policy, cfg.env.max_action, args.seed)
-    env = make_env(cfg.env, autoreset=False)
+    env = make_env(as_seen_by(policy, cfg.env), autoreset=False)
     try:
         rec = run_episode(env, lambda obs: policy.act(obs, deterministic=True), args.seed, max_steps=args.steps)
     finally:

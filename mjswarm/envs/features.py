@@ -16,8 +16,10 @@ Every feature is a switch; the thesis preset turns all of them off (LIDAR only).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -71,6 +73,13 @@ class FeatureConfig:
         if self.coverage:
             n += self.coverage_sectors * (len(self.coverage_rings) + 1)
         return n
+
+
+def as_seen_by(policy: Any, env_cfg: Any) -> Any:
+    """``env_cfg`` with the policy inputs a trained policy expects (its config's ``env.features``), so that a
+    policy runs in any environment setting; policies without a config (random, zero) take ``env_cfg`` as is."""
+    trained = getattr(getattr(policy, "config", None), "env", None)
+    return env_cfg if trained is None else dataclasses.replace(env_cfg, features=trained.features)
 
 
 class FeatureState:

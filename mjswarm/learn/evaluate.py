@@ -17,6 +17,7 @@ import numpy as np
 from mjswarm.envs import make_env
 from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.core import Observation
+from mjswarm.envs.features import as_seen_by
 
 METRICS = ("targets_explored", "agent_collisions", "obstacle_collisions", "return", "length")
 
@@ -111,6 +112,7 @@ def evaluate(
     """Run ``episodes`` episodes of ``policy``; the same seed gives the same episodes."""
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
+    env_cfg = as_seen_by(policy, env_cfg)
     result = EvalResult()
     done_total = 0
     chunk = 0

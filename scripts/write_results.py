@@ -1,0 +1,112 @@
+"""Assemble RESULTS.md from the committed results: the baselines and the learner studies.
+
+    .venv/bin/python scripts/write_results.py
+
+Reads ``results/baselines/manifest.json`` (``scripts/export_baselines.py``) and the "Learner
+settings" tables of ``results/learner_ippo/report.md`` and ``results/learner_mappo/report.md``
+(``mjswarm-ablate``), adds for every study arm the ``mjswarm-train`` call that trains it alone,
+and evaluates random actions on the baselines' evaluation layouts as the floor. Every number in
+RESULTS.md comes from those files or from this script.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from mjswarm.ablate.grid import load_grid  # noqa: E402
+from mjswarm.config import load_config  # noqa: E402
+from mjswarm.learn.evaluate import evaluate, mean_ci95  # noqa: E402
+from mjswarm.learn.policy import RandomPolicy  # noqa: E402
+
+STUDIES = ("learner_ippo", "learner_mappo")
+
+
+def section(report: Path, title: str) -> str:
+    """The body of ``## title`` in a report (up to the next ``## ``)."""
+    text = report.read_text()
+    start = text.index(f"## {title}\n") + len(title) + 4
+    end = text.find("\n## ", start)
+    return text[start: end if end >= 0 else len(text)].strip()
+
+
+def value_text(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (list, tuple)):
+        return "[" + ",".join(value_text(v) for v in value) + "]"
+    return str(value)
+
+
+def arm_commands(grid_file: Path) -> dict[str, str]:
+    """Arm -> the mjswarm-train call that trains that arm's seed 0 outside the grid."""
+    grid = load_grid(grid_file)
+    axis = grid.axis(grid.report.learner_axis)
+    base = Path(grid.base_path).resolve().relative_to(ROOT)
+    out = {}
+    for value, sets in axis.values.items():
+        merged = {**grid.overrides, **sets, "train.total_samples": grid.budgets.train_samples}
+        out[value] = f"mjswarm-train --config {base} --set " + " ".join(
+            f"{k}={value_text(v)}" for k, v in merged.items() if k not in ("train.checkpoint_every", "train.device"))
+    return out
+
+
+def random_floor(episodes: int, seed: int) -> tuple[float, float]:
+    cfg = load_config(ROOT / "configs" / "default.yaml")
+    result = evaluate(RandomPolicy(cfg.env.max_action, seed=0), cfg.env, episodes, seed=seed, trajectories=False)
+    return mean_ci95([r["targets_explored"] for r in result.records])
+
+
+def main() -> None:
+    manifest = json.loads((ROOT / "results" / "baselines" / "manifest.json").read_text())
+    runs = manifest["runs"]
+    grid = load_grid(ROOT / "configs" / "ablations" / "baselines.yaml")
+    floor, floor_ci = random_floor(grid.budgets.eval_episodes, grid.budgets.eval_seed)
+    parts = [
+        "# Results",
+        "Every number below comes from a committed file written by a command in this repository; "
+        "this page is assembled by `.venv/bin/python scripts/write_results.py`.",
+        "## Baselines on the thesis task",
+        "Task: 7 rovers, 140 targets, rich layouts (new targets and rocks every episode), mixed reward, 100 steps "
+        "(THESIS.md, Table 1). Learners: `configs/default.yaml` (MAPPO) and `configs/ippo.yaml` (IPPO), 3 seeds "
+        f"each, {runs[0]['agent_samples']:,} agent-samples per run. Evaluation: deterministic actions on "
+        f"{grid.budgets.eval_episodes} rich layouts of evaluation seed {grid.budgets.eval_seed}, never used in "
+        f"training. Random actions on the same layouts: {floor:.1f} ± {floor_ci:.1f} targets.",
+        "```\nmjswarm-ablate configs/ablations/baselines.yaml --resume --workers 2\n"
+        ".venv/bin/python scripts/export_baselines.py\n```",
+        (ROOT / "results" / "baselines" / "baselines.md").read_text().split("\n", 2)[2].strip()
+        .replace("](training_curves.png)", "](results/baselines/training_curves.png)")
+        .replace("](report.md)", "](results/baselines/report.md)"),
+        "Each policy's own training and evaluation commands are in `results/baselines/manifest.json`.",
+        "![baseline training curves](results/baselines/training_curves.png)",
+    ]
+    for study in STUDIES:
+        report = ROOT / "results" / study / "report.md"
+        if not report.is_file():
+            continue
+        grid_file = ROOT / "configs" / "ablations" / f"{study}.yaml"
+        grid = load_grid(grid_file)
+        commands = arm_commands(grid_file)
+        parts += [
+            f"## Study: {grid.name}",
+            grid.description.strip(),
+            f"Budget: {grid.budgets.train_samples:,} agent-samples per run, seeds {grid.seeds}; evaluation: "
+            f"{grid.budgets.eval_episodes} deterministic episodes per seed on rich layouts of evaluation seed "
+            f"{grid.budgets.eval_seed}. Full report: [results/{study}/report.md](results/{study}/report.md).",
+            f"```\nmjswarm-ablate configs/ablations/{study}.yaml --resume --workers 2\n```",
+            section(report, "Learner settings").split("\n\n", 1)[1],
+            "Each row alone (seed 0; `--set train.seed=1`, `2` for the others):\n\n"
+            + "\n".join(f"- `{arm}`: `{cmd}`" for arm, cmd in commands.items()),
+            f"![{study} training curves](results/{study}/training_curves.png)",
+        ]
+    (ROOT / "RESULTS.md").write_text("\n\n".join(parts) + "\n")
+    print(f"wrote {ROOT / 'RESULTS.md'}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
