@@ -1,16 +1,30 @@
-# The better learner (every improvement on; see mjswarm/learn/config.py for each switch):
-# MAPPO with a shared-grid critic, GAE(0.95) with bootstrapping on truncation, value
-# normalisation, orthogonal init, learned log-std, 4 minibatches x 5 epochs, lr annealing.
+# The default learner (every improvement on; see mjswarm/learn/config.py and
+# mjswarm/envs/features.py for each switch), chosen by the studies in configs/ablations/learner_*.yaml:
+# MAPPO with a shared-grid critic on the occupancy grid pooled to 20 x 20 cells, GAE(0.95) with
+# bootstrapping on truncation, value normalisation, orthogonal init, learned log-std, 4 minibatches
+# x 5 epochs, a constant learning rate; 128-128 actor whose input adds to the LIDAR the rover's own
+# position, last action, the time and the swarm's coverage memory.
 # Environment: thesis Table 1, mixed reward, rich layouts, 7 rovers.
 env:
-  num_envs: 8
+  num_envs: 16
   num_agents: 7
   reward_type: mixed
   layout:
     mode: rich
+  features:
+    position: true
+    last_action: true
+    time: true
+    coverage: true
 algo:
   name: mappo
   critic: shared
+  actor_hidden: [128, 128]
+  lidar_critic_hidden: [128, 128]
+  shared_critic_pool: 5
+  shared_critic_stem: 2
+  shared_critic_channels: [16, 32]
+  shared_critic_hidden: 128
   advantage: gae
   gae_lambda: 0.95
   bootstrap_truncation: true
@@ -23,7 +37,7 @@ algo:
   minibatches: 4
   actor_lr: 0.0005
   critic_lr: 0.001
-  lr_anneal: true
+  lr_anneal: false
   clip: 0.2
   max_grad_norm: 10.0
   gamma: 0.99
@@ -32,6 +46,6 @@ train:
   seed: 0
   device: auto
   torch_threads: 2
-  total_samples: 2000000
-  checkpoint_every: 10
+  total_samples: 5000000
+  checkpoint_every: 20
   final_eval_episodes: 10
