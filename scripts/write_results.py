@@ -14,10 +14,12 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
-from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "scripts"))
+
+from export_baselines import yaml_value  # noqa: E402
 
 from mjswarm.ablate.grid import load_grid  # noqa: E402
 from mjswarm.config import load_config  # noqa: E402
@@ -35,14 +37,6 @@ def section(report: Path, title: str) -> str:
     return text[start: end if end >= 0 else len(text)].strip()
 
 
-def value_text(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, (list, tuple)):
-        return "[" + ",".join(value_text(v) for v in value) + "]"
-    return str(value)
-
-
 def arm_commands(grid_file: Path) -> dict[str, str]:
     """Arm -> the mjswarm-train call that trains that arm's seed 0 outside the grid."""
     grid = load_grid(grid_file)
@@ -52,7 +46,7 @@ def arm_commands(grid_file: Path) -> dict[str, str]:
     for value, sets in axis.values.items():
         merged = {**grid.overrides, **sets, "train.total_samples": grid.budgets.train_samples}
         out[value] = f"mjswarm-train --config {base} --set " + " ".join(
-            f"{k}={value_text(v)}" for k, v in merged.items() if k not in ("train.checkpoint_every", "train.device"))
+            f"{k}={yaml_value(v)}" for k, v in merged.items() if k not in ("train.checkpoint_every", "train.device"))
     return out
 
 
