@@ -17,6 +17,12 @@ import numpy as np
 
 from mjswarm.typedconfig import require
 
+MAX_TARGETS = 100_000
+"""Most targets per layout (the environments hold [E, T] arrays and test every rover against every target)."""
+
+MAX_OBSTACLES = 10_000
+"""Most rocks per layout."""
+
 
 @dataclass
 class LayoutConfig:
@@ -48,8 +54,24 @@ class LayoutConfig:
     def validate(self) -> None:
         w, h = self.map_size
         require(w > 0 and h > 0, "env.layout.map_size", f"must be positive, got {list(self.map_size)}")
+        require(
+            math.isfinite(w) and math.isfinite(h) and max(w, h) <= 1.0e5,
+            "env.layout.map_size",
+            f"must lie in (0, 100000] m per side, got {list(self.map_size)}",
+        )
         require(self.num_targets >= 0, "env.layout.num_targets", f"must be >= 0, got {self.num_targets}")
+        require(
+            self.num_targets <= MAX_TARGETS,
+            "env.layout.num_targets",
+            f"must be <= {MAX_TARGETS} (memory), got {self.num_targets}",
+        )
         require(self.num_obstacles >= 0, "env.layout.num_obstacles", f"must be >= 0, got {self.num_obstacles}")
+        require(
+            self.num_obstacles <= MAX_OBSTACLES,
+            "env.layout.num_obstacles",
+            f"must be <= {MAX_OBSTACLES} (memory), got {self.num_obstacles}",
+        )
+        require(self.seed >= 0, "env.layout.seed", f"must be >= 0, got {self.seed}")
         ow, oh = self.obstacle_size
         require(
             0 < ow < w and 0 < oh < h,
@@ -58,7 +80,11 @@ class LayoutConfig:
         )
         if self.obstacle_count_range is not None:
             lo, hi = self.obstacle_count_range
-            require(0 <= lo <= hi, "env.layout.obstacle_count_range", f"needs 0 <= lo <= hi, got [{lo}, {hi}]")
+            require(
+                0 <= lo <= hi <= MAX_OBSTACLES,
+                "env.layout.obstacle_count_range",
+                f"needs 0 <= lo <= hi <= {MAX_OBSTACLES}, got [{lo}, {hi}]",
+            )
         require(
             0 <= self.num_center_obstacles <= self.min_obstacles,
             "env.layout.num_center_obstacles",
@@ -71,6 +97,11 @@ class LayoutConfig:
         )
         require(self.center_obstacle_radius > 0, "env.layout.center_obstacle_radius", "must be > 0")
         if self.file is not None:
+            require(
+                self.mode == "fixed",
+                "env.layout.file",
+                f"is read in layout.mode=fixed only, but mode is {self.mode!r}: drop the file or set mode=fixed",
+            )
             require(Path(self.file).is_file(), "env.layout.file", f"{self.file!r} does not exist")
 
     @property
@@ -94,9 +125,19 @@ class LayoutConfig:
 
 
 def max_agents_on_ring(radius: float, collision_radius: float) -> int:
-    """Largest rover count whose neighbours on the ring are farther apart than ``collision_radius``."""
-    n = 2
-    while 2 * radius * math.sin(math.pi / (n + 1)) > collision_radius:
+    """Largest rover count whose neighbours on the ring are farther apart than ``collision_radius``
+    (closed form, then a step or two to settle rounding: no loop over the count)."""
+
+    def fits(n: int) -> bool:
+        return 2 * radius * math.sin(math.pi / n) > collision_radius
+
+    ratio = collision_radius / (2 * radius)
+    if ratio >= 1 or not fits(3):
+        return 2
+    n = max(2, int(math.pi / math.asin(ratio)) if ratio > 0 else 2**62)
+    while n > 2 and not fits(n):
+        n -= 1
+    while fits(n + 1):
         n += 1
     return n
 
@@ -228,7 +269,10 @@ class LayoutGenerator:
         self._kept_rocks = np.zeros((0, 4))
         if cfg.mode == "fixed":
             if cfg.file is not None:
-                self._fixed = Layout.load(cfg.file)
+                try:
+                    self._fixed = Layout.load(cfg.file)
+                except (ValueError, TypeError, KeyError) as exc:  # JSON and UTF-8 decode errors are ValueErrors
+                    require(False, "env.layout.file", f"{cfg.file!r} is not a layout JSON file: {exc}")
                 if len(self._fixed.agents) != num_agents:
                     ring = ring_positions(self._centre, cfg.spawn_radius, num_agents, 0.0)
                     self._fixed = self._fixed.with_agents(ring)

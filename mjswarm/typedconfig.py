@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import math
+import re
 import types
 import typing
 from pathlib import Path
@@ -19,6 +21,37 @@ import yaml
 
 class ConfigError(ValueError):
     """A configuration value that cannot be used; the message names the field."""
+
+
+class StrictLoader(yaml.SafeLoader):
+    """yaml.SafeLoader that rejects duplicate keys and reads plain scientific notation (1e-3, 1e2) as floats,
+    as YAML 1.2 does (YAML 1.1 needs a dot and a signed exponent: 1.0e-3)."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
+        seen: set = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if not isinstance(key, (str, int, float, bool)):
+                continue
+            if key in seen:
+                mark = key_node.start_mark
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r} (line {mark.line + 1}); each key may appear once", None
+                )
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+StrictLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
+
+
+def load_yaml_text(text: str) -> Any:
+    """Parse YAML with StrictLoader (raises yaml.YAMLError)."""
+    return yaml.load(text, Loader=StrictLoader)  # noqa: S506 - a SafeLoader subclass
 
 
 T = TypeVar("T")
@@ -82,6 +115,8 @@ def _coerce(value: Any, tp: Any, path: str) -> Any:
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(f"{path}: expected a number, got {value!r}")
+        if not math.isfinite(value):
+            raise ConfigError(f"{path}: expected a finite number, got {value!r}")
         return float(value)
     if tp is str:
         if not isinstance(value, str):
@@ -102,6 +137,11 @@ def from_dict(cls: type[T], data: dict[str, Any], path: str = "") -> T:
             hint = f"; did you mean '{(path + '.') if path else ''}{close[0]}'?" if close else ""
             raise ConfigError(f"unknown config key '{full}'{hint} (valid keys: {', '.join(names)})")
         kwargs[key] = _coerce(value, hints[key], full)
+    missing = [f.name for f in dataclasses.fields(cls) if f.init and f.name not in kwargs
+               and f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING]
+    if missing:
+        where = f"section '{path}'" if path else "the top level"
+        raise ConfigError(f"{where} lacks the required key(s) {', '.join(repr(m) for m in missing)}")
     return cls(**kwargs)
 
 
@@ -138,7 +178,10 @@ def parse_overrides(items: list[str] | None) -> dict[str, Any]:
         key = key.strip()
         if not key:
             raise ConfigError(f"override {item!r} has an empty key")
-        flat[key] = yaml.safe_load(raw) if raw.strip() else ""
+        try:
+            flat[key] = load_yaml_text(raw) if raw.strip() else ""
+        except yaml.YAMLError as exc:
+            raise ConfigError(f"override {item!r}: the value is not valid YAML: {one_line_yaml_error(exc)}") from None
     return nest(flat)
 
 
@@ -148,29 +191,52 @@ def merge(base: dict[str, Any], update: dict[str, Any]) -> dict[str, Any]:
     for key, value in update.items():
         if isinstance(value, dict) and isinstance(out.get(key), dict):
             out[key] = merge(out[key], value)
+        elif isinstance(value, dict) and out.get(key) is not None:
+            raise ConfigError(f"{key}: expected a mapping for this section, got {out[key]!r}")
         else:
             out[key] = value
     return out
 
 
+def one_line_yaml_error(exc: yaml.YAMLError) -> str:
+    """A YAML error as one line: the problem and where it is."""
+    problem = getattr(exc, "problem", None) or (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+    mark = getattr(exc, "problem_mark", None)
+    return f"{problem} (line {mark.line + 1}, column {mark.column + 1})" if mark is not None else str(problem)
+
+
 def read_mapping(path: str | Path, what: str = "config file") -> dict[str, Any]:
     """A YAML file whose top level is a mapping, or a ConfigError saying what is wrong."""
     path = Path(path)
+    if path.is_dir():
+        raise ConfigError(f"{what} {str(path)!r} is a directory, not a file")
     if not path.is_file():
         raise ConfigError(f"{what} {str(path)!r} does not exist")
-    data = yaml.safe_load(path.read_text()) or {}
+    try:
+        data = load_yaml_text(path.read_bytes().decode("utf-8")) or {}
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{what} {str(path)!r} is not UTF-8 text (byte {exc.start}): is it a binary file?") from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{what} {str(path)!r} is not valid YAML: {one_line_yaml_error(exc)}") from None
+    except OSError as exc:
+        raise ConfigError(f"{what} {str(path)!r} cannot be read: {exc.strerror or exc}") from None
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: the top level must be a mapping")
     return data
 
 
-def load_yaml(path: str | Path) -> dict[str, Any]:
+def load_yaml(path: str | Path, _chain: tuple[Path, ...] = ()) -> dict[str, Any]:
     """Read a YAML config; ``base: other.yaml`` (relative to the file) is merged underneath."""
     path = Path(path)
+    if path.resolve() in _chain:
+        cycle = " -> ".join(str(p) for p in (*_chain, path.resolve()))
+        raise ConfigError(f"{path}: 'base:' files form a cycle ({cycle})")
     data = read_mapping(path)
     base = data.pop("base", None)
     if base is not None:
-        data = merge(load_yaml(path.parent / base), data)
+        if not isinstance(base, str):
+            raise ConfigError(f"{path}: base: expected a file name, got {base!r}")
+        data = merge(load_yaml(path.parent / base, (*_chain, path.resolve())), data)
     return data
 
 

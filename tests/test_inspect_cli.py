@@ -21,13 +21,14 @@ def test_inspect_writes_the_documented_record(tmp_path):
     run("--seed", "3", "--steps", "6", "--set", "env.num_agents=3", "--set", "env.reward_type=global",
         "--json", str(out), "--png", str(png), "--beams-of", "1")
     rec = json.loads(out.read_text())
-    assert set(rec) == {"layout", "params", "reset", "steps"}
+    assert set(rec) == {"layout", "params", "reset", "steps", "physics_resets", "physics_reset_reasons"}
+    assert rec["physics_resets"] == 0 and not any(s["physics_reset"] for s in rec["steps"])
     assert set(rec["layout"]) == {"map_size", "agents", "targets", "obstacles"}
     assert rec["params"]["reward_type"] == "global" and rec["params"]["lidar_beams"] == 36
     assert len(rec["reset"]["lidar"]) == 3 and len(rec["reset"]["lidar"][0]) == 108
     assert len(rec["steps"]) == 6
     keys = {"actions", "positions", "lidar", "targets_remaining", "found", "collided", "rewards", "terminated",
-            "truncated"}
+            "truncated", "physics_reset"}
     prev = np.array(rec["reset"]["positions"])
     for step in rec["steps"]:
         assert set(step) == keys

@@ -58,6 +58,10 @@ def test_thesis_preset_is_algorithm_1():
         (["algo.critic=per_agent", "env.grid_cells=[50,50]"], "env.grid_cells"),
         (["algo.entropy_coef=-0.1"], "algo.entropy_coef"),
         (["algo.shared_critic_pool=0"], "algo.shared_critic_pool"),
+        (["algo.lidar_critic_hidden=[-4]"], "algo.lidar_critic_hidden"),
+        (["algo.actor_hidden=[100000]"], "algo.actor_hidden"),
+        (["algo.shared_critic_stem=1000"], "algo.shared_critic_stem"),
+        (["algo.actor_lr=1.0e+30"], "algo.actor_lr"),
     ],
 )
 def test_bad_input_names_the_field(overrides: list[str], field: str):

@@ -27,12 +27,14 @@ def test_record_eval_video_with_learner_policy(tmp_path):
     assert (tmp_path / "iter.mcap").stat().st_size > 0
 
 
-def test_training_hook_records_every_k(tmp_path):
+def test_training_hook_records_every_k(tmp_path, monkeypatch):
+    from mjswarm.record import training_video
     from mjswarm.record.policies import ZeroPolicy
     from mjswarm.record.training_video import maybe_record_training_video, prepare_training_video
 
     cfg = load_config(None, ["env.num_agents=2", "env.max_steps=3", "env.layout.num_targets=20"])
-    cfg.train.video_every, cfg.train.video_size = 2, 64  # train.* fields the learner's config may add
+    cfg.train.video_every = 2
+    monkeypatch.setattr(training_video, "VIDEO_SIZE", 64)  # small frames: a fast test
     prepare_training_video(cfg)
     built = []
 
@@ -66,14 +68,15 @@ def test_no_renderer_without_video():
     assert proc.stdout.strip() == "[]"
 
 
-def test_train_writes_videos_every_k(tmp_path):
+def test_train_writes_videos_every_k(tmp_path, monkeypatch):
     from mjswarm.learn.trainer import train
+    from mjswarm.record import training_video
 
     cfg = load_config(None, ["env.num_agents=2", "env.max_steps=5", "env.num_envs=2", "algo.name=ippo",
                              "env.occupancy_grid=false", "algo.batch_size=20", "train.total_samples=60",
                              "train.tensorboard=false", "train.progress=false", "train.video_every=2",
                              "env.layout.num_targets=20"])
-    cfg.train.video_size = 64
+    monkeypatch.setattr(training_video, "VIDEO_SIZE", 64)
     train(cfg, tmp_path / "run")
     videos = sorted(p.name for p in (tmp_path / "run" / "videos").iterdir())
     assert videos == ["iter_000002.mp4"]  # 3 iterations of 20 samples, a video every 2

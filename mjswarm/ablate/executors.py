@@ -92,7 +92,11 @@ class RayExecutor:
             if address == "local":
                 ray.init(num_cpus=workers * threads, include_dashboard=False, log_to_driver=False)
             else:
-                ray.init(address=address, log_to_driver=False)
+                try:
+                    ray.init(address=address, log_to_driver=False)
+                except Exception as exc:  # Ray raises ConnectionError, RuntimeError, ValueError, ...
+                    first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+                    raise RuntimeError(f"--ray {address}: cannot connect to a Ray cluster: {first}") from None
         self.out_dir = out_dir
         self.task = ray.remote(num_cpus=threads, max_retries=0)(run_cell)
         self.threads = threads

@@ -57,6 +57,14 @@ class AxisSpec:
             ok = isinstance(key, str) and _is_name(key)
             require(ok, path, f"value name {key!r} must use letters, digits, '_' or '-'")
             check_overrides(sets, f"{path}.{key}")
+            if self.stage == "eval":
+                trained = [k for k in sets if k.startswith(("train.", "algo."))]
+                require(
+                    not trained,
+                    f"{path}.{key}",
+                    f"{trained} would have no effect on an eval-stage axis (it changes only the evaluation env); "
+                    "use stage: train",
+                )
 
     @property
     def reference(self) -> str:
@@ -217,6 +225,7 @@ def load_grid(path: str | Path) -> GridSpec:
     """Read and validate a grid file (the cells' configs are validated by cells.expand)."""
     path = Path(path)
     data = read_mapping(path, "grid file")
+    require(bool(data), "grid file", f"{str(path)!r} is empty; a grid needs at least 'name' and 'axes'")
     data.pop("base_path", None)
     grid = from_dict(GridSpec, data)
     for axis in grid.axes:

@@ -43,6 +43,8 @@ def _main() -> int:
     args = build_parser().parse_args()
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    if args.threads is not None and args.threads < 1:
+        raise ValueError(f"--threads must be >= 1, got {args.threads}")
     grid = load_grid(args.grid)
     cells = expand(grid)
     out = args.out or Path("results") / grid.name
@@ -80,7 +82,17 @@ def _run_command(out: Path) -> str:
     return "(unknown: no OUT/command.txt)"
 
 
-main = run_cli(_main)
+def _main_ray_errors() -> int:
+    try:
+        return _main()
+    except RuntimeError as exc:  # --ray that cannot connect, or Ray not installed
+        if "--ray" not in str(exc):
+            raise
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+
+main = run_cli(_main_ray_errors)
 
 if __name__ == "__main__":
     sys.exit(main())

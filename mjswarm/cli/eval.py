@@ -13,6 +13,7 @@ import json
 import sys
 from pathlib import Path
 
+from mjswarm.cli.common import check_output, check_seed
 from mjswarm.config import ConfigError
 from mjswarm.learn.checkpoint import CheckpointError
 from mjswarm.learn.evaluate import METRICS, evaluate
@@ -42,6 +43,12 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.episodes < 1:
             raise ConfigError(f"--episodes must be >= 1, got {args.episodes}")
+        check_seed(args.seed)
+        for flag, value in (("--agents", args.agents), ("--steps", args.steps)):
+            if value is not None and value < 1:
+                raise ConfigError(f"{flag} must be >= 1, got {value}")
+        for flag, value in (("--json", args.json), ("--trace", args.trace), ("--mcap", args.mcap)):
+            check_output(value, flag)
         policy = load_policy(args.path)
         env = policy.config.env
         layout = env.layout
@@ -60,17 +67,25 @@ def main(argv: list[str] | None = None) -> int:
     except (ConfigError, CheckpointError, ValueError) as exc:
         print(f"mjswarm-eval: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:
+        print(f"mjswarm-eval: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
     summary = result.summary()
     print(f"{'episode':>7} " + " ".join(f"{k:>19}" for k in METRICS))
     for r in result.records:
         print(f"{r['episode']:>7} " + " ".join(f"{r[k]:>19.2f}" for k in METRICS))
     print(f"{'mean':>7} " + " ".join(f"{summary[k]['mean']:>19.2f}" for k in METRICS))
     print(f"{'ci95':>7} " + " ".join(f"{summary[k]['ci95']:>19.2f}" for k in METRICS))
+    resets = sum(r["physics_resets"] > 0 for r in result.records)
     print(
         f"{env.num_agents} rovers, {args.episodes} episodes, {env.max_steps} steps, layout {env.layout.mode}, "
         f"targets explored {summary['targets_explored']['mean']:.1f} +- {summary['targets_explored']['ci95']:.1f} "
-        f"of {summary['total_targets']['mean']:.0f} ({summary['reachable_targets']['mean']:.0f} reachable)"
+        f"of {summary['total_targets']['mean']:.0f} ({summary['reachable_targets']['mean']:.0f} reachable), "
+        f"physics resets {resets}"
     )
+    if resets:
+        print(f"mjswarm-eval: warning: {resets} of {len(result.records)} episodes ended in a physics reset "
+              "(diverged MuJoCo physics; check env.mujoco masses, gains and timestep)", file=sys.stderr)
     if args.json:
         meta = {
             "checkpoint": str(args.path),

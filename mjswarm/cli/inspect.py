@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mjswarm.cli.common import add_config_args, run_cli
+from mjswarm.cli.common import add_config_args, check_output, check_seed, run_cli
 from mjswarm.config import load_config
 from mjswarm.envs import make_env
 from mjswarm.envs.config import EnvConfig
@@ -48,9 +48,13 @@ def inspect_json(rec: EpisodeRecord, cfg: EnvConfig) -> dict:
     def remaining(t: int) -> list[int]:
         return np.flatnonzero(rec.alive[t]).tolist()
 
+    resets = rec.physics_reset if rec.physics_reset is not None else np.zeros(rec.steps, dtype=bool)
+
     return {
         "layout": rec.layout.to_dict(),
         "params": {k: params[k] for k in INSPECT_PARAMS},
+        "physics_resets": int(resets.sum()),
+        "physics_reset_reasons": list(rec.reset_reasons),
         "reset": {
             "positions": rec.positions[0].tolist(),
             "lidar": rec.lidar[0].tolist(),
@@ -67,6 +71,7 @@ def inspect_json(rec: EpisodeRecord, cfg: EnvConfig) -> dict:
                 "rewards": rec.rewards[t].tolist(),
                 "terminated": bool(rec.terminated[t]),
                 "truncated": bool(rec.truncated[t]),
+                "physics_reset": bool(resets[t]),
             }
             for t in range(rec.steps)
         ],
@@ -76,6 +81,9 @@ def inspect_json(rec: EpisodeRecord, cfg: EnvConfig) -> dict:
 @run_cli
 def main() -> int:
     args = build_parser().parse_args()
+    check_seed(args.seed)
+    check_output(args.json, "--json")
+    check_output(args.png, "--png")
     overrides = list(args.overrides) + ["env.num_envs=1"]
     if args.backend:
         overrides.append(f"env.backend={args.backend}")
@@ -99,6 +107,9 @@ def main() -> int:
         draw_lidar_scene(record, args.beams_of, args.png)
     n = len(record["steps"])
     found = sum(sum(s["found"]) for s in record["steps"])
+    if record["physics_resets"]:
+        print(f"warning: the physics diverged and was reset at {record['physics_resets']} step(s): "
+              f"{record['physics_reset_reasons'][0]}", file=sys.stderr)
     print(f"{n} steps, {found} targets found; wrote {args.json}" + (f" and {args.png}" if args.png else ""))
     return 0
 

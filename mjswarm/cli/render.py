@@ -12,11 +12,12 @@ Set MUJOCO_GL=osmesa to render through OSMesa instead of EGL.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
 
-from mjswarm.cli.common import add_config_args
+from mjswarm.cli.common import add_config_args, check_seed
 from mjswarm.typedconfig import ConfigError
 
 
@@ -67,6 +68,13 @@ def main(argv: list[str] | None = None) -> int:
         backend = select_gl_backend()  # first: mujoco binds its GL backend when imported
         if args.episodes < 1:
             raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
+        if not (math.isfinite(args.fps) and 0 < args.fps <= 240):
+            raise ValueError(f"--fps must lie in (0, 240], got {args.fps}")
+        if args.steps is not None and args.steps < 1:
+            raise ValueError(f"--steps must be >= 1, got {args.steps}")
+        if args.trail < 0:
+            raise ValueError(f"--trail must be >= 0 (0: no trail), got {args.trail}")
+        check_seed(args.seed)
         policy, cfg = _load(args)
         from mjswarm.record.eval_video import record_eval_video
 

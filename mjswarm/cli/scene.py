@@ -8,11 +8,10 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 import numpy as np
 
-from mjswarm.cli.common import add_config_args
+from mjswarm.cli.common import add_config_args, check_output, check_seed
 from mjswarm.config import ConfigError, load_config
 from mjswarm.envs.mujoco.scene import build_scene
 from mjswarm.layout import LayoutGenerator
@@ -31,6 +30,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
+        check_seed(args.seed)
+        out = check_output(args.out, "--out")
         overrides = list(args.overrides)
         if args.seed is not None:
             overrides.append(f"env.layout.seed={args.seed}")
@@ -41,8 +42,6 @@ def main(argv: list[str] | None = None) -> int:
     except (ConfigError, ValueError, FileNotFoundError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(scene.to_xml())
     print(f"wrote {out}: {len(layout.agents)} rovers ({env.mujoco.rover}), {len(layout.targets)} targets, "
           f"{len(layout.obstacles)} rocks")

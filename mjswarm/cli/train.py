@@ -11,10 +11,11 @@ import sys
 import time
 from pathlib import Path
 
+from mjswarm.cli.common import add_set_arg
 from mjswarm.config import ConfigError, config_from_dict, load_config
 from mjswarm.learn.checkpoint import CheckpointError, checkpoint_config, load_checkpoint
-from mjswarm.learn.trainer import TrainingDiverged, train
-from mjswarm.typedconfig import merge, parse_overrides
+from mjswarm.learn.trainer import RunDirError, TrainingDiverged, train
+from mjswarm.typedconfig import merge, parse_overrides, read_mapping
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -22,15 +23,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="mjswarm-train", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     p.add_argument("--config", help="YAML config (base: files are merged underneath)")
-    p.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        nargs="+",
-        metavar="KEY=VALUE",
-        help="override a config value, e.g. --set train.total_samples=50000 algo.name=ippo",
-    )
+    add_set_arg(p)
     p.add_argument("--out", help="run directory (default: train.out_dir/<config name>-<time>)")
     p.add_argument("--resume", metavar="RUN_DIR", help="continue a run from RUN_DIR/checkpoints/last.pt")
     p.add_argument("--device", choices=["cpu", "cuda", "auto"], help="overrides train.device")
@@ -39,9 +32,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    overrides = [item for group in args.overrides for item in group]
+    overrides = list(args.overrides)
     if args.device:
         overrides.append(f"train.device={args.device}")
+    run_dir: Path | None = None
     try:
         if args.resume:
             if args.config:
@@ -49,8 +43,13 @@ def main(argv: list[str] | None = None) -> int:
                     "--resume takes the config stored in the run; drop --config (use --set to change train.*)"
                 )
             run_dir = Path(args.resume)
-            data = load_checkpoint(run_dir / "checkpoints" / "last.pt")
-            base = checkpoint_config(data)
+            last = run_dir / "checkpoints" / "last.pt"
+            if last.is_file():
+                base = checkpoint_config(load_checkpoint(last))
+            elif (run_dir / "config.yaml").is_file():  # killed before its first checkpoint: start it over
+                base = read_mapping(run_dir / "config.yaml", "run config")
+            else:
+                raise CheckpointError(f"{str(run_dir)!r} is not a run directory (neither {last} nor config.yaml)")
             cfg = config_from_dict(merge(base, parse_overrides(overrides)))
         else:
             if not args.config:
@@ -63,8 +62,12 @@ def main(argv: list[str] | None = None) -> int:
                 run_dir = Path(cfg.train.out_dir) / name
         print(f"run directory: {run_dir}", file=sys.stderr)
         result = train(cfg, run_dir, resume=bool(args.resume))
-    except (ConfigError, CheckpointError, FileExistsError) as exc:
+    except (ConfigError, CheckpointError, RunDirError) as exc:
         print(f"mjswarm-train: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # an unusable run directory: under a file, read-only, disk full
+        where = exc.filename if exc.filename is not None else run_dir
+        print(f"mjswarm-train: error: cannot write {str(where)!r}: {exc.strerror or exc}", file=sys.stderr)
         return 2
     except TrainingDiverged as exc:
         print(f"mjswarm-train: training stopped: {exc}", file=sys.stderr)

@@ -10,6 +10,12 @@ from mjswarm.envs.mujoco_config import MujocoConfig
 from mjswarm.layout import LayoutConfig
 from mjswarm.typedconfig import require
 
+SIZE_LIMITS = {"num_envs": 4096, "num_agents": 1000, "max_steps": 1_000_000, "lidar_beams": 3600}
+"""Upper bounds of the size fields: beyond them the arrays exhaust memory long before anything useful runs."""
+
+MAX_GRID_CELLS = 2000
+"""Most occupancy cells per axis (an [E, 3, H, W] uint8 grid per step)."""
+
 
 @dataclass
 class EnvConfig:
@@ -61,24 +67,35 @@ class EnvConfig:
     """Physics settings (mujoco backend only)."""
 
     def validate(self) -> None:
-        require(self.num_envs >= 1, "env.num_envs", f"must be >= 1, got {self.num_envs}")
-        require(self.num_agents >= 1, "env.num_agents", f"must be >= 1, got {self.num_agents}")
+        for name, hi in SIZE_LIMITS.items():
+            value = getattr(self, name)
+            require(value >= 1, f"env.{name}", f"must be >= 1, got {value}")
+            require(value <= hi, f"env.{name}", f"must be <= {hi} (memory), got {value}")
         for name in ("rover_radius", "collision_radius", "target_radius", "max_action", "lidar_range"):
             value = getattr(self, name)
             require(value > 0, f"env.{name}", f"must be > 0, got {value}")
-        require(self.max_steps >= 1, "env.max_steps", f"must be >= 1, got {self.max_steps}")
-        require(self.lidar_beams >= 1, "env.lidar_beams", f"must be >= 1, got {self.lidar_beams}")
+        w, h = self.layout.map_size
+        require(
+            self.max_action <= max(w, h),
+            "env.max_action",
+            f"must be at most the map's larger side ({max(w, h)} m), got {self.max_action}",
+        )
         require(self.action_latency >= 0, "env.action_latency", f"must be >= 0, got {self.action_latency}")
-        require(self.lidar_noise >= 0, "env.lidar_noise", f"must be >= 0, got {self.lidar_noise}")
+        require(
+            0 <= self.lidar_noise <= 1, "env.lidar_noise", f"must lie in [0, 1], got {self.lidar_noise}"
+        )
         require(self.collision_weight >= 0, "env.collision_weight", f"must be >= 0, got {self.collision_weight}")
         require(self.mixed_weight >= 0, "env.mixed_weight", f"must be >= 0, got {self.mixed_weight}")
-        require(min(self.grid_cells) >= 1, "env.grid_cells", f"must be >= 1, got {list(self.grid_cells)}")
+        require(
+            1 <= min(self.grid_cells) and max(self.grid_cells) <= MAX_GRID_CELLS,
+            "env.grid_cells",
+            f"must lie in [1, {MAX_GRID_CELLS}] per axis, got {list(self.grid_cells)}",
+        )
         require(
             self.occupancy != "rendered" or self.backend == "mujoco",
             "env.occupancy",
             "'rendered' needs env.backend=mujoco; allowed with kinematic: ['raster']",
         )
-        w, h = self.layout.map_size
         require(
             2 * self.rover_radius < min(w, h),
             "env.rover_radius",

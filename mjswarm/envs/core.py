@@ -25,6 +25,11 @@ EPISODE_KEYS = (
 )
 
 
+_STATE_ARRAYS = ("positions", "targets", "targets_valid", "targets_alive", "targets_reachable", "obstacles",
+                 "obstacles_valid", "step_count")
+"""The per-environment arrays of ``SwarmEnv`` that ``state_dict`` saves (layout arrays, masks, step counts)."""
+
+
 @dataclass
 class Observation:
     """What the learner sees: per-rover LIDAR, positions and the shared occupancy grid."""
@@ -51,6 +56,16 @@ class Observation:
         if self.features is None:
             return self.lidar
         return np.concatenate([self.lidar, self.features], axis=-1)
+
+    def state_dict(self) -> dict:
+        """The arrays as tensors (for checkpoints loaded with weights_only=True)."""
+        import torch
+
+        return {k: None if v is None else torch.from_numpy(v.copy()) for k, v in vars(self).items()}
+
+    @classmethod
+    def from_state_dict(cls, state: dict) -> Observation:
+        return cls(**{k: None if v is None else v.numpy().copy() for k, v in state.items()})
 
     def take(self, mask: np.ndarray, source: Observation) -> None:
         """Overwrite the environments selected by ``mask`` with those of ``source``."""
@@ -225,6 +240,59 @@ class SwarmEnv:
 
     def close(self) -> None:
         """Release backend resources (nothing for the kinematic backend)."""
+
+    # ----------------------------------------------------------------- resume
+    resumable = True
+    """Whether ``state_dict`` captures everything (a backend with physics state of its own sets False)."""
+
+    def state_dict(self) -> dict:
+        """The full episode state (arrays as tensors, RNG states as plain data): what a bit-identical resume
+        needs, loadable with ``torch.load(..., weights_only=True)``."""
+        import torch
+
+        def t(a: np.ndarray) -> torch.Tensor:
+            return torch.from_numpy(np.ascontiguousarray(a).copy())
+
+        arrays = {name: t(getattr(self, name)) for name in _STATE_ARRAYS}
+        if self.raster is not None:
+            arrays["rock_grid"], arrays["target_count"] = t(self._rock_grid), t(self._target_count)
+        return {
+            "backend": self.backend,
+            "shape": [self.num_envs, self.num_agents, *self.targets.shape[1:2], *self.obstacles.shape[1:2]],
+            "arrays": arrays,
+            "stats": {k: t(v) for k, v in self._stats.items()},
+            "layouts": [None if lay is None else {k: t(getattr(lay, k)) for k in ("agents", "targets", "obstacles")}
+                        | {"map_size": list(lay.map_size)} for lay in self.layouts],
+            "rngs": [r.bit_generator.state for r in self._rngs],
+            "noise_rng": self._noise_rng.bit_generator.state,
+            "memory": self.memory.state_dict(),
+            "started": self._started,
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        """Restore what ``state_dict`` saved; raises ValueError when it belongs to another environment."""
+        shape = [self.num_envs, self.num_agents, *self.targets.shape[1:2], *self.obstacles.shape[1:2]]
+        if not self.resumable or state.get("backend") != self.backend or list(state.get("shape", [])) != shape:
+            raise ValueError(
+                f"saved environment state ({state.get('backend')}, envs/agents/targets/rocks {state.get('shape')}) "
+                f"does not fit this {self.backend} environment ({shape})"
+            )
+        for name in _STATE_ARRAYS:
+            setattr(self, name, state["arrays"][name].numpy().copy())
+        if self.raster is not None:
+            self._rock_grid = state["arrays"]["rock_grid"].numpy().copy()
+            self._target_count = state["arrays"]["target_count"].numpy().copy()
+        self._stats = {k: v.numpy().copy() for k, v in state["stats"].items()}
+        self.layouts = [
+            None if lay is None else Layout(lay["map_size"], lay["agents"].numpy(), lay["targets"].numpy(),
+                                            lay["obstacles"].numpy())
+            for lay in state["layouts"]
+        ]
+        for rng, saved in zip(self._rngs, state["rngs"], strict=True):
+            rng.bit_generator.state = saved
+        self._noise_rng.bit_generator.state = state["noise_rng"]
+        self.memory.load_state_dict(state["memory"])
+        self._started = bool(state["started"])
 
     # ----------------------------------------------------------------- episodes
     def _start_episodes(self, env_ids: np.ndarray, layouts: list[Layout] | None = None) -> None:

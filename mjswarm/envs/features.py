@@ -118,6 +118,20 @@ class FeatureState:
         self.last_action[env_ids] = 0.0
         self._cover(env_ids, positions[env_ids])
 
+    def state_dict(self) -> dict:
+        """The memory (coverage, last actions) as tensors, for a bit-identical resume."""
+        import torch
+
+        return {"covered": torch.from_numpy(self.covered.copy()),
+                "last_action": torch.from_numpy(self.last_action.copy())}
+
+    def load_state_dict(self, state: dict) -> None:
+        covered, last_action = state["covered"].numpy(), state["last_action"].numpy()
+        if covered.shape != self.covered.shape or last_action.shape != self.last_action.shape:
+            raise ValueError(f"saved feature memory {tuple(covered.shape)} does not fit {self.covered.shape}")
+        self.covered = covered.copy()
+        self.last_action = last_action.copy()
+
     def record_step(self, positions: np.ndarray, actions: np.ndarray) -> None:
         """After a step: remember the executed actions and cover the cells around the new positions."""
         self.last_action[:] = actions / self.max_action

@@ -2,11 +2,25 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
 from mjswarm.typedconfig import require
+
+SANE_RANGES = {
+    "rover_mass": (0.1, 1.0e4), "kp": (0.0, 1.0e7), "kv": (0.0, 1.0e6), "force_limit": (0.0, 1.0e6),
+    "wheel_gain": (0.0, 1.0e4), "wheel_torque_limit": (0.0, 1.0e4), "drive_gain": (0.0, 100.0),
+    "heading_gain": (0.0, 100.0), "max_speed": (0.0, 100.0), "max_turn_rate": (0.0, 100.0),
+    "goal_tolerance": (0.0, 10.0), "ground_friction": (0.0, 10.0), "rock_height": (0.0, 100.0),
+    "wall_thickness": (0.0, 100.0), "marker_height": (0.0, 100.0), "beam_height": (0.0, 100.0),
+    "runaway_speed": (0.0, 1.0e3), "guidance_period": (0.0, 60.0), "control_period": (0.0, 60.0),
+}
+"""Physically sane ranges (SI units) of the numeric fields: outside them MuJoCo blows up or the task stops
+making sense (a 1 g rover, a 10 GN servo). Zero is allowed only for NON_NEGATIVE fields."""
+
+NON_NEGATIVE = ("kv", "drive_gain", "heading_gain", "goal_tolerance")
 
 ROVER_TIMESTEPS = {"slide": 0.01, "diffdrive": 0.002}
 """Default physics timestep of each rover model (s), the coarsest that ends a guidance step within
@@ -67,13 +81,18 @@ class MujocoConfig:
     """rendered occupancy: pixels per grid cell along each axis (max-pooled into cells)."""
     runaway_speed: float = 50.0
     """A rover faster than this (m/s) counts as diverged physics; its environment is reset."""
+    max_reset_fraction: float = 0.2
+    """Training stops with an error when more of an iteration's finished episodes than this fraction ended in
+    a physics reset (1.0: never stop)."""
     workers: int = 1
     """Threads that step environments in parallel (a guidance step is one GIL-free rollout call)."""
 
     def validate(self) -> None:
         if self.timestep is not None:
             require(
-                self.timestep > 0, "env.mujoco.timestep", f"must be > 0 (null: the rover default), got {self.timestep}"
+                math.isfinite(self.timestep) and 0 < self.timestep <= 0.1,
+                "env.mujoco.timestep",
+                f"must lie in (0, 0.1] s (null: the rover default), got {self.timestep}",
             )
         dt = self.physics_timestep
         require(
@@ -82,19 +101,25 @@ class MujocoConfig:
             f"must be >= the physics timestep ({dt}), got {self.guidance_period}",
         )
         require(
-            self.control_period >= dt,
+            self.rover != "diffdrive" or self.control_period >= dt,
             "env.mujoco.control_period",
-            f"must be >= the physics timestep ({dt}), got {self.control_period}",
+            f"must be >= the physics timestep ({dt}), got {self.control_period} (the diffdrive controller's period)",
         )
-        for name in ("rover_mass", "kp", "force_limit", "wheel_gain", "wheel_torque_limit", "max_speed",
-                     "max_turn_rate",
-                     "ground_friction", "rock_height", "wall_thickness", "marker_height", "beam_height",
-                     "runaway_speed"):
+        for name, (lo, hi) in SANE_RANGES.items():
             value = getattr(self, name)
-            require(value > 0, f"env.mujoco.{name}", f"must be > 0, got {value}")
-        for name in ("kv", "drive_gain", "heading_gain", "goal_tolerance"):
-            value = getattr(self, name)
-            require(value >= 0, f"env.mujoco.{name}", f"must be >= 0, got {value}")
+            require(
+                math.isfinite(value) and lo <= value <= hi and (value > 0 or name in NON_NEGATIVE),
+                f"env.mujoco.{name}",
+                f"must lie in {'[' if name in NON_NEGATIVE else '('}{lo:g}, {hi:g}], got {value}",
+            )
+        if self.rover == "slide":
+            omega = math.sqrt(self.kp / self.rover_mass)
+            require(
+                omega * dt <= 1.0,
+                "env.mujoco.kp",
+                f"the slide servo's frequency sqrt(kp / rover_mass) = {omega:.3g} rad/s is too fast for the "
+                f"timestep {dt} s (needs <= 1 / timestep = {1 / dt:.3g}); lower kp or raise rover_mass",
+            )
         require(
             self.beam_height < min(self.rock_height, self.marker_height),
             "env.mujoco.beam_height",
@@ -105,6 +130,11 @@ class MujocoConfig:
             1 <= self.render_scale <= 16, "env.mujoco.render_scale", f"must lie in [1, 16], got {self.render_scale}"
         )
         require(self.workers >= 1, "env.mujoco.workers", f"must be >= 1, got {self.workers}")
+        require(
+            0.0 <= self.max_reset_fraction <= 1.0,
+            "env.mujoco.max_reset_fraction",
+            f"must lie in [0, 1], got {self.max_reset_fraction}",
+        )
         if self.rover_file is not None:
             require(Path(self.rover_file).is_file(), "env.mujoco.rover_file", f"{self.rover_file!r} does not exist")
 

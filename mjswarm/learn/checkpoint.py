@@ -4,7 +4,8 @@ A training checkpoint holds the resolved config as a YAML string, the learner st
 Adam states, value normaliser, RNG states) and the training counters. A *policy file* holds the
 config, the actor's weights and the counters only (~50 KB instead of MBs): what a run deploys
 and what the repository commits. Writes are atomic (a temporary file renamed into place), so a
-run killed mid-save keeps its previous file.
+run killed mid-save keeps its previous file; the temporary name carries the process id, and a
+failed write (disk full) removes its temporary file and raises CheckpointError.
 """
 
 from __future__ import annotations
@@ -16,6 +17,8 @@ from typing import Any
 import torch
 import yaml
 
+from mjswarm.typedconfig import one_line_yaml_error
+
 FORMAT = "mjswarm-checkpoint-v1"
 POLICY_FORMAT = "mjswarm-policy-v1"
 REQUIRED = {FORMAT: ("config", "learner", "counters"), POLICY_FORMAT: ("config", "actor", "counters")}
@@ -25,10 +28,15 @@ class CheckpointError(RuntimeError):
     """A checkpoint file that cannot be used: missing, corrupt, foreign or mismatched."""
 
 
-def save_checkpoint(path: str | Path, config_yaml: str, learner: dict[str, Any], counters: dict[str, Any]) -> None:
+def save_checkpoint(path: str | Path, config_yaml: str, learner: dict[str, Any], counters: dict[str, Any],
+                    env: dict[str, Any] | None = None) -> None:
+    """``env``: the environment state (``SwarmEnv.state_dict`` plus the current observation) for a
+    bit-identical resume; optional (older checkpoints and the MuJoCo backend have none)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    _save_atomic(path, {"format": FORMAT, "config": config_yaml, "learner": learner, "counters": counters})
+    payload = {"format": FORMAT, "config": config_yaml, "learner": learner, "counters": counters}
+    if env is not None:
+        payload["env"] = env
+    _save_atomic(path, payload)
 
 
 def save_policy(path: str | Path, config_yaml: str, actor: dict[str, Any], counters: dict[str, Any]) -> None:
@@ -37,10 +45,22 @@ def save_policy(path: str | Path, config_yaml: str, actor: dict[str, Any], count
 
 
 def _save_atomic(path: Path, payload: dict[str, Any]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    torch.save(payload, tmp)
-    os.replace(tmp, path)
+    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        torch.save(payload, tmp)
+        os.replace(tmp, path)
+    except (OSError, RuntimeError) as exc:  # torch reports a failed write (disk full) as RuntimeError
+        tmp.unlink(missing_ok=True)
+        raise CheckpointError(f"could not write {str(path)!r} (the previous file is kept): {_reason(exc)}") from exc
+
+
+def _reason(exc: BaseException) -> str:
+    """The first line of an error, without torch's advice to load with weights_only=False."""
+    text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+    if "weights_only" in str(exc) or "Weights only load failed" in text:
+        return "it holds Python objects other than tensors and plain data (refused: only weights_only loads are safe)"
+    return text
 
 
 def load_checkpoint(
@@ -53,7 +73,7 @@ def load_checkpoint(
     try:
         data = torch.load(path, map_location=map_location, weights_only=True)
     except Exception as exc:  # torch raises many types for truncated / foreign files
-        raise CheckpointError(f"checkpoint {str(path)!r} is corrupt or not a torch file: {exc}") from exc
+        raise CheckpointError(f"checkpoint {str(path)!r} is corrupt or not a torch file: {_reason(exc)}") from exc
     if not isinstance(data, dict) or data.get("format") not in formats:
         found = data.get("format") if isinstance(data, dict) else type(data).__name__
         expected = " or ".join(repr(f) for f in formats)
@@ -63,12 +83,20 @@ def load_checkpoint(
     for key in REQUIRED[data["format"]]:
         if key not in data:
             raise CheckpointError(f"checkpoint {str(path)!r} lacks {key!r}")
+    for key, kind in (("config", str), ("learner", dict), ("actor", dict), ("counters", dict)):
+        if key in REQUIRED[data["format"]] and not isinstance(data[key], kind):
+            raise CheckpointError(
+                f"checkpoint {str(path)!r}: {key!r} must be a {kind.__name__}, got {type(data[key]).__name__}"
+            )
     return data
 
 
 def checkpoint_config(data: dict[str, Any]) -> dict[str, Any]:
     """The resolved config stored in a checkpoint, as plain data."""
-    cfg = yaml.safe_load(data["config"])
+    try:
+        cfg = yaml.safe_load(data["config"])
+    except yaml.YAMLError as exc:
+        raise CheckpointError(f"checkpoint config is not valid YAML: {one_line_yaml_error(exc)}") from exc
     if not isinstance(cfg, dict):
         raise CheckpointError("checkpoint config is not a mapping")
     return cfg

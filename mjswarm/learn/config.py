@@ -14,6 +14,9 @@ from mjswarm.typedconfig import require
 if TYPE_CHECKING:
     from mjswarm.envs.config import EnvConfig
 
+MAX_WIDTH = 4096
+"""Largest layer width or channel count a config may ask for."""
+
 
 @dataclass
 class AlgoConfig:
@@ -83,13 +86,15 @@ class AlgoConfig:
     """Agent-samples per forward/backward chunk; gradients are accumulated, so results equal the full batch."""
 
     def validate(self) -> None:
-        require(len(self.actor_hidden) >= 1, "algo.actor_hidden", "needs at least one hidden layer")
-        require(min(self.actor_hidden) >= 1, "algo.actor_hidden", f"sizes must be >= 1, got {list(self.actor_hidden)}")
-        require(len(self.lidar_critic_hidden) >= 1, "algo.lidar_critic_hidden", "needs at least one hidden layer")
-        require(len(self.shared_critic_channels) >= 1, "algo.shared_critic_channels", "needs at least one conv layer")
+        for name in ("actor_hidden", "lidar_critic_hidden", "shared_critic_channels"):
+            sizes = list(getattr(self, name))
+            require(len(sizes) >= 1, f"algo.{name}", "needs at least one layer")
+            require(all(1 <= v <= MAX_WIDTH for v in sizes), f"algo.{name}",
+                    f"sizes must lie in [1, {MAX_WIDTH}], got {sizes}")
+        require(1 <= self.shared_critic_hidden <= MAX_WIDTH, "algo.shared_critic_hidden",
+                f"must lie in [1, {MAX_WIDTH}], got {self.shared_critic_hidden}")
         require(self.shared_critic_pool >= 1, "algo.shared_critic_pool", f"must be >= 1, got {self.shared_critic_pool}")
         require(self.shared_critic_stem >= 1, "algo.shared_critic_stem", "must be >= 1")
-        require(self.shared_critic_hidden >= 1, "algo.shared_critic_hidden", "must be >= 1")
         require(self.action_var > 0, "algo.action_var", f"must be > 0, got {self.action_var}")
         require(self.entropy_coef >= 0, "algo.entropy_coef", f"must be >= 0, got {self.entropy_coef}")
         require(0 < self.gamma <= 1, "algo.gamma", f"must lie in (0, 1], got {self.gamma}")
@@ -97,8 +102,8 @@ class AlgoConfig:
         require(0 < self.clip < 1, "algo.clip", f"must lie in (0, 1), got {self.clip}")
         require(self.epochs >= 1, "algo.epochs", f"must be >= 1, got {self.epochs}")
         require(self.minibatches >= 1, "algo.minibatches", f"must be >= 1, got {self.minibatches}")
-        require(self.actor_lr > 0, "algo.actor_lr", f"must be > 0, got {self.actor_lr}")
-        require(self.critic_lr > 0, "algo.critic_lr", f"must be > 0, got {self.critic_lr}")
+        require(0 < self.actor_lr <= 1, "algo.actor_lr", f"must lie in (0, 1], got {self.actor_lr}")
+        require(0 < self.critic_lr <= 1, "algo.critic_lr", f"must lie in (0, 1], got {self.critic_lr}")
         require(self.max_grad_norm > 0, "algo.max_grad_norm", f"must be > 0, got {self.max_grad_norm}")
         require(self.batch_size >= 1, "algo.batch_size", f"must be >= 1, got {self.batch_size}")
         require(self.chunk_size >= 1, "algo.chunk_size", f"must be >= 1, got {self.chunk_size}")
@@ -122,6 +127,15 @@ class AlgoConfig:
             "algo.minibatches",
             f"{self.minibatches} minibatches need at least as many rollout steps, the batch gives {steps}",
         )
+        if self.name == "mappo" and self.critic == "shared":
+            w, h = env.grid_cells
+            cells = min(-(-w // self.shared_critic_pool), -(-h // self.shared_critic_pool))
+            require(
+                self.shared_critic_stem <= cells,
+                "algo.shared_critic_stem",
+                f"{self.shared_critic_stem} is larger than the pooled grid ({cells} cells per side = env.grid_cells / "
+                f"algo.shared_critic_pool); must lie in [1, {cells}]",
+            )
         if self.name == "mappo" and self.critic == "per_agent":
             w, h = env.grid_cells
             size = min(w, h)

@@ -19,7 +19,8 @@ from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.core import Observation
 from mjswarm.envs.features import as_seen_by
 
-METRICS = ("targets_explored", "agent_collisions", "obstacle_collisions", "return", "length")
+METRICS = ("targets_explored", "agent_collisions", "obstacle_collisions", "return", "length", "physics_resets")
+"""Per-episode metrics of the eval table and summary (physics_resets: MuJoCo resets of diverged physics, 0 or 1)."""
 
 # two-sided 95% Student t critical values for df = 1..30 (beyond: normal 1.96)
 _T95 = (

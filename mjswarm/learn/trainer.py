@@ -5,8 +5,11 @@ Run directory::
     RUN/config.yaml            resolved config (plain YAML; also stored inside every checkpoint)
     RUN/metrics.csv            one row per iteration (columns: METRIC_COLUMNS)
     RUN/tb/                    TensorBoard events
-    RUN/checkpoints/last.pt    periodic (every train.checkpoint_every iterations) - resume point
-    RUN/checkpoints/best.pt    best mean targets explored in an iteration's finished episodes
+    RUN/.lock                  held (flock) by the process training in RUN; a second one is refused
+    RUN/checkpoints/last.pt    periodic (every train.checkpoint_every iterations) - resume point; with the
+                               kinematic backend it holds the environments' state too (bit-identical resume)
+    RUN/checkpoints/best.pt    best mean targets explored in an iteration's finished episodes (written
+                               together with last.pt, so it never comes from an iteration a resume discards)
     RUN/checkpoints/final.pt   end of training
     RUN/policy.pt              the final actor alone with its config (what to deploy or commit)
     RUN/learning_curve.png     drawn at the end
@@ -18,11 +21,15 @@ from __future__ import annotations
 
 import copy
 import csv
+import fcntl
 import json
 import math
+import os
 import random
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -30,8 +37,9 @@ import numpy as np
 import torch
 import yaml
 
-from mjswarm.config import Config
+from mjswarm.config import Config, ConfigError, config_from_dict
 from mjswarm.envs import make_env
+from mjswarm.envs.core import Observation
 from mjswarm.learn.checkpoint import CheckpointError, load_checkpoint, save_checkpoint, save_policy
 from mjswarm.learn.evaluate import evaluate
 from mjswarm.learn.policy import Policy
@@ -52,6 +60,7 @@ METRIC_COLUMNS = (
     "agent_collisions",
     "obstacle_collisions",
     "episode_length",
+    "physics_resets",
     *UPDATE_STATS,
     "samples_per_s",
     "iter_s",
@@ -73,11 +82,50 @@ def config_yaml(cfg: Config) -> str:
     return yaml.safe_dump(to_dict(cfg), sort_keys=False)
 
 
-def _read_rows(path: Path) -> list[dict[str, str]]:
+def _read_rows(path: Path, upto: int) -> list[dict[str, str]]:
+    """Rows 1..upto of metrics.csv; a row cut short by a kill, and anything after it, is dropped."""
     if not path.is_file():
         return []
+    rows = []
     with open(path, newline="") as f:
-        return list(csv.DictReader(f))
+        for row in csv.DictReader(f):
+            if None in row.values() or row.get("iteration") != str(len(rows) + 1) or len(rows) >= upto:
+                break
+            rows.append(row)
+    return rows
+
+
+def _drop_discarded_best(best: Path, counters: dict[str, Any]) -> None:
+    """A kill between writing best.pt and last.pt leaves a best.pt newer than last.pt: drop it."""
+    if not best.is_file():
+        return
+    try:
+        it = load_checkpoint(best)["counters"].get("iteration", 0)
+    except CheckpointError:
+        it = math.inf
+    if it > counters["iteration"]:
+        best.unlink()
+        counters["best"] = -math.inf
+        print(f"note: removed {best}: it came from an iteration after the checkpoint", file=sys.stderr)
+
+
+class PhysicsUnstable(TrainingDiverged):
+    """Too many of an iteration's episodes ended in a physics reset."""
+
+
+def _check_physics(cfg: Config, env: Any, episodes: list[dict], iteration: int, last: Path) -> None:
+    if not episodes or cfg.env.backend != "mujoco":
+        return
+    limit = cfg.env.mujoco.max_reset_fraction
+    resets = sum(e.get("physics_resets", 0) > 0 for e in episodes)
+    if resets / len(episodes) > limit:
+        reason = next((r for r in getattr(env, "last_unstable_reasons", []) if r), "unknown")
+        kept = f"last good checkpoint kept: {last}" if last.exists() else "no checkpoint was written yet"
+        raise PhysicsUnstable(
+            f"iteration {iteration}: {resets} of {len(episodes)} episodes ended in a physics reset (last reason: "
+            f"{reason}), more than env.mujoco.max_reset_fraction={limit}; check env.mujoco (masses, gains, timestep); "
+            f"stopping ({kept})"
+        )
 
 
 def _fmt(v: Any) -> str:
@@ -87,41 +135,122 @@ def _fmt(v: Any) -> str:
 
 
 def train(cfg: Config, run_dir: str | Path, resume: bool = False) -> dict[str, Any]:
-    """Train until ``train.total_samples``; returns the final counters (and eval summary)."""
+    """Train until ``train.total_samples``; returns the final counters (and eval summary).
+
+    The run directory is locked for the whole call: a second process on it gets RunDirError.
+    ``resume`` continues from ``checkpoints/last.pt``, or starts the run over when it was killed
+    before its first checkpoint; a fresh run into a directory without a checkpoint starts it over too.
+    """
     run_dir = Path(run_dir)
+    with run_lock(run_dir):
+        return _train(cfg, run_dir, resume)
+
+
+class RunDirError(RuntimeError):
+    """A run directory that cannot be used: in use by another process, or holding a run to resume."""
+
+
+@contextmanager
+def run_lock(run_dir: Path) -> Iterator[None]:
+    """Hold an exclusive lock on ``run_dir/.lock`` (released by the OS when the process dies)."""
+    run_dir.mkdir(parents=True, exist_ok=True)
+    fd = os.open(run_dir / ".lock", os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
+        os.close(fd)
+        raise RunDirError(
+            f"{run_dir} is in use by another mjswarm-train (pid {holder}); wait for it to end or stop it, "
+            f"then resume with --resume {run_dir}"
+        ) from None
+    try:
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        yield
+    finally:
+        os.close(fd)
+
+
+def task_changes(cfg: Config, saved_yaml: str) -> list[str]:
+    """``env.*`` / ``algo.*`` values of ``cfg`` that differ from the saved config (``'key: old -> new'``)."""
+    saved = config_from_dict(yaml.safe_load(saved_yaml) or {})
+    changes: list[str] = []
+
+    def walk(old: Any, new: Any, path: str) -> None:
+        if isinstance(old, dict) and isinstance(new, dict):
+            for key in dict.fromkeys([*old, *new]):
+                walk(old.get(key), new.get(key), f"{path}.{key}")
+        elif old != new:
+            changes.append(f"{path}: {old!r} -> {new!r}")
+
+    for section in ("env", "algo"):
+        walk(to_dict(getattr(saved, section)), to_dict(getattr(cfg, section)), section)
+    return changes
+
+
+def _write_rows(path: Path, rows: list[dict[str, str]]) -> None:
+    """metrics.csv rewritten atomically (a temporary file renamed into place)."""
+    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+    try:
+        with open(tmp, "w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=METRIC_COLUMNS, extrasaction="ignore")
+            writer.writeheader()
+            writer.writerows(rows)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except OSError:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def _train(cfg: Config, run_dir: Path, resume: bool) -> dict[str, Any]:
     ckpt_dir = run_dir / "checkpoints"
+    last = ckpt_dir / "last.pt"
+    metrics_path = run_dir / "metrics.csv"
     torch.set_num_threads(cfg.train.torch_threads)
     seed_everything(cfg.train.seed)
-    device = resolve_device(cfg.train.device)
+    try:
+        device = resolve_device(cfg.train.device)
+    except RuntimeError as exc:
+        raise ConfigError(str(exc)) from None
     text = config_yaml(cfg)
     prepare_training_video(cfg)  # video on: choose the GL backend before mujoco is imported, fail early
+
+    data = None
+    if last.is_file():
+        if not resume:
+            raise RunDirError(f"{run_dir} already holds a run; resume it with --resume {run_dir} or pick another --out")
+        data = load_checkpoint(last, map_location=device)
+    saved = data["config"] if data is not None else None
+    if saved is None and resume and (run_dir / "config.yaml").is_file():
+        saved = (run_dir / "config.yaml").read_text()
+    if resume and saved is not None:
+        changed = task_changes(cfg, saved)
+        if changed:
+            raise ConfigError(
+                f"--resume cannot change the task or the learner ({'; '.join(changed)}); only train.* may change, "
+                f"or start a new run with another --out"
+            )
 
     env = make_env(cfg.env)
     learner = PPO(cfg.algo, cfg.env, device, seed=cfg.train.seed)
     counters = {"iteration": 0, "samples": 0, "env_steps": 0, "episodes": 0, "best": -math.inf, "wall_s": 0.0}
-    metrics_path = run_dir / "metrics.csv"
-    if resume:
-        data = load_checkpoint(ckpt_dir / "last.pt", map_location=device)
+    rows: list[dict[str, str]] = []
+    if data is not None:
         try:
             learner.load_state_dict(data["learner"])
-        except (RuntimeError, KeyError, ValueError) as exc:
-            raise CheckpointError(
-                f"{ckpt_dir / 'last.pt'} does not match the config (algo/env changed?): {exc}"
-            ) from exc
+        except (RuntimeError, KeyError, ValueError, TypeError, AttributeError) as exc:
+            raise CheckpointError(f"{last} does not match the config (algo/env changed?): {exc}") from exc
         counters.update(data["counters"])
-        rows = [r for r in _read_rows(metrics_path) if int(r["iteration"]) <= counters["iteration"]]
-    else:
-        if metrics_path.exists():
-            raise FileExistsError(
-                f"{run_dir} already holds a run; resume it with --resume {run_dir} or pick another --out"
-            )
-        rows = []
-    run_dir.mkdir(parents=True, exist_ok=True)
+        rows = _read_rows(metrics_path, counters["iteration"])
+        _drop_discarded_best(ckpt_dir / "best.pt", counters)
+    elif metrics_path.exists() or (ckpt_dir / "best.pt").exists():
+        (ckpt_dir / "best.pt").unlink(missing_ok=True)  # it came from iterations that are discarded now
+        print(f"note: {run_dir} was stopped before its first checkpoint; starting it over", file=sys.stderr)
     (run_dir / "config.yaml").write_text(text)
-    with open(metrics_path, "w", newline="") as f:  # rewritten: a resumed run drops rows after its checkpoint
-        writer = csv.DictWriter(f, fieldnames=METRIC_COLUMNS)
-        writer.writeheader()
-        writer.writerows(rows)
+    _write_rows(metrics_path, rows)  # a resumed run drops rows after its checkpoint
 
     writer_tb = None
     if cfg.train.tensorboard:
@@ -132,11 +261,31 @@ def train(cfg: Config, run_dir: str | Path, resume: bool = False) -> dict[str, A
     steps = cfg.algo.rollout_steps(cfg.env)
     per_iter = steps * cfg.env.num_envs * cfg.env.num_agents
     total = cfg.train.total_samples
-    # a resumed run restarts its in-progress episodes from a seed tied to the iteration
-    obs = env.reset(cfg.train.seed + 1_000_003 * counters["iteration"])
+    saved_env = data.get("env") if data is not None else None
+    if saved_env is not None and env.resumable:
+        try:  # the environments exactly as they were: a bit-identical resume
+            env.load_state_dict(saved_env["env"])
+            obs = Observation.from_state_dict(saved_env["obs"])
+        except (KeyError, ValueError, TypeError, AttributeError) as exc:
+            raise CheckpointError(f"{last}: its environment state does not fit this config: {exc}") from exc
+    else:
+        if data is not None:
+            print(f"note: {last} holds no environment state ({cfg.env.backend} backend): the in-progress episodes "
+                  "restart, so this resume is not bit-identical to an uninterrupted run", file=sys.stderr)
+        # the episodes restart from a seed tied to the iteration
+        obs = env.reset(cfg.train.seed + 1_000_003 * counters["iteration"])
+
+    def env_state() -> dict[str, Any] | None:
+        return {"env": env.state_dict(), "obs": obs.state_dict()} if env.resumable else None
+
+    best_pending: tuple | None = None  # best.pt is written with last.pt, so it never holds a discarded iteration
 
     def checkpoint(name: str) -> None:
-        save_checkpoint(ckpt_dir / name, text, learner.state_dict(), dict(counters))
+        nonlocal best_pending
+        if best_pending is not None:
+            save_checkpoint(ckpt_dir / "best.pt", text, *best_pending)
+            best_pending = None
+        save_checkpoint(ckpt_dir / name, text, learner.state_dict(), dict(counters), env_state())
 
     bar = None
     if cfg.train.progress:
@@ -181,6 +330,7 @@ def train(cfg: Config, run_dir: str | Path, resume: bool = False) -> dict[str, A
                 "agent_collisions": ep_mean("agent_collisions"),
                 "obstacle_collisions": ep_mean("obstacle_collisions"),
                 "episode_length": ep_mean("length"),
+                "physics_resets": ep_mean("physics_resets"),
                 **{k: stats[k] for k in UPDATE_STATS},
                 "samples_per_s": per_iter / dt,
                 "iter_s": dt,
@@ -193,9 +343,10 @@ def train(cfg: Config, run_dir: str | Path, resume: bool = False) -> dict[str, A
                     if k != "iteration" and isinstance(v, float) and math.isfinite(v):
                         writer_tb.add_scalar(f"train/{k}", v, counters["iteration"])
                 writer_tb.flush()
+            _check_physics(cfg, env, episodes, counters["iteration"], last)
             if episodes and row["targets_explored"] > counters["best"]:
                 counters["best"] = row["targets_explored"]
-                checkpoint("best.pt")
+                best_pending = (copy.deepcopy(learner.state_dict()), dict(counters), env_state())
             if counters["iteration"] % cfg.train.checkpoint_every == 0:
                 checkpoint("last.pt")
             maybe_record_training_video(cfg, run_dir, counters["iteration"],
@@ -218,7 +369,7 @@ def train(cfg: Config, run_dir: str | Path, resume: bool = False) -> dict[str, A
         env.close()
 
     checkpoint("last.pt")
-    checkpoint("final.pt")
+    save_checkpoint(ckpt_dir / "final.pt", text, learner.state_dict(), dict(counters), env_state())
     save_policy(run_dir / "policy.pt", text, learner.actor.state_dict(), dict(counters))
     from mjswarm.record.plots import plot_learning_curve, plot_trajectories
 

@@ -45,6 +45,10 @@ class EpisodeRecord:
     """[T] bool: every reachable target was collected at that step."""
     truncated: np.ndarray | None = None
     """[T] bool: the step limit (or a physics reset) ended the episode at that step."""
+    physics_reset: np.ndarray | None = None
+    """[T] bool: the physics diverged at that step (the environment was reset; MuJoCo backend)."""
+    reset_reasons: list[str] = field(default_factory=list)
+    """Why, for each step where ``physics_reset`` is set."""
     params: dict = field(default_factory=dict)
     """rover_radius, target_radius, lidar_beams, lidar_range, max_steps, guidance_period, backend, ..."""
     seed: int = 0
@@ -120,13 +124,16 @@ def run_episode(env: SwarmEnv, act: Actor, seed: int, max_steps: int | None = No
     m = len(env.layouts[i].targets)
     limit = env.cfg.max_steps if max_steps is None else max_steps
     pos, alive, lidar = [obs.positions[i].copy()], [env.targets_alive[i, :m].copy()], [obs.lidar[i].copy()]
-    rew, found, coll, pairs, hits, acts, term, trunc = [], [], [], [], [], [], [], []
+    rew, found, coll, pairs, hits, acts, term, trunc, resets, reasons = [], [], [], [], [], [], [], [], [], []
     for _ in range(limit):
         actions = np.asarray(act(obs), dtype=np.float64)
         result = env.step(actions)
         acts.append(actions[i].copy())
         term.append(bool(result.terminated[i]))
         trunc.append(bool(result.truncated[i]))
+        resets.append(bool(result.info["physics_reset"][i]))
+        if resets[-1]:
+            reasons.append(getattr(env, "last_unstable_reasons", [""] * (i + 1))[i] or "unknown")
         obs = result.obs
         pos.append(obs.positions[i].copy())
         alive.append(env.targets_alive[i, :m].copy())
@@ -152,6 +159,8 @@ def run_episode(env: SwarmEnv, act: Actor, seed: int, max_steps: int | None = No
         actions=np.asarray(acts, dtype=np.float64).reshape(-1, n, 2),
         terminated=np.asarray(term, dtype=bool),
         truncated=np.asarray(trunc, dtype=bool),
+        physics_reset=np.asarray(resets, dtype=bool),
+        reset_reasons=reasons,
         params=episode_params(env.cfg),
         seed=seed,
     )

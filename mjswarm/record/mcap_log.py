@@ -19,6 +19,7 @@ flushed every step, so a killed writer loses at most the step in progress.
 from __future__ import annotations
 
 import math
+import struct
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
@@ -153,16 +154,65 @@ def read_mcap_messages(path: str | Path) -> Iterator[tuple[str, str, int, bytes]
     killed yields every message of its complete chunks and stops at the truncated record (file order:
     sorting by log time would buffer everything and lose it all at the truncation).
     """
-    from mcap.exceptions import EndOfFile
+    from mcap.exceptions import EndOfFile, McapError
     from mcap.reader import NonSeekingReader
 
+    count = 0
     with open(path, "rb") as f:
         reader = NonSeekingReader(f)
         try:
             for schema, channel, message in reader.iter_messages(log_time_order=False):
                 yield channel.topic, schema.name if schema else "", message.log_time, message.data
+                count += 1
         except EndOfFile:
             return
+        except (McapError, struct.error, ValueError):  # a record cut short, or a chunk the killed writer
+            pass  # never finished (its length still 0xFFFF...): parse what is there
+    for i, item in enumerate(_lenient_messages(Path(path).read_bytes())):
+        if i >= count:
+            yield item
+
+
+def _lenient_messages(data: bytes) -> Iterator[tuple[str, str, int, bytes]]:
+    """Messages of an uncompressed MCAP file, chunks included, up to the first record cut short: what a
+    killed writer left (``mcap recover`` does the same for Foxglove, see the README)."""
+    schemas: dict[int, str] = {}
+    channels: dict[int, tuple[str, int]] = {}
+
+    def string(buf: bytes, at: int) -> tuple[str, int]:
+        (n,) = struct.unpack_from("<I", buf, at)
+        return buf[at + 4:at + 4 + n].decode("utf-8", "replace"), at + 4 + n
+
+    def records(buf: bytes, at: int) -> Iterator[tuple[str, str, int, bytes]]:
+        while at + 9 <= len(buf):
+            op, length = buf[at], struct.unpack_from("<Q", buf, at + 1)[0]
+            body = buf[at + 9:at + 9 + length]
+            if op == 0x06:  # chunk: its records run to the end of what was written when the length is unset
+                pos = 8 + 8 + 8 + 4
+                if len(body) < pos + 4:
+                    return
+                compression, pos = string(body, pos)
+                if compression:
+                    return
+                yield from records(body, pos + 8)
+            elif length > len(buf) - at - 9:
+                return  # cut short
+            elif op == 0x03:
+                (sid,) = struct.unpack_from("<H", body, 0)
+                schemas[sid] = string(body, 2)[0]
+            elif op == 0x04:
+                cid, sid = struct.unpack_from("<HH", body, 0)
+                channels[cid] = (string(body, 4)[0], sid)
+            elif op == 0x05:
+                cid, _, log_time = struct.unpack_from("<HIQ", body, 0)
+                topic, sid = channels.get(cid, ("", 0))
+                yield topic, schemas.get(sid, ""), log_time, bytes(body[22:])
+            at += 9 + length
+
+    try:
+        yield from records(data, 8)
+    except struct.error:
+        return
 
 
 # ---------------------------------------------------------------------- builders

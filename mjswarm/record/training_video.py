@@ -3,8 +3,8 @@
 The train loop calls :func:`prepare_training_video` once before it builds its environment and
 :func:`maybe_record_training_video` after every iteration. With video off both return at once:
 nothing here imports mujoco, OpenGL or the renderer, and no GL context is created.
-Optional fields read from ``cfg.train`` (defaults when absent): ``video_every`` (0),
-``video_episodes`` (1), ``video_size`` (480), ``video_camera`` ("top").
+``train.video_every`` switches the videos; each shows VIDEO_EPISODES episode(s) at VIDEO_SIZE pixels
+from the VIDEO_CAMERA camera (fixed: the strict config loader has no fields for them).
 """
 
 from __future__ import annotations
@@ -14,12 +14,16 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+VIDEO_EPISODES = 1
+VIDEO_SIZE = 480
+VIDEO_CAMERA = "top"
+
 VIDEO_SEED_OFFSET = 20_000
 """Videos use seed train.seed + this, so every iteration's video shows the same episode."""
 
 
 def video_every(cfg: Any) -> int:
-    return int(getattr(cfg.train, "video_every", 0) or 0)
+    return int(cfg.train.video_every)
 
 
 def prepare_training_video(cfg: Any) -> None:
@@ -48,11 +52,9 @@ def maybe_record_training_video(cfg: Any, run_dir: str | Path, iteration: int,
     from mjswarm.record.eval_video import record_eval_video
 
     path = Path(run_dir) / "videos" / f"iter_{iteration:06d}.mp4"
-    t = cfg.train
     try:
         record_eval_video(make_policy(), cfg, path, seed=cfg.train.seed + VIDEO_SEED_OFFSET,
-                          episodes=int(getattr(t, "video_episodes", 1)), size=int(getattr(t, "video_size", 480)),
-                          camera=str(getattr(t, "video_camera", "top")))
+                          episodes=VIDEO_EPISODES, size=VIDEO_SIZE, camera=VIDEO_CAMERA)
     except (RuntimeError, OSError, ValueError) as exc:
         print(f"warning: iteration {iteration}: no video: {exc}", file=sys.stderr)
         return None

@@ -32,6 +32,9 @@ class MujocoSwarmEnv(SwarmEnv):
     """E MuJoCo worlds behind the batched interface; rules, rewards and metrics stay in core."""
 
     backend = "mujoco"
+    resumable = False
+    """MjData, controller and marker states are not checkpointed: a resumed MuJoCo run restarts its
+    in-progress episodes (from a seed tied to the iteration) and is not bit-identical to an uninterrupted one."""
 
     def __init__(self, cfg: EnvConfig, autoreset: bool = True) -> None:
         super().__init__(cfg, autoreset)
@@ -61,7 +64,8 @@ class MujocoSwarmEnv(SwarmEnv):
         if world is None or world.key != key:
             scene = self._scene_for(layout)
             # Each world hides its own collected markers: it needs its own copy of the model.
-            world = World(Scene(scene.spec, copy.deepcopy(scene.model), scene.index), self.mj, key)
+            world = World(Scene(scene.spec, copy.deepcopy(scene.model), scene.index), self.mj, key,
+                          map_size=self.map_size)
             self.worlds[i] = world
         return world
 

@@ -80,6 +80,19 @@ class RoverJoints:
         if not self.free:
             data.ctrl[self.actuators.ravel()] = data.qpos[np.stack([self.qpos, self.qpos + 1], 1).ravel()]
 
+    def poses_in(self, states: np.ndarray, nq: int) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
+        """From full-physics states [T, nstate] (time, qpos, qvel, ...): rover centres [T, N, 2], heights
+        [T, N] (free-joint rovers; None for slide rovers, which cannot leave the plane) and planar speeds [T, N]."""
+        qpos, qvel = states[:, 1:1 + nq], states[:, 1 + nq:]
+        if self.free:
+            xy = np.stack([qpos[:, self.qpos], qpos[:, self.qpos + 1]], axis=-1)
+            z = qpos[:, self.qpos + 2]
+        else:
+            xy = np.stack([qpos[:, self.qpos], qpos[:, self.qpos + 1]], axis=-1) + self.home[:, :2]
+            z = None
+        speed = np.hypot(qvel[:, self.dof], qvel[:, self.dof + 1])
+        return xy, z, speed
+
     def positions(self, data: mujoco.MjData) -> np.ndarray:
         """[N, 2] rover centres from the body frames (valid after kinematics)."""
         return data.xpos[self.bodies, :2].copy()

@@ -1,8 +1,10 @@
 """One environment's physics: a compiled scene, its MjData, the controller and the guidance step.
 
 A guidance step sets the controller goal, runs ``substeps`` physics steps, and reads every
-step's contact sensors (rover shell against shell, rock or wall). Physics health is checked at the end:
-new MuJoCo warnings, non-finite state, a runaway or a tipped-over rover mark the world unstable.
+step's contact sensors (rover shell against shell, rock or wall). Physics health is checked at every
+physics step of the guidance step (each rollout returns its states): a non-finite state, a rover
+faster than ``runaway_speed``, outside the map or below the ground; and at its end: new MuJoCo
+warnings and a tipped-over rover. Any of these marks the world unstable.
 """
 
 from __future__ import annotations
@@ -39,8 +41,11 @@ class GuidanceReport:
 class World:
     """A scene plus its simulation state; owns no task logic."""
 
-    def __init__(self, scene: Scene, cfg: MujocoConfig, key: tuple | None = None) -> None:
+    def __init__(self, scene: Scene, cfg: MujocoConfig, key: tuple | None = None,
+                 map_size: tuple[float, float] | None = None) -> None:
         self.scene = scene
+        self.map_size = map_size
+        """Rover centres must stay inside [0, w] x [0, h] (None: not checked)."""
         self.model = scene.model
         self.index = scene.index
         self.key = key
@@ -90,10 +95,12 @@ class World:
         obstacle_contact = np.zeros(n_rovers, dtype=bool)
         touched: set[tuple[int, int]] = set()
         warned = np.zeros(len(d.warning), dtype=bool)
+        fault = ""
         done = 0
-        while done < cfg.substeps and not warned.any():
+        while done < cfg.substeps and not warned.any() and not fault:
             n = min(self._chunk, cfg.substeps - done)
             sensors, states = self._run(n)
+            fault = self._fault(self._states[0, 1:n + 1])
             obstacle_contact |= (sensors[:, index.obstacle_sensors] > 0).any(axis=0)
             self._add_rover_pairs(touched, sensors, states)
             warned |= d.warning.number > 0  # a rollout clears the counters when it starts
@@ -103,7 +110,7 @@ class World:
         mujoco.mj_kinematics(m, d)  # rays and positions read the end state, not the last step's start
         agent_contact = np.zeros(n_rovers, dtype=bool)
         agent_contact[[i for pair in touched for i in pair]] = True
-        unstable, reason = self._health(warned)
+        unstable, reason = (True, fault) if fault else self._health(warned)
         return GuidanceReport(
             positions=self.positions(),
             obstacle_contact=obstacle_contact,
@@ -160,6 +167,23 @@ class World:
             for j in rovers[a + 1:]:
                 if (i, j) not in touched and mujoco.mj_geomDistance(m, d, shells[i], shells[j], 0.0, None) < 0:
                     touched.add((i, j))
+
+    def _fault(self, states: np.ndarray) -> str:
+        """Why the states after each physics step [T, nstate] are diverged physics ('' if they are not)."""
+        if not np.isfinite(states).all():
+            return "non-finite state"
+        xy, z, speed = self.index.rovers.poses_in(states, self.model.nq)
+        if speed.max(initial=0.0) > self.cfg.runaway_speed:
+            return f"runaway rover at {speed.max():.1f} m/s"
+        if self.map_size is not None:
+            w, h = self.map_size
+            outside = (xy[..., 0] < 0) | (xy[..., 0] > w) | (xy[..., 1] < 0) | (xy[..., 1] > h)
+            if outside.any():
+                t, i = np.argwhere(outside)[0]
+                return f"rover {i} left the map (at ({xy[t, i, 0]:.1f}, {xy[t, i, 1]:.1f}) m)"
+        if z is not None and z.min() < 0.0:
+            return f"a rover fell through the ground (height {z.min():.2f} m)"
+        return ""
 
     def _health(self, warned: np.ndarray) -> tuple[bool, str]:
         d = self.data

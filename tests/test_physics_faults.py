@@ -1,0 +1,133 @@
+"""Physics faults (issue #11): MuJoCo blow-ups are detected inside every guidance step, insane masses
+and gains are refused, and physics resets show in mjswarm-inspect's JSON, mjswarm-eval's table and
+summary, metrics.csv, and stop a training run whose resets exceed env.mujoco.max_reset_fraction."""
+
+from __future__ import annotations
+
+import csv
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from helpers import TINY_RUN
+
+from mjswarm.config import ConfigError, load_config
+from mjswarm.envs import make_env
+from mjswarm.envs.config import EnvConfig
+from mjswarm.envs.mujoco_config import MujocoConfig
+from mjswarm.learn import trainer
+from mjswarm.learn.checkpoint import save_checkpoint
+from mjswarm.learn.ppo import PPO
+
+ROOT = Path(__file__).resolve().parents[1]
+MUJOCO = ["env.backend=mujoco", "env.occupancy=raster"]
+RESETTING = [*MUJOCO, "env.mujoco.runaway_speed=0.001"]  # any motion counts as diverged physics
+
+
+@pytest.mark.parametrize("mass", [1.0e-6, 1.0e-3, 1.0e-2])
+def test_light_rover_blow_up_never_leaves_the_map(monkeypatch, mass):
+    """Before: 1e-6 kg put rovers at +-450,000 m with no reset; 1e-3 and 1e-2 left the map too."""
+    monkeypatch.setattr(MujocoConfig, "validate", lambda self: None)  # what validation now refuses
+    cfg = EnvConfig(backend="mujoco", num_envs=1, num_agents=3, occupancy="raster")
+    cfg.layout.num_targets = 20
+    cfg.mujoco.rover_mass = mass
+    env = make_env(cfg)
+    try:
+        env.reset(seed=0)
+        rng = np.random.default_rng(0)
+        resets = 0
+        for _ in range(10):
+            r = env.step(rng.uniform(-1, 1, (1, 3, 2)))
+            resets += int(r.info["physics_reset"][0])
+            assert ((r.obs.positions >= 0) & (r.obs.positions <= 100)).all()
+        assert resets > 0
+        assert env.last_unstable_reasons[0]
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize("setting, field", [
+    ("env.mujoco.rover_mass=1.0e-6", "env.mujoco.rover_mass"),
+    ("env.mujoco.rover_mass=0.2", "env.mujoco.kp"),  # a sane mass, but the servo is too fast for the timestep
+    ("env.mujoco.kp=1.0e+9", "env.mujoco.kp"),
+    ("env.mujoco.force_limit=1.0e+12", "env.mujoco.force_limit"),
+    ("env.mujoco.guidance_period=.inf", "env.mujoco.guidance_period"),
+    ("env.mujoco.wheel_gain=1.0e+9", "env.mujoco.wheel_gain"),
+])
+def test_insane_masses_and_gains_are_refused(setting, field):
+    with pytest.raises(ConfigError, match=field.replace(".", r"\.")):
+        load_config(None, [setting])
+
+
+def test_slide_rover_accepts_a_coarse_timestep():
+    """control_period is a diffdrive setting: it no longer caps the slide rover's timestep at 0.02."""
+    cfg = load_config(None, ["env.mujoco.timestep=0.05", "env.mujoco.guidance_period=0.5"])
+    assert cfg.env.mujoco.physics_timestep == 0.05
+    with pytest.raises(ConfigError, match="env.mujoco.control_period"):
+        load_config(None, ["env.mujoco.rover=diffdrive", "env.mujoco.timestep=0.05"])
+
+
+def run_cli(module: str, args: list[str], monkeypatch, capsys) -> tuple[int, str, str]:
+    mod = __import__(f"mjswarm.cli.{module}", fromlist=["main"])
+    monkeypatch.setattr(sys, "argv", [f"mjswarm-{module}", *args])
+    rc = mod.main() if module == "inspect" else mod.main(args)
+    out = capsys.readouterr()
+    return rc, out.out, out.err
+
+
+def test_inspect_json_shows_physics_resets(tmp_path, monkeypatch, capsys):
+    js = tmp_path / "i.json"
+    sets = [a for s in RESETTING for a in ("--set", s)]
+    rc, _, err = run_cli("inspect", [*sets, "--set", "env.num_agents=3", "--steps", "3", "--json", str(js)],
+                         monkeypatch, capsys)
+    assert rc == 0, err
+    data = json.loads(js.read_text())
+    assert data["physics_resets"] >= 1 and data["steps"][0]["physics_reset"] is True
+    assert "runaway" in data["physics_reset_reasons"][0]
+    assert "physics diverged" in err
+
+
+def policy_checkpoint(tmp_path: Path, sets: list[str]) -> Path:
+    cfg = load_config(None, [*TINY_RUN, *sets])
+    learner = PPO(cfg.algo, cfg.env)
+    path = tmp_path / "p.pt"
+    save_checkpoint(path, trainer.config_yaml(cfg), learner.state_dict(), {"iteration": 0})
+    return path
+
+
+def test_eval_table_and_summary_show_physics_resets(tmp_path, capsys):
+    from mjswarm.cli.eval import main
+
+    path = policy_checkpoint(tmp_path, RESETTING)
+    js = tmp_path / "e.json"
+    assert main([str(path), "--episodes", "2", "--json", str(js)]) == 0
+    out = capsys.readouterr()
+    assert "physics_resets" in out.out.splitlines()[0] and "physics resets 2" in out.out
+    assert "2 of 2 episodes ended in a physics reset" in out.err
+    data = json.loads(js.read_text())
+    assert data["summary"]["physics_resets"]["mean"] == 1.0
+
+
+def test_training_with_resets_every_episode_stops(tmp_path, capsys):
+    cfg = load_config(ROOT / "configs" / "default.yaml", [*TINY_RUN, *RESETTING, "train.total_samples=1200",
+                                                          "train.tensorboard=false", "train.progress=false"])
+    with pytest.raises(trainer.PhysicsUnstable, match=r"episodes ended in a physics reset.*max_reset_fraction"):
+        trainer.train(cfg, tmp_path / "run")
+    with open(tmp_path / "run" / "metrics.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 1 and float(rows[0]["physics_resets"]) == 1.0
+    # the same through the console script: exit status 3 and one clear line
+    from mjswarm.cli.train import main
+
+    assert main(["--config", "configs/default.yaml", "--out", str(tmp_path / "run2"), "--set", *TINY_RUN,
+                 *RESETTING, "train.progress=false", "train.tensorboard=false"]) == 3
+    assert "ended in a physics reset" in capsys.readouterr().err
+    # a limit of 1.0 never stops
+    cfg = load_config(ROOT / "configs" / "default.yaml", [*TINY_RUN, *RESETTING, "train.total_samples=120",
+                                                          "env.mujoco.max_reset_fraction=1.0",
+                                                          "train.tensorboard=false", "train.progress=false"])
+    trainer.train(cfg, tmp_path / "run3")
+    assert torch.load(tmp_path / "run3" / "checkpoints" / "final.pt", weights_only=True)["counters"]["iteration"] == 1
