@@ -42,6 +42,7 @@ def files(tmp_path_factory) -> dict[str, Path]:
     put("eval_axis_train_key", "name: g\naxes:\n  - name: lr\n    stage: eval\n"
                                "    values: {a: {train.total_samples: 10}, b: {train.total_samples: 20}}\n")
     put("garbage_pt", b"\x00garbage")
+    put("broken_rover", '<mujoco><worldbody><body name="rover"><geom name="shell" size="1"</body></worldbody>')
     cfg = load_config(None, TINY_RUN)
     learner = PPO(cfg.algo, cfg.env)
     good = d / "good.pt"
@@ -103,6 +104,8 @@ BAD = [
     ("inspect", ["--policy", "{garbage_pt}", "--json", "{dir}/i.json"], "corrupt"),
     ("inspect", ["--json", "{a_file}/i.json"], "--json"),
     ("inspect", ["--seed", "-1", "--json", "{dir}/i.json"], "--seed"),
+    ("inspect", ["--set", "env.backend=mujoco", "env.mujoco.rover_file={broken_rover}", "--json", "{dir}/i.json"],
+     "broken_rover is not valid MJCF"),
     ("inspect", ["--config", "{bad_yaml}", "--json", "{dir}/i.json"], "not valid YAML"),
     ("eval", ["{good_pt}", "--json", "{a_file}/e.json"], "--json"),
     ("eval", ["{good_pt}", "--trace", "{a_file}/t.png"], "--trace"),

@@ -24,7 +24,10 @@ def load_rover(cfg: EnvConfig) -> mujoco.MjSpec:
     path = rover_file(cfg)
     if not path.is_file():
         raise FileNotFoundError(f"rover model {path} does not exist (env.mujoco.rover / rover_file)")
-    spec = mujoco.MjSpec.from_file(str(path))
+    try:
+        spec = mujoco.MjSpec.from_file(str(path))
+    except ValueError as exc:  # MuJoCo's XML parser: the message has no file name of ours
+        raise ValueError(f"rover model {path} is not valid MJCF: {' '.join(str(exc).split())}") from None
     if spec.body("rover") is None or spec.geom("shell") is None:
         raise ValueError(f"{path}: a rover model needs a body named 'rover' with a geom named 'shell'")
     mj = cfg.mujoco
