@@ -186,13 +186,22 @@ def test_nan_stop_keeps_the_last_good_checkpoint(tmp_path, monkeypatch, capsys):
     assert torch.load(out / "checkpoints" / "last.pt", weights_only=True)["counters"]["iteration"] == 1
 
 
-def test_resume_is_bit_identical(tmp_path):
+@pytest.mark.parametrize(
+    ("config", "extra"),
+    [("configs/default.yaml", []),
+     ("configs/default.yaml", ["env.action_latency=2"]),
+     ("configs/mujoco/slide.yaml", ["env.mujoco.workers=1"]),  # rendered occupancy: marker state matters
+     ("configs/mujoco/diffdrive.yaml", ["env.occupancy=raster", "env.num_envs=1"])],
+    ids=["kinematic", "kinematic-latency", "mujoco-slide-rendered", "mujoco-diffdrive"],
+)
+def test_resume_is_bit_identical(tmp_path, config, extra):
     # rich layouts, coverage memory, LIDAR noise; 30-step episodes straddle the 20-step iterations
-    sets = [*QUIET, "train.checkpoint_every=1", "env.lidar_noise=0.05", "env.max_steps=30"]
-    cfg = load_config("configs/default.yaml", [*sets, "train.total_samples=480"])
+    sets = [*QUIET, "train.checkpoint_every=1", "env.lidar_noise=0.05", "env.max_steps=30", *extra]
+    cfg = load_config(config, [*sets, "train.total_samples=480"])
+    half = load_config(config, [*sets, "train.total_samples=240"])
     whole, parts = tmp_path / "whole", tmp_path / "parts"
     trainer.train(cfg, whole)
-    trainer.train(load_config("configs/default.yaml", [*sets, "train.total_samples=240"]), parts)
+    trainer.train(half, parts)
     trainer.train(cfg, parts, resume=True)
     a = torch.load(whole / "checkpoints" / "final.pt", weights_only=True)
     b = torch.load(parts / "checkpoints" / "final.pt", weights_only=True)

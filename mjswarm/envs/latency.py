@@ -32,6 +32,19 @@ class ActionLatency:
         self.queue[:] = 0.0
         return self.env.reset(seed)
 
+    def state_dict(self) -> dict:
+        """The wrapped environment's state plus the actions still in flight."""
+        import torch
+
+        return {**self.env.state_dict(), "latency_queue": torch.from_numpy(self.queue.copy())}
+
+    def load_state_dict(self, state: dict) -> None:
+        queue = state.get("latency_queue")
+        if queue is None or tuple(queue.shape) != self.queue.shape:
+            raise ValueError(f"saved environment state holds no action queue of shape {self.queue.shape}")
+        self.env.load_state_dict(state)
+        self.queue = queue.numpy().copy()
+
     def step(self, actions: np.ndarray) -> StepResult:
         if self.steps == 0:
             return self.env.step(actions)

@@ -6,8 +6,8 @@ Run directory::
     RUN/metrics.csv            one row per iteration (columns: METRIC_COLUMNS)
     RUN/tb/                    TensorBoard events
     RUN/.lock                  held (flock) by the process training in RUN; a second one is refused
-    RUN/checkpoints/last.pt    periodic (every train.checkpoint_every iterations) - resume point; with the
-                               kinematic backend it holds the environments' state too (bit-identical resume)
+    RUN/checkpoints/last.pt    periodic (every train.checkpoint_every iterations) - resume point; it holds
+                               the environments' state too (bit-identical resume, both backends)
     RUN/checkpoints/best.pt    best mean targets explored in an iteration's finished episodes (written
                                together with last.pt, so it never comes from an iteration a resume discards)
     RUN/checkpoints/final.pt   end of training

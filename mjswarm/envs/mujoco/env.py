@@ -32,9 +32,6 @@ class MujocoSwarmEnv(SwarmEnv):
     """E MuJoCo worlds behind the batched interface; rules, rewards and metrics stay in core."""
 
     backend = "mujoco"
-    resumable = False
-    """MjData, controller and marker states are not checkpointed: a resumed MuJoCo run restarts its
-    in-progress episodes (from a seed tied to the iteration) and is not bit-identical to an uninterrupted one."""
 
     def __init__(self, cfg: EnvConfig, autoreset: bool = True) -> None:
         super().__init__(cfg, autoreset)
@@ -79,6 +76,26 @@ class MujocoSwarmEnv(SwarmEnv):
             yaw = np.arctan2(away[:, 1], away[:, 0])  # diffdrive rovers start facing outwards
             world.reset(pos, yaw)
             self.positions[i] = world.positions()
+
+    # ----------------------------------------------------------------- resume
+    def state_dict(self) -> dict:
+        """The core's state plus every world's integration state: a resumed run steps on bit for bit."""
+        import torch
+
+        state = super().state_dict()
+        state["physics"] = [torch.from_numpy(w.get_state()) for w in self.worlds]
+        return state
+
+    def load_state_dict(self, state: dict) -> None:
+        super().load_state_dict(state)
+        physics = state.get("physics")
+        if physics is None or len(physics) != self.num_envs:
+            raise ValueError("saved environment state holds no MuJoCo physics for every environment")
+        for i, layout in enumerate(self.layouts):
+            world = self._world_for(i, layout)  # the layout's model (compiled again if needed)
+            world.reset(self.positions[i], np.zeros(self.num_agents))
+            world.hide_targets(~self.targets_alive[i, : len(world.index.targets)])
+            world.set_state(physics[i].numpy())
 
     def _on_targets_collected(self, collected: np.ndarray) -> None:
         for i in np.flatnonzero(collected.any(axis=1)):

@@ -23,6 +23,10 @@ _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 """What a rollout starts from: time, qpos, qvel, act, plugin state (controls are passed apart)."""
 
 
+_RESUME = mujoco.mjtState.mjSTATE_INTEGRATION
+"""What a checkpoint keeps of a world: the full integration state, warm start included."""
+
+
 @dataclass
 class GuidanceReport:
     positions: np.ndarray
@@ -86,6 +90,20 @@ class World:
 
     def positions(self) -> np.ndarray:
         return self.index.rovers.positions(self.data)
+
+    def get_state(self) -> np.ndarray:
+        """Everything the next guidance step depends on: MuJoCo's integration state (time, qpos, qvel, act,
+        controls, warm start, ...); the controller's goal is set anew by every step."""
+        state = np.empty(mujoco.mj_stateSize(self.model, _RESUME))
+        mujoco.mj_getState(self.model, self.data, state, _RESUME)
+        return state
+
+    def set_state(self, state: np.ndarray) -> None:
+        """Restore ``get_state``'s output; positions and rays read the same kinematics as after a step."""
+        if state.shape != (mujoco.mj_stateSize(self.model, _RESUME),):
+            raise ValueError(f"physics state of size {state.shape} does not fit this world")
+        mujoco.mj_setState(self.model, self.data, state, _RESUME)
+        mujoco.mj_kinematics(self.model, self.data)
 
     def guide(self, setpoints: np.ndarray) -> GuidanceReport:
         """Drive towards ``setpoints`` [N, 2] for one guidance period."""
