@@ -1,8 +1,9 @@
 # The default learner (every improvement on; see mjswarm/learn/config.py and
 # mjswarm/envs/features.py for each switch), chosen by the studies in configs/ablations/learner_*.yaml:
 # MAPPO with a shared-grid critic on the occupancy grid pooled to 20 x 20 cells, GAE(0.95) with
-# bootstrapping on truncation, value normalisation, orthogonal init, learned log-std, 4 minibatches
-# x 5 epochs, a constant learning rate; 128-128 actor whose input adds to the LIDAR the rover's own
+# bootstrapping on truncation, value normalisation, orthogonal init, a fixed exploration variance
+# of 0.5 (a learned log-std shrank too early: -4.0 targets), 4 minibatches x 5 epochs, a constant
+# learning rate; 128-128 actor whose input adds to the LIDAR the rover's own
 # position, last action, the time and the swarm's coverage memory.
 # Environment: thesis Table 1, mixed reward, rich layouts, 7 rovers.
 env:
@@ -31,7 +32,7 @@ algo:
   normalize_advantage: true
   value_norm: true
   ortho_init: true
-  learn_log_std: true
+  learn_log_std: false
   action_var: 0.5
   epochs: 5
   minibatches: 4

@@ -7,7 +7,7 @@ description: >
   MAPPO on the thesis task: what the critic's view of the occupancy grid and the actor's policy
   input cost and buy. Reference arm `proposed`: the IPPO study's winning actor settings (policy
   input with own position, last action, time and coverage memory; 128-128; constant learning
-  rate; 16 environments) and a shared-grid critic on the grid average-pooled to 20 x 20 cells of
+  rate; fixed exploration variance 0.5; 16 environments) and a shared-grid critic on the grid average-pooled to 20 x 20 cells of
   5 m (stem 2, channels 16-32, width 128). `previous` is the default before this study.
 base: ../previous.yaml
 overrides:
@@ -20,6 +20,7 @@ overrides:
   env.features.coverage: true
   algo.actor_hidden: [128, 128]
   algo.lr_anneal: false
+  algo.learn_log_std: false
   algo.shared_critic_pool: 5
   algo.shared_critic_stem: 2
   algo.shared_critic_channels: [16, 32]
@@ -36,7 +37,7 @@ axes:
       proposed: {}
       previous: {env.num_envs: 8, env.features.position: false, env.features.last_action: false,
                  env.features.time: false, env.features.coverage: false, algo.actor_hidden: [64, 64],
-                 algo.lr_anneal: true, algo.shared_critic_pool: 1, algo.shared_critic_stem: 4,
+                 algo.lr_anneal: true, algo.learn_log_std: true, algo.shared_critic_pool: 1, algo.shared_critic_stem: 4,
                  algo.shared_critic_channels: [16, 32, 64], algo.shared_critic_hidden: 256}
       full_grid_critic: {algo.shared_critic_pool: 1, algo.shared_critic_stem: 4,
                          algo.shared_critic_channels: [16, 32, 64], algo.shared_critic_hidden: 256}
