@@ -106,16 +106,31 @@ def seed_curve(curve: list[dict[str, Any]], x_key: str, window: int = 10) -> tup
     return x, (total[1:] - total[start]) / (np.arange(len(y)) + 1 - start)
 
 
+def _with_wall(result: dict[str, Any]) -> tuple[list[dict[str, Any]], bool]:
+    """The training curve with a wall_s per row; rows of older records without one get the run's mean rate
+    (returned flag: True when interpolated)."""
+    curve = result.get("curve", [])
+    if all(r.get("wall_s") not in ("", None) for r in curve) or not result.get("train_wall_s"):
+        return curve, False
+    rate = result["train_wall_s"] / result["samples"]
+    return [{**r, "wall_s": float(r["samples"]) * rate} for r in curve], True
+
+
 def plot_curves(grid: GridSpec, cells: list[Cell], records: Records, path: Path) -> bool:
     """Training curves of targets explored against agent-samples and against training wall seconds:
     per training family the mean over seeds (each smoothed over 10 iterations), with a band of +- 1 std."""
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.2))
-    drawn = False
+    drawn = interpolated = False
     families = groups([c for c in cells if c.kind == "train"], train_key_names(grid))
-    for key, members in families.items():
-        curves = [records[c.id]["result"].get("curve", []) for c in members
-                  if records.get(c.id, {}).get("status") == "ok"]
-        curves = [c for c in curves if c]
+    colors = plt.get_cmap("tab20" if len(families) > 10 else "tab10")
+    for n, (key, members) in enumerate(families.items()):
+        results = [records[c.id]["result"] for c in members if records.get(c.id, {}).get("status") == "ok"]
+        curves = []
+        for result in results:
+            curve, guessed = _with_wall(result)
+            interpolated |= guessed
+            if curve:
+                curves.append(curve)
         if not curves:
             continue
         for ax, x_key in zip(axes, ("samples", "wall_s"), strict=True):
@@ -126,10 +141,12 @@ def plot_curves(grid: GridSpec, cells: list[Cell], records: Records, path: Path)
             grid_x = np.linspace(max(x[0] for x, _ in runs), min(x[-1] for x, _ in runs), 200)
             ys = np.stack([np.interp(grid_x, x, y) for x, y in runs])
             mean, std = ys.mean(axis=0), ys.std(axis=0)
-            ax.plot(grid_x, mean, lw=1.3, label=f"{_name(key)} ({len(runs)} seeds)")
-            ax.fill_between(grid_x, mean - std, mean + std, alpha=0.2)
+            color = colors(n % colors.N)
+            ax.plot(grid_x, mean, lw=1.3, color=color, label=f"{_name(key)} ({len(runs)} seeds)")
+            ax.fill_between(grid_x, mean - std, mean + std, alpha=0.2, color=color)
             drawn = True
-    for ax, xlabel in zip(axes, ("agent-samples", "training wall seconds (one core per run)"), strict=True):
+    wall = "training wall seconds (one core per run" + ("; from each run's mean rate)" if interpolated else ")")
+    for ax, xlabel in zip(axes, ("agent-samples", wall), strict=True):
         ax.set_xlabel(xlabel)
         ax.set_ylabel("training targets explored (finished episodes)")
         ax.grid(alpha=0.3)
