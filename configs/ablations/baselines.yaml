@@ -19,10 +19,10 @@ axes:
   - name: algo
     stage: train
     values:
-      mappo: {}
       ippo: {algo.name: ippo, env.occupancy_grid: false}
+      mappo: {}
 budgets:
-  train_samples: 10000000
+  train_samples: 5000000
   eval_episodes: 100
   eval_num_envs: 16
   eval_seed: 20261215
