@@ -61,7 +61,8 @@ def _main() -> int:
     else:
         out.mkdir(parents=True, exist_ok=True)
         (out / "command.txt").write_text(command + "\n")
-        opts = RunOptions(str(out), args.workers, args.ray, args.resume, args.threads)
+        threads = args.threads or grid.budgets.torch_threads  # the command line wins over the grid file
+        opts = RunOptions(str(out), args.workers, args.ray, args.resume, threads)
         records = run_cells(cells, opts)
     path = write_report(grid, str(args.grid), cells, records, out, command)
     bad = [c.id for c in cells if records.get(c.id, {}).get("status") != "ok"]
