@@ -103,7 +103,10 @@ def main() -> None:
         target.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(source, target)
         evals = {}
-        for ev in (c for c in cells if c.kind == "eval" and c.depends == cell.id):
+        reference = {a.name: a.reference for a in grid.axes if a.stage == "eval"}
+        main_evals = [c for c in cells if c.kind == "eval" and c.depends == cell.id
+                      and all(c.labels.get(k) == v for k, v in reference.items())]  # the task's own protocol
+        for ev in main_evals:
             erec = store.read(ev.id)
             if erec is None or erec.get("status") != "ok":
                 continue

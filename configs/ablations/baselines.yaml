@@ -21,6 +21,22 @@ axes:
     values:
       ippo: {algo.name: ippo, env.occupancy_grid: false}
       mappo: {}
+  # Deployment scalability (thesis Figs. 17-19): the 7-rover policies with 3 to 20 rovers for 70 steps
+  # among 100 targets; the reference value `task` is the thesis task itself (7 rovers, 100 steps, 140).
+  - name: rovers
+    stage: eval
+    backends: [kinematic]
+    values:
+      task: {}
+      n03: {env.num_agents: 3, env.max_steps: 70, env.layout.num_targets: 100}
+      n05: {env.num_agents: 5, env.max_steps: 70, env.layout.num_targets: 100}
+      n07: {env.num_agents: 7, env.max_steps: 70, env.layout.num_targets: 100}
+      n09: {env.num_agents: 9, env.max_steps: 70, env.layout.num_targets: 100}
+      n11: {env.num_agents: 11, env.max_steps: 70, env.layout.num_targets: 100}
+      n13: {env.num_agents: 13, env.max_steps: 70, env.layout.num_targets: 100}
+      n15: {env.num_agents: 15, env.max_steps: 70, env.layout.num_targets: 100}
+      n17: {env.num_agents: 17, env.max_steps: 70, env.layout.num_targets: 100}
+      n20: {env.num_agents: 20, env.max_steps: 70, env.layout.num_targets: 100}
 budgets:
   train_samples: 5000000
   eval_episodes: 100
@@ -28,6 +44,7 @@ budgets:
   eval_seed: 20261215
   torch_threads: 1
 report:
+  scalability_axis: rovers
   notes: >
     Evaluation: deterministic actions (the Gaussian mean), 100 rich layouts from evaluation seed
     20261215 in batches of 16 (exactly what `mjswarm-eval POLICY --episodes 100 --seed 20261215`
