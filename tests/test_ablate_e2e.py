@@ -170,3 +170,47 @@ def test_ray_local_instance(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> 
     rows = check_outputs(out, expect_failed=False)
     assert code == 0
     assert sum(r["status"] == "ok" for r in rows) == 1 + 6
+
+
+def test_killing_the_driver_takes_its_workers_with_it(tmp_path: Path) -> None:
+    """A SIGKILLed mjswarm-ablate leaves no orphan worker training on into the grid's run directories."""
+    import os
+    import signal
+    import subprocess
+    import time
+
+    grid = tmp_path / "g.yaml"
+    overrides = {**TINY, "algo.batch_size": 72}
+    grid.write_text(yaml.safe_dump({"name": "orphans", "overrides": overrides, "train_backends": ["kinematic"],
+                                    "eval_backends": ["kinematic"], "seeds": [0, 1],
+                                    "budgets": {"train_samples": 10_000_000, "eval_episodes": 1}}))
+    driver = subprocess.Popen([sys.executable, "-m", "mjswarm.cli.ablate", str(grid), "--workers", "2",
+                               "--out", str(tmp_path / "out")], stderr=subprocess.DEVNULL)
+
+    def workers() -> list[int]:
+        out = subprocess.run(["ps", "-eo", "pid=,ppid="], capture_output=True, text=True).stdout.split()
+        pairs = list(zip(map(int, out[::2]), map(int, out[1::2]), strict=True))
+        return [pid for pid, ppid in pairs if ppid == driver.pid]
+
+    deadline = time.time() + 60
+    while time.time() < deadline and not list((tmp_path / "out").glob("runs/*/metrics.csv")):
+        time.sleep(0.5)  # the workers are training
+    kids = workers()
+    assert kids, "no worker started"
+    os.kill(driver.pid, signal.SIGKILL)
+    driver.wait()
+    deadline = time.time() + 20
+    alive = kids
+    while alive and time.time() < deadline:
+        time.sleep(0.5)
+        alive = [k for k in kids if os.path.exists(f"/proc/{k}") and "zombie" not in _state(k)]
+    for k in alive:  # do not leave them training when the assertion fails
+        os.kill(k, signal.SIGKILL)
+    assert not alive, f"workers {alive} outlived their driver"
+
+
+def _state(pid: int) -> str:
+    try:
+        return open(f"/proc/{pid}/status").read().split("State:")[1].split("\n")[0].lower()
+    except (OSError, IndexError):
+        return "zombie"

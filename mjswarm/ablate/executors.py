@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import multiprocessing
+import os
+import sys
 import time
 from typing import Any, Protocol
 
@@ -33,8 +35,20 @@ def _lost(cell: Cell, error: BaseException) -> dict[str, Any]:
     }
 
 
+def _die_with_parent() -> None:
+    """Pool initializer: a worker gets SIGKILL when the driver dies (Linux), so a killed ``mjswarm-ablate``
+    leaves no orphan training that goes on writing into the grid's run directories."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+        import signal
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL))  # PR_SET_PDEATHSIG
+        if os.getppid() == 1:  # the driver died before the call: follow it now
+            os._exit(1)
+
+
 class LocalExecutor:
-    """``workers`` spawned processes on this machine."""
+    """``workers`` spawned processes on this machine (each dies with the driver)."""
 
     def __init__(self, out_dir: str, workers: int, threads: int) -> None:
         self.out_dir, self.workers, self.threads = out_dir, workers, threads
@@ -42,7 +56,8 @@ class LocalExecutor:
         self.futures: dict[cf.Future, tuple[Cell, str | None]] = {}
 
     def _pool(self) -> cf.ProcessPoolExecutor:
-        return cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"))
+        return cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"),
+                                      initializer=_die_with_parent)
 
     def submit(self, cell: Cell, checkpoint: str | None) -> None:
         fut = self.pool.submit(run_cell, cell.to_dict(), self.out_dir, self.threads, checkpoint)
