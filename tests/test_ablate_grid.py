@@ -134,3 +134,12 @@ def test_digest_survives_a_new_config_field_but_not_a_changed_default() -> None:
     changed_default = {**old_defaults, "algo": {"clip": 0.3, "epochs": 5}}
     assert _non_default(cell, changed_default) != before
     assert _non_default({**cell, "env": {"num_envs": 16}}, old_defaults) != before
+
+
+def test_a_train_axis_value_may_set_its_own_budget(tmp_path: Path) -> None:
+    grid = {**BASE, "axes": [{"name": "algo", "stage": "train",
+                              "values": {"ippo": {}, "long": {"train.total_samples": 12345}}}]}
+    cells = expand(load_grid(write(tmp_path, grid)))
+    budgets = {c.labels["algo"]: c.config["train"]["total_samples"] for c in cells if c.kind == "train"}
+    assert budgets == {"ippo": BASE["budgets"]["train_samples"], "long": 12345}
+    assert {c.config["train"]["seed"] for c in cells if c.kind == "train"} == set(BASE["seeds"])

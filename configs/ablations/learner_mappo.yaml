@@ -7,8 +7,9 @@ description: >
   MAPPO on the thesis task: what the critic's view of the occupancy grid and the actor's policy
   input cost and buy. Reference arm `proposed`: the IPPO study's winning actor settings (policy
   input with own position, last action, time and coverage memory; 128-128; constant learning
-  rate; fixed exploration variance 0.5; 16 environments) and a shared-grid critic on the grid average-pooled to 20 x 20 cells of
-  5 m (stem 2, channels 16-32, width 128). `previous` is the default before this study.
+  rate; fixed exploration variance 0.5; 16 environments) and a shared-grid critic on the grid
+  average-pooled to 20 x 20 cells of 5 m (stem 2, channels 16-32, width 128). `full_grid_critic` gives the critic the full 100 x 100
+  grid through the previous default's trunk (stem 4, channels 16-32-64, width 256).
 base: ../previous.yaml
 overrides:
   algo.name: mappo
@@ -35,14 +36,8 @@ axes:
     stage: train
     values:
       proposed: {}
-      previous: {env.num_envs: 8, env.features.position: false, env.features.last_action: false,
-                 env.features.time: false, env.features.coverage: false, algo.actor_hidden: [64, 64],
-                 algo.lr_anneal: true, algo.learn_log_std: true, algo.shared_critic_pool: 1, algo.shared_critic_stem: 4,
-                 algo.shared_critic_channels: [16, 32, 64], algo.shared_critic_hidden: 256}
       full_grid_critic: {algo.shared_critic_pool: 1, algo.shared_critic_stem: 4,
                          algo.shared_critic_channels: [16, 32, 64], algo.shared_critic_hidden: 256}
-      lidar_only: {env.features.position: false, env.features.last_action: false,
-                   env.features.time: false, env.features.coverage: false}
 budgets:
   train_samples: 1000000
   eval_episodes: 20

@@ -106,10 +106,11 @@ def expand(grid: GridSpec) -> list[Cell]:
             if _excluded(grid, {"train_backend": backend, **picked}):
                 continue
             for seed in grid.seeds:
-                data = merge(base, {"env": {"backend": backend}})
+                # the grid's budget, unless a train-axis value gives its cells their own train.total_samples
+                data = merge(base, {"env": {"backend": backend}, "train": {"total_samples": grid.budgets.train_samples}})
                 for axis in train_axes:
                     data = merge(data, nest(axis.values[picked[axis.name]]))
-                data = merge(data, {"train": {"seed": seed, "total_samples": grid.budgets.train_samples}})
+                data = merge(data, {"train": {"seed": seed}})
                 cid = ".".join(p for p in ("train", backend, _label(picked), f"s{seed}") if p)
                 try:
                     cfg = config_from_dict(data)

@@ -76,7 +76,8 @@ class BudgetSpec:
     """What each cell may spend."""
 
     train_samples: int = 4800
-    """Agent-samples per training cell (train.total_samples)."""
+    """Agent-samples per training cell (train.total_samples); a train-axis value that sets train.total_samples
+    gives its cells their own budget."""
     eval_episodes: int = 10
     """Episodes per evaluation cell (deterministic policy)."""
     eval_num_envs: int = 10
