@@ -1,7 +1,8 @@
 """The whole configuration of a run: ``env``, ``algo`` and ``train`` sections.
 
-``load_config(path, overrides)`` reads YAML (``base:`` files merged underneath), applies
-dotted ``--set`` overrides, builds the typed sections and validates them before any work.
+``load_config(path, overrides)`` reads YAML (``base:`` files merged underneath; a packaged preset
+name such as ``quick`` or ``mujoco/slide`` where no such file exists), applies dotted ``--set``
+overrides, builds the typed sections and validates them before any work.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import yaml
 
 from mjswarm.envs.config import EnvConfig
 from mjswarm.learn.config import AlgoConfig, TrainConfig
+from mjswarm.resources import resolve_config
 from mjswarm.typedconfig import ConfigError, from_dict, load_yaml, merge, parse_overrides, to_dict, validate_tree
 
 __all__ = ["Config", "ConfigError", "load_config", "config_from_dict", "save_config"]
@@ -46,8 +48,9 @@ def config_from_dict(data: dict[str, Any], overrides: list[str] | None = None) -
 
 
 def load_config(path: str | Path | None, overrides: list[str] | None = None) -> Config:
-    """Read a YAML config (or the defaults when ``path`` is None) and validate it."""
-    data = load_yaml(path) if path is not None else {}
+    """Read a YAML config - a file, or a packaged preset by name - (the defaults when ``path`` is None) and
+    validate it."""
+    data = load_yaml(resolve_config(path)) if path is not None else {}
     return config_from_dict(data, overrides)
 
 

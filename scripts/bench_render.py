@@ -46,13 +46,13 @@ print(time.perf_counter() - t0, time.process_time(), loaded)
 
 def bench_render(steps: int, size: int) -> dict:
     from mjswarm.config import load_config
+    from mjswarm.policies import RandomPolicy
     from mjswarm.record.eval_video import record_episodes
-    from mjswarm.record.policies import UniformPolicy
     from mjswarm.record.render import EpisodeRenderer
     from mjswarm.record.video import VideoWriter, probe_video
 
     cfg = load_config(None, [f"env.max_steps={steps}"])
-    record = record_episodes(UniformPolicy(cfg.env.max_action, 0), cfg, 1, seed=0)[0]
+    record = record_episodes(RandomPolicy(cfg.env.max_action, 0), cfg, 1, seed=0)[0]
     frames = record.steps + 1
     with EpisodeRenderer(size, "top", trail=20, beams_of=0) as renderer:
         renderer.frame(record, 0)  # scene compile and GL context are a one-off cost
@@ -78,13 +78,13 @@ def bench_render(steps: int, size: int) -> dict:
 def bench_eval_video(steps: int) -> dict:
     """What one training video costs: a full default episode recorded and rendered at 480 px."""
     from mjswarm.config import load_config
+    from mjswarm.policies import RandomPolicy
     from mjswarm.record.eval_video import record_eval_video
-    from mjswarm.record.policies import UniformPolicy
 
     cfg = load_config(None, [f"env.max_steps={steps}"])
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        records = record_eval_video(UniformPolicy(cfg.env.max_action, 0), cfg, Path(tmp) / "v.mp4", size=480)
+        records = record_eval_video(RandomPolicy(cfg.env.max_action, 0), cfg, Path(tmp) / "v.mp4", size=480)
         wall = time.perf_counter() - t0
     return {"steps": records[0].steps, "size": 480, "seconds": round(wall, 2)}
 

@@ -10,8 +10,9 @@ import torch
 from mjswarm.config import load_config
 from mjswarm.envs import make_env
 from mjswarm.learn.evaluate import evaluate
-from mjswarm.learn.policy import Policy, RandomPolicy
+from mjswarm.learn.policy import Policy
 from mjswarm.learn.ppo import PPO
+from mjswarm.policies import RandomPolicy
 
 ROOT = Path(__file__).resolve().parents[1]
 SMALL = [

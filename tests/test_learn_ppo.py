@@ -14,9 +14,10 @@ from mjswarm.config import load_config
 from mjswarm.envs import make_env
 from mjswarm.learn.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from mjswarm.learn.evaluate import evaluate
-from mjswarm.learn.policy import RandomPolicy, load_policy
+from mjswarm.learn.policy import load_policy
 from mjswarm.learn.ppo import PPO
 from mjswarm.learn.trainer import config_yaml
+from mjswarm.policies import RandomPolicy
 
 ROOT = Path(__file__).resolve().parents[1]
 THESIS = ROOT / "configs" / "thesis"

@@ -16,9 +16,9 @@ from mcap.reader import make_reader
 
 from mjswarm.envs import make_env
 from mjswarm.layout import LayoutConfig
+from mjswarm.policies import RandomPolicy
 from mjswarm.record.episode import run_episode
 from mjswarm.record.mcap_log import read_mcap_messages, write_episodes_mcap
-from mjswarm.record.policies import UniformPolicy
 from tests.helpers import small_env_config
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -35,7 +35,7 @@ def _records(steps=(4, 6), num_agents=3):
     cfg = small_env_config(num_agents=num_agents, max_steps=max(steps), occupancy_grid=False,
                            layout=LayoutConfig(mode="rich", num_targets=25, num_obstacles=4))
     env = make_env(cfg, autoreset=False)
-    policy = UniformPolicy(2.0, seed=0)
+    policy = RandomPolicy(2.0, seed=0)
     return [run_episode(env, policy.act, seed=k, max_steps=s) for k, s in enumerate(steps)]
 
 
@@ -120,11 +120,11 @@ import numpy as np
 from mjswarm.envs import make_env
 from mjswarm.record.episode import run_episode
 from mjswarm.record.mcap_log import McapEpisodeLogger
-from mjswarm.record.policies import UniformPolicy
+from mjswarm.policies import RandomPolicy
 sys.path.insert(0, {root!r})
 from tests.helpers import small_env_config
 env = make_env(small_env_config(num_agents=2, max_steps=5, occupancy_grid=False), autoreset=False)
-record = run_episode(env, UniformPolicy(2.0).act, seed=0)
+record = run_episode(env, RandomPolicy(2.0).act, seed=0)
 log = McapEpisodeLogger(sys.argv[1], 2)
 states = 0
 while True:  # runs until killed

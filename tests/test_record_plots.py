@@ -9,9 +9,9 @@ from matplotlib.image import imread
 
 from mjswarm.envs import make_env
 from mjswarm.layout import LayoutConfig
+from mjswarm.policies import RandomPolicy
 from mjswarm.record.episode import run_episode
 from mjswarm.record.plots import plot_eval_boxes, plot_time_strip, strip_steps
-from mjswarm.record.policies import UniformPolicy
 from tests.helpers import small_env_config
 
 
@@ -23,7 +23,7 @@ def _png_ok(path, min_width: int) -> None:
 def test_time_strip(tmp_path):
     cfg = small_env_config(num_agents=3, max_steps=12, occupancy_grid=False,
                            layout=LayoutConfig(num_targets=60, num_obstacles=6))
-    record = run_episode(make_env(cfg, autoreset=False), UniformPolicy(2.0, seed=0).act, seed=0)
+    record = run_episode(make_env(cfg, autoreset=False), RandomPolicy(2.0, seed=0).act, seed=0)
     assert strip_steps(12, 5) == [0, 3, 6, 9, 12]
     out = plot_time_strip(record, tmp_path / "figs" / "strip.png", panels=5)
     _png_ok(out, 5 * 200)

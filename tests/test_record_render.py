@@ -7,8 +7,8 @@ import pytest
 
 from mjswarm.envs import make_env
 from mjswarm.layout import LayoutConfig
+from mjswarm.policies import RandomPolicy, ZeroPolicy
 from mjswarm.record.episode import run_episode
-from mjswarm.record.policies import UniformPolicy, ZeroPolicy
 from tests.helpers import make_layout, small_env_config
 
 
@@ -30,7 +30,7 @@ def _green(frame: np.ndarray) -> int:
 def test_egl_renders_moving_rovers():
     from mjswarm.record.render import EpisodeRenderer
 
-    record = _record(UniformPolicy(2.0, seed=1))
+    record = _record(RandomPolicy(2.0, seed=1))
     assert record.positions.shape == (7, 3, 2) and record.steps == 6
     with EpisodeRenderer(size=128, camera="top", trail=5, beams_of=0) as renderer:
         first, last = renderer.frame(record, 0), renderer.frame(record, record.steps)
@@ -43,7 +43,7 @@ def test_egl_renders_moving_rovers():
 def test_other_cameras(camera):
     from mjswarm.record.render import EpisodeRenderer
 
-    record = _record(UniformPolicy(2.0, seed=2), steps=2)
+    record = _record(RandomPolicy(2.0, seed=2), steps=2)
     with EpisodeRenderer(size=96, camera=camera, beams_of=None) as renderer:
         frames = list(renderer.frames(record))
     assert len(frames) == 3 and all(f.shape == (96, 96, 3) and f.std() > 5 for f in frames)
@@ -69,7 +69,7 @@ def test_mujoco_backend_replays_alike():
     pytest.importorskip("mjswarm.envs.mujoco")
     from mjswarm.record.render import EpisodeRenderer
 
-    record = _record(UniformPolicy(2.0, seed=1), steps=3, backend="mujoco")
+    record = _record(RandomPolicy(2.0, seed=1), steps=3, backend="mujoco")
     assert record.params["backend"] == "mujoco"
     with EpisodeRenderer(size=96) as renderer:
         frames = list(renderer.frames(record))
@@ -82,7 +82,7 @@ def test_kinematic_episode_is_replayed_in_the_backend_scene():
     """One scene for both backends: the replay's model is ``build_scene``'s (rover entities, named walls)."""
     from mjswarm.record.render import EpisodeRenderer
 
-    record = _record(UniformPolicy(2.0, seed=1), steps=2)
+    record = _record(RandomPolicy(2.0, seed=1), steps=2)
     with EpisodeRenderer(size=64, beams_of=None) as renderer:
         renderer.frame(record, 2)
         model, data = renderer.replay.model, renderer.replay.data

@@ -28,8 +28,8 @@ def test_record_eval_video_with_learner_policy(tmp_path):
 
 
 def test_training_hook_records_every_k(tmp_path, monkeypatch):
+    from mjswarm.policies import ZeroPolicy
     from mjswarm.record import training_video
-    from mjswarm.record.policies import ZeroPolicy
     from mjswarm.record.training_video import maybe_record_training_video, prepare_training_video
 
     cfg = load_config(None, ["env.num_agents=2", "env.max_steps=3", "env.layout.num_targets=20"])

@@ -107,7 +107,8 @@ def expand(grid: GridSpec) -> list[Cell]:
                 continue
             for seed in grid.seeds:
                 # the grid's budget, unless a train-axis value gives its cells their own train.total_samples
-                data = merge(base, {"env": {"backend": backend}, "train": {"total_samples": grid.budgets.train_samples}})
+                budget = {"total_samples": grid.budgets.train_samples}
+                data = merge(base, {"env": {"backend": backend}, "train": budget})
                 for axis in train_axes:
                     data = merge(data, nest(axis.values[picked[axis.name]]))
                 data = merge(data, {"train": {"seed": seed}})

@@ -19,7 +19,8 @@ def add_set_arg(parser: argparse.ArgumentParser) -> None:
 
 
 def add_config_args(parser: argparse.ArgumentParser, required: bool = False) -> None:
-    parser.add_argument("--config", required=required, help="YAML config file (defaults when omitted)")
+    parser.add_argument("--config", required=required,
+                        help="YAML config file or a packaged preset (quick, mujoco/slide, ...); defaults when omitted")
     add_set_arg(parser)
 
 

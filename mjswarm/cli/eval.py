@@ -1,8 +1,14 @@
-"""mjswarm-eval: run a trained policy deterministically and report exploration and collisions.
+"""mjswarm-eval: run a policy deterministically and report exploration and collisions.
 
 mjswarm-eval RUN_DIR|CHECKPOINT [--episodes K] [--agents N] [--targets M] [--steps T]
              [--layout fixed|rich] [--seed S] [--backend kinematic|mujoco] [--json OUT] [--trace PNG]
              [--mcap FILE.mcap]
+mjswarm-eval random|zero|heuristic|planner [--config FILE|PRESET] [--set KEY=VALUE ...] [the options above]
+
+A trained policy runs in the environment it was trained in (changed by the options); a scripted one
+(mjswarm.policies: random, zero, the LIDAR-only heuristic, the privileged planner) in --config's
+environment, by default the ``default`` preset's: the thesis task (7 rovers, 140 targets, rich
+layouts, mixed reward).
 """
 
 from __future__ import annotations
@@ -13,18 +19,25 @@ import json
 import sys
 from pathlib import Path
 
-from mjswarm.cli.common import check_output, check_seed
-from mjswarm.config import ConfigError
+from mjswarm.cli.common import add_set_arg, check_output, check_seed
+from mjswarm.config import ConfigError, load_config
 from mjswarm.learn.checkpoint import CheckpointError
 from mjswarm.learn.evaluate import METRICS, evaluate
-from mjswarm.learn.policy import load_policy
+from mjswarm.policies import SCRIPTED, load_named_policy
+
+DEFAULT_TASK = "default"
+"""The preset whose environment scripted policies are evaluated in when --config is not given."""
 
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="mjswarm-eval", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    p.add_argument("path", help="run directory (final.pt, else best.pt, else last.pt) or checkpoint file")
+    p.add_argument("path", help="run directory (final.pt, else best.pt, else last.pt), checkpoint file, or a "
+                                f"scripted policy: {', '.join(SCRIPTED)}")
+    p.add_argument("--config", help=f"scripted policies: the environment's config file or preset "
+                                    f"(default: {DEFAULT_TASK})")
+    add_set_arg(p)
     p.add_argument("--episodes", type=int, default=10)
     p.add_argument("--agents", type=int, help="rovers (default: as trained)")
     p.add_argument("--targets", type=int, help="targets per layout (default: as trained)")
@@ -38,6 +51,18 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _policy_and_env(args: argparse.Namespace):
+    """(policy, env config before the options): a scripted policy in --config's environment, or a trained
+    one in its own (where --config / --set do not apply)."""
+    if str(args.path) in SCRIPTED:
+        env = load_config(args.config or DEFAULT_TASK, args.overrides).env
+        return load_named_policy(args.path, env, args.seed)[0], env
+    if args.config or args.overrides:
+        raise ConfigError("--config/--set apply to scripted policies only: a checkpoint brings its own config")
+    policy, cfg = load_named_policy(args.path)
+    return policy, cfg.env
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
@@ -49,8 +74,7 @@ def main(argv: list[str] | None = None) -> int:
                 raise ConfigError(f"{flag} must be >= 1, got {value}")
         for flag, value in (("--json", args.json), ("--trace", args.trace), ("--mcap", args.mcap)):
             check_output(value, flag)
-        policy = load_policy(args.path)
-        env = policy.config.env
+        policy, env = _policy_and_env(args)
         layout = env.layout
         if args.targets is not None:
             layout = dataclasses.replace(layout, num_targets=args.targets)
@@ -64,7 +88,7 @@ def main(argv: list[str] | None = None) -> int:
         layout.validate()
         env.validate()
         result = evaluate(policy, env, args.episodes, seed=args.seed, trajectories=args.trace is not None)
-    except (ConfigError, CheckpointError, ValueError) as exc:
+    except (ConfigError, CheckpointError, ValueError, FileNotFoundError) as exc:
         print(f"mjswarm-eval: error: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:
@@ -89,6 +113,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         meta = {
             "checkpoint": str(args.path),
+            "policy": str(args.path) if str(args.path) in SCRIPTED else "checkpoint",
             "agents": env.num_agents,
             "steps": env.max_steps,
             "layout": env.layout.mode,

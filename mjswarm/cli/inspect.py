@@ -1,7 +1,7 @@
 """``mjswarm-inspect``: run one episode and dump everything that happened, step by step.
 
     mjswarm-inspect --config FILE [--set key=value ...] --seed S --steps K
-                    [--policy random|zero|CHECKPOINT] [--backend kinematic|mujoco]
+                    [--policy random|zero|heuristic|planner|CHECKPOINT] [--backend kinematic|mujoco]
                     --json OUT [--png OUT] [--beams-of ROVER]
 """
 
@@ -19,8 +19,8 @@ from mjswarm.config import load_config
 from mjswarm.envs import make_env
 from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.features import as_seen_by
+from mjswarm.policies import SCRIPTED, bind_env, load_named_policy
 from mjswarm.record.episode import EpisodeRecord, episode_params, run_episode
-from mjswarm.record.policies import load_named_policy
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -28,7 +28,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_config_args(p)
     p.add_argument("--seed", type=int, default=0, help="environment (and random policy) seed")
     p.add_argument("--steps", type=int, default=10, help="steps to run (stops early when the episode ends)")
-    p.add_argument("--policy", default="random", help="random, zero, or a checkpoint / run directory")
+    p.add_argument("--policy", default="random", help=f"{', '.join(SCRIPTED)} or a checkpoint / run directory")
     p.add_argument("--backend", choices=["kinematic", "mujoco"], help="override env.backend")
     p.add_argument("--json", required=True, type=Path, help="where to write the episode record")
     p.add_argument("--png", type=Path, help="draw the final scene with one rover's LIDAR beams")
@@ -92,8 +92,9 @@ def main() -> int:
         raise ValueError(f"--steps must be >= 0, got {args.steps}")
     if not 0 <= args.beams_of < cfg.env.num_agents:
         raise ValueError(f"--beams-of must lie in [0, {cfg.env.num_agents - 1}], got {args.beams_of}")
-    policy, _ = load_named_policy(args.policy, cfg.env.max_action, args.seed)
+    policy, _ = load_named_policy(args.policy, cfg.env, args.seed)
     env = make_env(as_seen_by(policy, cfg.env), autoreset=False)
+    bind_env(policy, env)
     try:
         rec = run_episode(env, lambda obs: policy.act(obs, deterministic=True), args.seed, max_steps=args.steps)
     finally:

@@ -2,7 +2,7 @@
 
     mjswarm-render RUN_DIR|CHECKPOINT --out FILE.mp4 [--backend mujoco|kinematic] [--camera top|follow|orbit]
                    [--size PIXELS] [--episodes K] [--seed S] [--mcap FILE.mcap] [--strip FILE.png]
-    mjswarm-render --policy random|zero [--config FILE] [--set key=value ...] --out FILE.mp4 ...
+    mjswarm-render --policy random|zero|heuristic|planner [--config FILE] [--set key=value ...] --out FILE.mp4 ...
 
 Both backends are replayed in the mujoco backend's scene of the episode's layout (``build_scene``),
 so they look alike.
@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 from mjswarm.cli.common import add_config_args, check_seed
+from mjswarm.policies import SCRIPTED
 from mjswarm.typedconfig import ConfigError
 
 
@@ -26,7 +27,7 @@ def build_parser() -> argparse.ArgumentParser:
                                 epilog="\n\n".join(__doc__.split("\n\n")[1:]),
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("checkpoint", nargs="?", help="run directory or checkpoint file (or use --policy)")
-    p.add_argument("--policy", choices=["random", "zero"], help="a baseline policy instead of a checkpoint")
+    p.add_argument("--policy", choices=SCRIPTED, help="a scripted policy instead of a checkpoint")
     add_config_args(p)
     p.add_argument("--out", required=True, type=Path, help="the mp4 to write")
     p.add_argument("--backend", choices=["kinematic", "mujoco"], help="override env.backend")
@@ -46,17 +47,17 @@ def build_parser() -> argparse.ArgumentParser:
 def _load(args: argparse.Namespace):
     """(policy, env config) from the positional checkpoint or --policy with --config/--set."""
     from mjswarm.config import load_config
-    from mjswarm.record.policies import load_named_policy
+    from mjswarm.policies import load_named_policy
 
     if (args.checkpoint is None) == (args.policy is None):
-        raise ValueError("give either a checkpoint / run directory or --policy random|zero")
+        raise ValueError(f"give either a checkpoint / run directory or --policy {'|'.join(SCRIPTED)}")
     if args.checkpoint is not None:
         if args.config or args.overrides:
             raise ValueError("--config/--set apply to --policy only: a checkpoint brings its own config")
         policy, cfg = load_named_policy(args.checkpoint, seed=args.seed)
         return policy, cfg
     cfg = load_config(args.config, args.overrides)
-    policy, _ = load_named_policy(args.policy, cfg.env.max_action, args.seed)
+    policy, _ = load_named_policy(args.policy, cfg.env, args.seed)
     return policy, cfg
 
 

@@ -1,6 +1,7 @@
 """mjswarm-train: train MAPPO / IPPO from a YAML config.
 
 mjswarm-train --config configs/quick.yaml [--set a.b=c ...] [--out DIR] [--device cpu|cuda|auto]
+mjswarm-train --config quick ...        (a preset shipped in the package, from any directory)
 mjswarm-train --resume RUN_DIR [--set train.total_samples=...]
 """
 
@@ -22,7 +23,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="mjswarm-train", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    p.add_argument("--config", help="YAML config (base: files are merged underneath)")
+    p.add_argument("--config", help="YAML config (base: files are merged underneath), or a packaged preset: "
+                                     "quick, default, ippo, mujoco/slide, mujoco/diffdrive, thesis/...")
     add_set_arg(p)
     p.add_argument("--out", help="run directory (default: train.out_dir/<config name>-<time>)")
     p.add_argument("--resume", metavar="RUN_DIR", help="continue a run from RUN_DIR/checkpoints/last.pt")

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
+from mjswarm.envs.rovers import ROVERS
 from mjswarm.typedconfig import require
 
 SANE_RANGES = {
@@ -22,23 +23,22 @@ making sense (a 1 g rover, a 10 GN servo). Zero is allowed only for NON_NEGATIVE
 
 NON_NEGATIVE = ("kv", "drive_gain", "heading_gain", "goal_tolerance")
 
-ROVER_TIMESTEPS = {"slide": 0.01, "diffdrive": 0.002}
-"""Default physics timestep of each rover model (s), the coarsest that ends a guidance step within
-~5 cm of a 0.0005 s simulation (scripts/timestep_convergence.py): the slide rover's servo and
-shell contacts need 100 Hz; the diffdrive rover's wheels, near their traction limit, need 500 Hz
-(at 200 Hz its first 2 m move ends 0.6 m off)."""
+ROVER_TIMESTEPS = {name: model.timestep for name, model in ROVERS.items()}
+"""Default physics timestep of each rover model (s), from the rover registry (``mjswarm/envs/rovers.py``):
+slide 0.01, diffdrive 0.002, the coarsest that end a guidance step within ~5 cm of a 0.0005 s simulation."""
 
 
 @dataclass
 class MujocoConfig:
     """Settings of the MuJoCo backend (ignored by the kinematic one)."""
 
-    rover: Literal["slide", "diffdrive"] = "slide"
-    """slide: x/y slide joints with position actuators; diffdrive: two driven wheels and a caster."""
+    rover: str = "slide"
+    """A rover of the registry (mjswarm/envs/rovers.py). slide: x/y slide joints with position actuators;
+    diffdrive: two driven wheels and two casters."""
     rover_file: str | None = None
-    """MJCF file of the rover (a body named 'rover'); None: assets/rovers/<rover>.xml."""
+    """MJCF file of the rover (a body named 'rover'), tuned and driven as ``rover``; None: the registry's asset."""
     timestep: float | None = None
-    """Physics timestep (s); None: the rover model's default (ROVER_TIMESTEPS: slide 0.01, diffdrive 0.002)."""
+    """Physics timestep (s); None: the rover model's default (the registry: slide 0.01, diffdrive 0.002)."""
     guidance_period: float = 0.5
     """Seconds the low-level controller runs per guidance action."""
     integrator: Literal["Euler", "implicitfast", "implicit", "RK4"] = "implicitfast"
@@ -88,6 +88,8 @@ class MujocoConfig:
     """Threads that step environments in parallel (a guidance step is one GIL-free rollout call)."""
 
     def validate(self) -> None:
+        require(self.rover in ROVERS, "env.mujoco.rover", f"{self.rover!r} is not one of {sorted(ROVERS)}")
+        model = ROVERS[self.rover]
         if self.timestep is not None:
             require(
                 math.isfinite(self.timestep) and 0 < self.timestep <= 0.1,
@@ -101,7 +103,7 @@ class MujocoConfig:
             f"must be >= the physics timestep ({dt}), got {self.guidance_period}",
         )
         require(
-            self.rover != "diffdrive" or self.control_period >= dt,
+            model.controller != "go_to_goal" or self.control_period >= dt,
             "env.mujoco.control_period",
             f"must be >= the physics timestep ({dt}), got {self.control_period} (the diffdrive controller's period)",
         )
@@ -112,7 +114,7 @@ class MujocoConfig:
                 f"env.mujoco.{name}",
                 f"must lie in {'[' if name in NON_NEGATIVE else '('}{lo:g}, {hi:g}], got {value}",
             )
-        if self.rover == "slide":
+        if model.tuning == "position_servo":
             omega = math.sqrt(self.kp / self.rover_mass)
             require(
                 omega * dt <= 1.0,
@@ -141,7 +143,7 @@ class MujocoConfig:
     @property
     def physics_timestep(self) -> float:
         """The timestep the scene is compiled with: ``timestep``, or the rover model's default."""
-        return self.timestep if self.timestep is not None else ROVER_TIMESTEPS[self.rover]
+        return self.timestep if self.timestep is not None else ROVERS[self.rover].timestep
 
     @property
     def substeps(self) -> int:

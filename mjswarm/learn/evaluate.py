@@ -2,7 +2,8 @@
 
 ``evaluate(policy, env_cfg, episodes, seed)`` runs ``episodes`` episodes (batched, no
 auto-reset), with any number of rovers: the actor is per-rover. A policy is anything with
-``act(obs, deterministic) -> actions [E, N, 2]`` (``learn.policy.Policy``, ``RandomPolicy``).
+``act(obs, deterministic) -> actions [E, N, 2]`` (``learn.policy.Policy``, the scripted ones of
+``mjswarm.policies``); a privileged one (``bind(env)``, the planner) is bound to each env built here.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from mjswarm.envs import make_env
 from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.core import Observation
 from mjswarm.envs.features import as_seen_by
+from mjswarm.policies import bind_env
 
 METRICS = ("targets_explored", "agent_collisions", "obstacle_collisions", "return", "length", "physics_resets")
 """Per-episode metrics of the eval table and summary (physics_resets: MuJoCo resets of diverged physics, 0 or 1)."""
@@ -121,6 +123,7 @@ def evaluate(
         e = min(batch, episodes - done_total)
         cfg = dataclasses.replace(env_cfg, num_envs=e, occupancy_grid=False)
         env = make_env(cfg, autoreset=False)
+        bind_env(policy, env)
         try:
             obs = env.reset(seed + 7919 * chunk)
             path = [obs.positions.copy()]

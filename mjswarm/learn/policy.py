@@ -45,18 +45,6 @@ class Policy:
         return (dist.mean + dist.stddev * noise).cpu().numpy()
 
 
-class RandomPolicy:
-    """Uniform random guidance in [-max_action, max_action]^2 (the baseline)."""
-
-    def __init__(self, max_action: float = 2.0, seed: int = 0) -> None:
-        self.max_action = max_action
-        self.rng = np.random.default_rng(seed)
-
-    def act(self, obs: Observation, deterministic: bool = True) -> np.ndarray:
-        e, n = obs.lidar.shape[:2]
-        return self.rng.uniform(-self.max_action, self.max_action, (e, n, 2)).astype(np.float32)
-
-
 def load_policy(path: str | Path, device: str | torch.device = "cpu") -> Policy:
     """Policy from a policy file, a checkpoint file or a run directory (final.pt, else best.pt, else last.pt)."""
     data = load_checkpoint(resolve_checkpoint(path), map_location=device, formats=(FORMAT, POLICY_FORMAT))

@@ -13,6 +13,7 @@ from typing import Any
 from mjswarm.envs import make_env
 from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.features import as_seen_by
+from mjswarm.policies import bind_env
 from mjswarm.record.episode import EpisodeRecord, run_episode
 from mjswarm.record.video import check_writable
 
@@ -32,6 +33,7 @@ def record_episodes(policy, cfg: Any, episodes: int = 1, seed: int = 0, backend:
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
     env = make_env(as_seen_by(policy, episode_env_config(cfg, backend)), autoreset=False)
+    bind_env(policy, env)
     try:
         return [run_episode(env, lambda obs: policy.act(obs, deterministic=deterministic), seed + k, max_steps)
                 for k in range(episodes)]

@@ -1,7 +1,7 @@
 """The MuJoCo backend: MJCF scenes from layouts, setpoint control, ray-cast LIDAR, rendered occupancy.
 
 Pieces, each in its own module: ``scene`` (Layout -> MjSpec/MjModel, geom groups, cameras),
-``rover`` (rover entities from assets/), ``controller`` (setpoints -> actuator commands),
+``rover`` (registered rover entities from the packaged assets), ``controller`` (setpoints -> actuator commands),
 ``world`` (one environment's physics, contacts and health), ``lidar`` (mj_multiRay),
 ``render`` (segmentation occupancy) and ``env`` (the ``SwarmEnv`` hooks).
 """

@@ -1,8 +1,9 @@
 """Low-level controllers: turn guidance setpoints (world x, y per rover) into actuator commands.
 
-Slide rover: the position actuators are the controller; the command is the setpoint itself.
-Differential drive: a go-to-goal controller (distance and heading P control, driving backwards
-when the goal lies behind) writes wheel speeds, updated every ``control_period``.
+``setpoint`` (the slide rover): the position actuators are the controller; the command is the
+setpoint itself. ``go_to_goal`` (differential drive): distance and heading P control, driving
+backwards when the goal lies behind, writes wheel speeds, updated every ``control_period``.
+The rover registry (``mjswarm/envs/rovers.py``) names each rover's controller.
 """
 
 from __future__ import annotations
@@ -39,10 +40,12 @@ class GoToGoalController:
         self.rovers = rovers
         self.cfg = cfg
         self.actuators = rovers.actuators  # [N, 2] left, right
-        left = model.body("rover0/wheel_left").id
-        right = model.body("rover0/wheel_right").id
+        wheels = rovers.rover.wheels
+        if wheels is None:
+            raise ValueError("the go_to_goal controller needs the rover's wheels (RoverModel.wheels)")
+        left, right = (model.body(f"rover0/{name}").id for name in wheels)
         self.track = float(model.body_pos[left, 1] - model.body_pos[right, 1])
-        self.wheel_radius = float(model.geom_size[model.geom("rover0/wheel_left").id, 0])
+        self.wheel_radius = float(model.geom_size[model.geom(f"rover0/{wheels[0]}").id, 0])
         self.goal = np.zeros((len(rovers.bodies), 2))
 
     def set_goal(self, data: mujoco.MjData, setpoints: np.ndarray) -> None:
@@ -77,7 +80,13 @@ class GoToGoalController:
 
 Controller = SlideController | GoToGoalController
 
+CONTROLLERS: dict[str, type[SlideController] | type[GoToGoalController]] = {
+    "setpoint": SlideController,
+    "go_to_goal": GoToGoalController,
+}
+"""The registry's controllers (``RoverModel.controller``)."""
+
 
 def make_controller(model: mujoco.MjModel, rovers: RoverJoints, cfg: MujocoConfig) -> Controller:
-    """The controller that fits the rover: servo setpoints for slide joints, go-to-goal for wheels."""
-    return GoToGoalController(model, rovers, cfg) if rovers.free else SlideController(model, rovers, cfg)
+    """The controller the rover registry names for ``cfg.rover``."""
+    return CONTROLLERS[rovers.rover.controller](model, rovers, cfg)

@@ -1,22 +1,47 @@
-"""Rover entities: load an MJCF rover from assets/, size and tune it from the config, and put
-rovers at planar poses or read their poses back. Task logic never looks inside a rover."""
+"""Rover entities: load a registered MJCF rover (``mjswarm/envs/rovers.py``, packaged assets), size and
+tune it from the config, and put rovers at planar poses or read their poses back. Task logic never
+looks inside a rover."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from mjswarm.envs.config import EnvConfig
-
-ASSETS = Path(__file__).resolve().parents[3] / "assets" / "rovers"
+from mjswarm.envs.mujoco_config import MujocoConfig
+from mjswarm.envs.rovers import RoverModel, rover_model
+from mjswarm.resources import rover_asset
 
 
 def rover_file(cfg: EnvConfig) -> Path:
-    """The MJCF file of the configured rover."""
+    """The MJCF file of the configured rover: ``env.mujoco.rover_file``, else the registry's asset."""
     mj = cfg.mujoco
-    return Path(mj.rover_file) if mj.rover_file is not None else ASSETS / f"{mj.rover}.xml"
+    return Path(mj.rover_file) if mj.rover_file is not None else rover_asset(rover_model(mj.rover).asset)
+
+
+def _tune_position_servo(act: mujoco.MjsActuator, mj: MujocoConfig) -> None:
+    # Position servo: force = kp (ctrl - q) - kv qdot.
+    act.gainprm[0] = mj.kp
+    act.biasprm[1] = -mj.kp
+    act.biasprm[2] = -mj.kv
+    act.forcerange = [-mj.force_limit, mj.force_limit]
+
+
+def _tune_wheel_velocity(act: mujoco.MjsActuator, mj: MujocoConfig) -> None:
+    # Velocity servo: torque = kv (ctrl - qdot).
+    act.gainprm[0] = mj.wheel_gain
+    act.biasprm[2] = -mj.wheel_gain
+    act.forcerange = [-mj.wheel_torque_limit, mj.wheel_torque_limit]
+
+
+TUNINGS: dict[str, Callable[[mujoco.MjsActuator, MujocoConfig], None]] = {
+    "position_servo": _tune_position_servo,
+    "wheel_velocity": _tune_wheel_velocity,
+}
+"""The registry's actuator tunings (``RoverModel.tuning``): each sets one actuator from ``env.mujoco``."""
 
 
 def load_rover(cfg: EnvConfig) -> mujoco.MjSpec:
@@ -34,18 +59,9 @@ def load_rover(cfg: EnvConfig) -> mujoco.MjSpec:
     shell = spec.geom("shell")
     shell.size[0] = cfg.rover_radius
     shell.mass = mj.rover_mass
+    tune = TUNINGS[rover_model(mj.rover).tuning]
     for act in spec.actuators:
-        if mj.rover == "slide":
-            # Position servo: force = kp (ctrl - q) - kv qdot.
-            act.gainprm[0] = mj.kp
-            act.biasprm[1] = -mj.kp
-            act.biasprm[2] = -mj.kv
-            act.forcerange = [-mj.force_limit, mj.force_limit]
-        else:
-            # Velocity servo: torque = kv (ctrl - qdot).
-            act.gainprm[0] = mj.wheel_gain
-            act.biasprm[2] = -mj.wheel_gain
-            act.forcerange = [-mj.wheel_torque_limit, mj.wheel_torque_limit]
+        tune(act, mj)
         act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
     return spec
 
@@ -53,7 +69,8 @@ def load_rover(cfg: EnvConfig) -> mujoco.MjSpec:
 class RoverJoints:
     """Where each rover's state lives in qpos/qvel, and how to set and read planar poses."""
 
-    def __init__(self, model: mujoco.MjModel, num_rovers: int) -> None:
+    def __init__(self, model: mujoco.MjModel, num_rovers: int, rover: RoverModel) -> None:
+        self.rover = rover
         self.bodies = np.array([model.body(f"rover{i}/rover").id for i in range(num_rovers)])
         self.shells = np.array([model.geom(f"rover{i}/shell").id for i in range(num_rovers)])
         first = model.body_jntadr[self.bodies]
@@ -67,7 +84,8 @@ class RoverJoints:
 
     @property
     def actuator_names(self) -> tuple[str, str]:
-        return ("left", "right") if self.free else ("x", "y")
+        """The two actuators of each rover, in the controller's order (from the registry)."""
+        return self.rover.actuators
 
     def place(self, data: mujoco.MjData, xy: np.ndarray, yaw: np.ndarray) -> None:
         """Put rovers at planar poses (xy [N, 2], yaw [N]) at rest; call mj_forward afterwards."""

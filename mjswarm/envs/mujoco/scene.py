@@ -24,6 +24,7 @@ import numpy as np
 
 from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.mujoco.rover import RoverJoints, load_rover
+from mjswarm.envs.rovers import RoverModel, rover_model
 from mjswarm.layout import Layout
 
 GROUND, ROVER, ROCK, TARGET, WALL, HIDDEN = range(6)
@@ -55,8 +56,9 @@ class Scene:
 class SceneIndex:
     """Geom and body ids by role, and per-geom lookup tables for contacts and segmentation."""
 
-    def __init__(self, model: mujoco.MjModel, num_rovers: int, num_targets: int, num_rocks: int) -> None:
-        self.rovers = RoverJoints(model, num_rovers)
+    def __init__(self, model: mujoco.MjModel, num_rovers: int, num_targets: int, num_rocks: int,
+                 rover: RoverModel) -> None:
+        self.rovers = RoverJoints(model, num_rovers, rover)
         self.targets = np.array([model.geom(f"target{t}").id for t in range(num_targets)], dtype=np.int64)
         self.rocks = np.array([model.geom(f"rock{k}").id for k in range(num_rocks)], dtype=np.int64)
         self.walls = np.array([model.geom(f"wall_{s}").id for s in ("west", "east", "south", "north")])
@@ -195,7 +197,8 @@ def build_scene(layout: Layout, cfg: EnvConfig) -> Scene:
     add_rovers(spec, load_rover(cfg), layout.agents)
     add_contact_sensors(spec, len(layout.agents))
     model = spec.compile()
-    index = SceneIndex(model, len(layout.agents), len(layout.targets), len(layout.obstacles))
+    index = SceneIndex(model, len(layout.agents), len(layout.targets), len(layout.obstacles),
+                       rover_model(cfg.mujoco.rover))
     _check_beams(model, index, cfg.mujoco.beam_height)
     _check_shells_skip_ground(model, index)
     return Scene(spec, model, index)

@@ -1,0 +1,111 @@
+"""PettingZoo view of one swarm: a ``ParallelEnv`` with one agent per rover.
+
+    from mjswarm.pettingzoo import parallel_env
+    env = parallel_env(num_agents=7, backend="mujoco")   # EnvConfig fields, dotted sections as dicts
+    obs, infos = env.reset(seed=0)                       # {"rover_0": policy input (3B + F,), ...}
+    obs, rewards, terms, truncs, infos = env.step({a: env.action_space(a).sample() for a in env.agents})
+
+The batched ``SwarmEnv`` (one environment, no auto-reset) is the source of truth, as for the
+Gymnasium view. Each rover observes its own policy input (LIDAR, then ``env.features``) and gets its
+own reward (``env.reward_type``); all rovers end together, so ``agents`` empties when the episode does.
+Rewards are per rover; ``infos`` carry each rover's position, targets found and collision flag.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from pettingzoo import ParallelEnv
+
+from mjswarm.envs import make_env
+from mjswarm.envs.config import EnvConfig
+from mjswarm.typedconfig import from_dict, validate_tree
+
+__all__ = ["ExplorationParallelEnv", "parallel_env"]
+
+
+class ExplorationParallelEnv(ParallelEnv):
+    """One swarm-exploration episode at a time, rovers ``rover_0`` .. ``rover_{N-1}`` acting together."""
+
+    metadata = {"render_modes": [], "name": "mjswarm_exploration_v0", "is_parallelizable": True}
+
+    def __init__(self, config: EnvConfig | dict[str, Any] | None = None, **fields: Any) -> None:
+        if config is None or isinstance(config, dict):
+            config = from_dict(EnvConfig, {**(config or {}), **fields}, "env")
+        elif fields:
+            raise ValueError("pass either an EnvConfig or field overrides, not both")
+        config.num_envs = 1
+        validate_tree(config)
+        self.cfg = config
+        self.swarm = make_env(config, autoreset=False)
+        self.possible_agents = [f"rover_{i}" for i in range(config.num_agents)]
+        self.agents: list[str] = []
+        d, f = config.obs_dim, config.features.dim
+        low = np.concatenate([np.zeros(d), -np.ones(f)]).astype(np.float32)
+        obs_space = gym.spaces.Box(low, np.ones_like(low), dtype=np.float32)
+        act_space = gym.spaces.Box(-config.max_action, config.max_action, shape=(2,), dtype=np.float32)
+        # One space object per agent, returned every time (the API test checks identity).
+        self._obs_spaces = {a: obs_space for a in self.possible_agents}
+        self._act_spaces = {a: act_space for a in self.possible_agents}
+        self._rng = np.random.default_rng()
+
+    def observation_space(self, agent: str) -> gym.spaces.Box:
+        return self._obs_spaces[agent]
+
+    def action_space(self, agent: str) -> gym.spaces.Box:
+        return self._act_spaces[agent]
+
+    def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
+        """Start an episode; the same seed gives the same episode (None: one drawn from this env's RNG)."""
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        obs = self.swarm.reset(int(self._rng.integers(2**31)) if seed is None else seed)
+        self.agents = list(self.possible_agents)
+        return self._split(obs.policy_input()[0]), self._infos(obs.positions[0])
+
+    def step(self, actions: dict[str, np.ndarray]) -> tuple[dict, dict, dict, dict, dict]:
+        """Advance every rover; a rover missing from ``actions`` stays where it is."""
+        if not self.agents:
+            raise RuntimeError("the episode is over: call reset()")
+        joint = np.zeros((1, len(self.possible_agents), 2))
+        for i, agent in enumerate(self.possible_agents):
+            if agent in actions:
+                joint[0, i] = np.asarray(actions[agent], dtype=np.float64).reshape(2)
+        result = self.swarm.step(joint)
+        obs = self._split(result.obs.policy_input()[0])
+        rewards = {a: float(result.rewards[0, i]) for i, a in enumerate(self.possible_agents)}
+        terminated = {a: bool(result.terminated[0]) for a in self.possible_agents}
+        truncated = {a: bool(result.truncated[0]) for a in self.possible_agents}
+        infos = self._infos(result.obs.positions[0], result.info["found"][0], result.info["collided"][0])
+        if result.done[0]:
+            self.agents = []
+        return obs, rewards, terminated, truncated, infos
+
+    def _split(self, inputs: np.ndarray) -> dict[str, np.ndarray]:
+        return {a: inputs[i].astype(np.float32, copy=True) for i, a in enumerate(self.possible_agents)}
+
+    def _infos(self, positions: np.ndarray, found: np.ndarray | None = None,
+               collided: np.ndarray | None = None) -> dict[str, dict]:
+        infos = {}
+        for i, agent in enumerate(self.possible_agents):
+            info: dict[str, Any] = {"position": positions[i].copy()}
+            if found is not None and collided is not None:
+                info["found"] = int(found[i])
+                info["collided"] = bool(collided[i])
+            infos[agent] = info
+        return infos
+
+    def render(self) -> None:
+        """No on-line rendering: record episodes with ``mjswarm-render`` instead."""
+        return None
+
+    def close(self) -> None:
+        self.swarm.close()
+
+
+def parallel_env(**overrides: Any) -> ExplorationParallelEnv:
+    """The PettingZoo parallel env over one swarm; keyword arguments are ``EnvConfig`` fields (sections as
+    dicts, e.g. ``layout={"mode": "rich"}``, ``mujoco={"rover": "diffdrive"}``)."""
+    return ExplorationParallelEnv(None, **overrides)
