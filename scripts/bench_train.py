@@ -35,7 +35,7 @@ DEFAULT_RUN = ["ippo_thesis", "ippo_previous", "mappo_previous", "ippo_default",
 """What a plain run times (mappo_thesis takes minutes per iteration: ask for it with --only)."""
 
 
-def bench_one(name: str, iters: int) -> dict:
+def bench_one(name: str, iters: int, threads: int | None = None) -> dict:
     import torch
 
     from mjswarm.config import load_config
@@ -43,7 +43,8 @@ def bench_one(name: str, iters: int) -> dict:
     from mjswarm.learn.ppo import PPO
 
     path, overrides = CONFIGS[name]
-    cfg = load_config(ROOT / path, [*overrides, "train.device=cpu"])
+    threads_set = [f"train.torch_threads={threads}"] if threads else []
+    cfg = load_config(ROOT / path, [*overrides, "train.device=cpu", *threads_set])
     torch.set_num_threads(cfg.train.torch_threads)
     env = make_env(cfg.env)
     learner = PPO(cfg.algo, cfg.env, "cpu", seed=0)
@@ -77,15 +78,17 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--iters", type=int, default=4, help="iterations per config; the median after the first is reported")
     p.add_argument("--only", nargs="+", choices=list(CONFIGS), help="bench these configs only")
+    p.add_argument("--threads", type=int, help="torch threads of every config (default: its train.torch_threads)")
     p.add_argument("--one", choices=list(CONFIGS), help=argparse.SUPPRESS)  # the child process
     args = p.parse_args()
     if args.one:
-        print(json.dumps(bench_one(args.one, args.iters)))
+        print(json.dumps(bench_one(args.one, args.iters, args.threads)))
         return
     out: dict = {}
     for name in args.only or DEFAULT_RUN:
         child = subprocess.run(
-            [sys.executable, __file__, "--one", name, "--iters", str(args.iters)],
+            [sys.executable, __file__, "--one", name, "--iters", str(args.iters),
+             *(["--threads", str(args.threads)] if args.threads else [])],
             capture_output=True,
             text=True,
             cwd=ROOT,

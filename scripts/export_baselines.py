@@ -68,7 +68,9 @@ def yaml_value(value: Any) -> str:
 def train_command(algo: str, config: dict[str, Any]) -> str:
     """The mjswarm-train call whose resolved config equals ``config`` (up to RUN_ONLY settings)."""
     base = flat(to_dict(load_config(ROOT / CONFIGS[algo])))
-    sets = [f"{k}={yaml_value(v)}" for k, v in flat(config).items() if k not in RUN_ONLY and base.get(k) != v]
+    always = ("train.seed", "train.total_samples")  # spelled out even where they equal the preset's
+    sets = [f"{k}={yaml_value(v)}" for k, v in flat(config).items()
+            if k in always or (k not in RUN_ONLY and base.get(k) != v)]
     return f"mjswarm-train --config {CONFIGS[algo]} --set {' '.join(sets)}"
 
 
