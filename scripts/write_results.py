@@ -61,6 +61,8 @@ def main() -> None:
     runs = manifest["runs"]
     grid = load_grid(ROOT / "configs" / "ablations" / "baselines.yaml")
     floor, floor_ci = random_floor(grid.budgets.eval_episodes, grid.budgets.eval_seed)
+    budgets = ", ".join(f"{algo.upper()} {samples:,}" for algo, samples in
+                        dict.fromkeys((r["algo"], r["agent_samples"]) for r in runs))
     parts = [
         "# Results",
         "Every number below comes from a committed file written by a command in this repository; "
@@ -68,15 +70,21 @@ def main() -> None:
         "## Baselines on the thesis task",
         "Task: 7 rovers, 140 targets, rich layouts (new targets and rocks every episode), mixed reward, 100 steps "
         "(THESIS.md, Table 1). Learners: `configs/default.yaml` (MAPPO) and `configs/ippo.yaml` (IPPO), 3 seeds "
-        f"each, {runs[0]['agent_samples']:,} agent-samples per run. Evaluation: deterministic actions on "
+        f"each; agent-samples per run: {budgets}. Evaluation: deterministic actions on "
         f"{grid.budgets.eval_episodes} rich layouts of evaluation seed {grid.budgets.eval_seed}, never used in "
         f"training. Random actions on the same layouts: {floor:.1f} ± {floor_ci:.1f} targets.",
         "```\nmjswarm-ablate configs/ablations/baselines.yaml --resume --workers 2\n"
         ".venv/bin/python scripts/export_baselines.py\n```",
-        (ROOT / "results" / "baselines" / "baselines.md").read_text().split("\n", 2)[2].strip()
+        "\n".join(line for line in (ROOT / "results" / "baselines" / "baselines.md").read_text().splitlines()[2:]
+                  if not line.startswith("Written by")).strip()
         .replace("](training_curves.png)", "](results/baselines/training_curves.png)")
         .replace("](report.md)", "](results/baselines/report.md)"),
-        "Each policy's own training and evaluation commands are in `results/baselines/manifest.json`.",
+        "Each policy's own training and evaluation commands are in `results/baselines/manifest.json`. "
+        "For scale: the thesis's best 7-rover policies explored 113-115 of 141 targets of its one fixed map "
+        "after ~10^5 episodes (~10^8 agent-samples) on V100s; these run 2-5 x 10^6 agent-samples on 2 CPU "
+        "cores and are evaluated on layouts they never saw. The grid's report also deploys every policy "
+        "with 3 to 20 rovers (70 steps, 100 targets; thesis Figs. 17-19): "
+        "[results/baselines/report.md](results/baselines/report.md).",
         "![baseline training curves](results/baselines/training_curves.png)",
     ]
     for study in STUDIES:
@@ -91,7 +99,9 @@ def main() -> None:
             grid.description.strip(),
             f"Budget: {grid.budgets.train_samples:,} agent-samples per run, seeds {grid.seeds}; evaluation: "
             f"{grid.budgets.eval_episodes} deterministic episodes per seed on rich layouts of evaluation seed "
-            f"{grid.budgets.eval_seed}. Full report: [results/{study}/report.md](results/{study}/report.md).",
+            f"{grid.budgets.eval_seed}. Full report: [results/{study}/report.md](results/{study}/report.md). "
+            "Rates and wall seconds are per training process, with two (at times three or four) sharing the "
+            "2-core machine: compare them within a table, and see the README's benchmarks for quiet-machine rates.",
             f"```\nmjswarm-ablate configs/ablations/{study}.yaml --resume --workers 2\n```",
             section(report, "Learner settings").split("\n\n", 1)[1],
             "Each row alone (seed 0; `--set train.seed=1`, `2` for the others):\n\n"
