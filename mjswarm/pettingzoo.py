@@ -19,9 +19,8 @@ import gymnasium as gym
 import numpy as np
 from pettingzoo import ParallelEnv
 
-from mjswarm.envs import make_env
 from mjswarm.envs.config import EnvConfig
-from mjswarm.typedconfig import from_dict, validate_tree
+from mjswarm.envs.gym_env import one_swarm, policy_input_box
 
 __all__ = ["ExplorationParallelEnv", "parallel_env"]
 
@@ -32,19 +31,11 @@ class ExplorationParallelEnv(ParallelEnv):
     metadata = {"render_modes": [], "name": "mjswarm_exploration_v0", "is_parallelizable": True}
 
     def __init__(self, config: EnvConfig | dict[str, Any] | None = None, **fields: Any) -> None:
-        if config is None or isinstance(config, dict):
-            config = from_dict(EnvConfig, {**(config or {}), **fields}, "env")
-        elif fields:
-            raise ValueError("pass either an EnvConfig or field overrides, not both")
-        config.num_envs = 1
-        validate_tree(config)
+        config, self.swarm = one_swarm(config, fields)
         self.cfg = config
-        self.swarm = make_env(config, autoreset=False)
         self.possible_agents = [f"rover_{i}" for i in range(config.num_agents)]
         self.agents: list[str] = []
-        d, f = config.obs_dim, config.features.dim
-        low = np.concatenate([np.zeros(d), -np.ones(f)]).astype(np.float32)
-        obs_space = gym.spaces.Box(low, np.ones_like(low), dtype=np.float32)
+        obs_space = policy_input_box(config)
         act_space = gym.spaces.Box(-config.max_action, config.max_action, shape=(2,), dtype=np.float32)
         # One space object per agent, returned every time (the API test checks identity).
         self._obs_spaces = {a: obs_space for a in self.possible_agents}

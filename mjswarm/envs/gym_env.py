@@ -14,9 +14,31 @@ import numpy as np
 
 from mjswarm.envs import make_env
 from mjswarm.envs.config import EnvConfig
+from mjswarm.envs.core import SwarmEnv
 from mjswarm.typedconfig import from_dict, validate_tree
 
 ENV_ID = "mjswarm/Exploration-v0"
+
+
+def one_swarm(config: EnvConfig | dict[str, Any] | None, fields: dict[str, Any]) -> tuple[EnvConfig, SwarmEnv]:
+    """A validated one-environment config (an EnvConfig, or a mapping and field overrides) and its swarm
+    without auto-reset: what the single-swarm views (Gymnasium, PettingZoo) run on."""
+    if config is None or isinstance(config, dict):
+        config = from_dict(EnvConfig, {**(config or {}), **fields}, "env")
+    elif fields:
+        raise ValueError("pass either an EnvConfig or field overrides, not both")
+    config.num_envs = 1
+    validate_tree(config)
+    return config, make_env(config, autoreset=False)
+
+
+def policy_input_box(config: EnvConfig, rovers: int | None = None) -> gym.spaces.Box:
+    """The space of one rover's policy input (``rovers=None``) or of ``rovers`` stacked ones: LIDAR in [0, 1],
+    features in [-1, 1]."""
+    low = np.concatenate([np.zeros(config.obs_dim), -np.ones(config.features.dim)]).astype(np.float32)
+    if rovers is not None:
+        low = np.tile(low, (rovers, 1))
+    return gym.spaces.Box(low, np.ones_like(low), dtype=np.float32)
 
 
 class ExplorationEnv(gym.Env):
@@ -25,17 +47,10 @@ class ExplorationEnv(gym.Env):
     metadata = {"render_modes": []}
 
     def __init__(self, config: EnvConfig | dict[str, Any] | None = None, **fields: Any) -> None:
-        if config is None or isinstance(config, dict):
-            config = from_dict(EnvConfig, {**(config or {}), **fields}, "env")
-        elif fields:
-            raise ValueError("pass either an EnvConfig or field overrides, not both")
-        config.num_envs = 1
-        validate_tree(config)
+        config, self.swarm = one_swarm(config, fields)
         self.cfg = config
-        self.swarm = make_env(config, autoreset=False)
-        n, d, f = config.num_agents, config.obs_dim, config.features.dim
-        low = np.concatenate([np.zeros((n, d)), -np.ones((n, f))], axis=1).astype(np.float32)
-        self.observation_space = gym.spaces.Box(low, np.ones_like(low), dtype=np.float32)
+        n = config.num_agents
+        self.observation_space = policy_input_box(config, n)
         self.action_space = gym.spaces.Box(-config.max_action, config.max_action, shape=(n, 2), dtype=np.float32)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
