@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -28,17 +27,12 @@ def check_output(path: str | Path | None, flag: str) -> Path | None:
     """Fail before any work if ``path`` (the value of ``flag``) cannot be written: its folder is created."""
     if path is None:
         return None
-    path = Path(path)
-    if path.is_dir():
-        raise ConfigError(f"{flag} {str(path)!r} is a directory; give a file name")
-    folder = path.parent if str(path.parent) else Path(".")
+    from mjswarm.record.video import VideoError, check_writable
+
     try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ConfigError(f"{flag} {str(path)!r}: cannot create its folder: {exc.strerror or exc}") from None
-    if not os.access(folder, os.W_OK | os.X_OK):
-        raise ConfigError(f"{flag} {str(path)!r}: folder {str(folder)!r} is not writable")
-    return path
+        return check_writable(path)
+    except VideoError as exc:  # the one path check, named after the flag that gave the path
+        raise ConfigError(f"{flag}: {exc}") from None
 
 
 def check_seed(seed: int | None, flag: str = "--seed") -> None:
