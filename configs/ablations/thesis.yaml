@@ -1,16 +1,18 @@
-# Thesis reproduction grid (issue #6, item 5): IPPO and MAPPO x local, mixed, global reward x fixed,
-# rich layouts, plus the 3-rover global runs; 3 seeds per cell; evaluated in the fixed training
-# map (layout seed 0: 140 targets, 100 steps), as the thesis's results table.
+# The thesis's results table re-run with the default learner (issue #10, item 5): IPPO and MAPPO x
+# local, mixed, global reward x fixed, rich training layouts, plus the 3-rover global runs, 3 seeds per
+# cell. Each policy is evaluated deterministically in the fixed map (layout seed 0, as the thesis's
+# table) and on 100 rich layouts never used in training.
+#   mjswarm-ablate configs/ablations/thesis.yaml --resume --workers 2 --threads 1
+# Algorithm 1 itself at the budget it affords: configs/ablations/thesis_algorithm1.yaml.
 name: thesis
 description: >
-  Algorithm 1 of the thesis (configs/thesis/base.yaml: rewards-to-go, fixed variance 0.5, Adam
-  0.005, 5 full-batch epochs, whole-episode batches of 4,900 samples) for IPPO and MAPPO under the
-  three rewards, fixed and rich training layouts, plus 3-rover global runs.
-base: ../thesis/base.yaml
+  The thesis's reward x layout x algorithm grid trained with the default learner (configs/default.yaml:
+  LIDAR plus position, last action, time and coverage memory; GAE, fixed variance 0.5, 16 envs; MAPPO's
+  critic on the pooled occupancy grid, IPPO's on the rover's own input), 3 seeds per setting.
+base: ../default.yaml
 overrides:
-  algo.critic: shared
   train.device: cpu
-  train.checkpoint_every: 1000
+  train.checkpoint_every: 20
 train_backends: [kinematic]
 eval_backends: [kinematic]
 seeds: [0, 1, 2]
@@ -18,8 +20,8 @@ axes:
   - name: algo
     stage: train
     values:
-      ippo: {algo.name: ippo, env.occupancy_grid: false}
-      mappo: {algo.name: mappo}
+      ippo: {algo.name: ippo, env.occupancy_grid: false, train.total_samples: 1500000}
+      mappo: {train.total_samples: 1000000}  # MAPPO costs ~1.7x IPPO per sample on this machine
   - name: reward
     stage: train
     values:
@@ -29,20 +31,27 @@ axes:
   - name: layout
     stage: train
     values:
-      fixed: {env.layout.mode: fixed}
       rich: {env.layout.mode: rich}
-      fixed_3rovers: {env.layout.mode: fixed, env.num_agents: 3, env.num_envs: 16}
+      fixed: {env.layout.mode: fixed}
+      fixed_3rovers: {env.layout.mode: fixed, env.num_agents: 3}
+  - name: map
+    stage: eval
+    values:
+      fixed_map: {env.layout.mode: fixed}
+      fresh_rich: {env.layout.mode: rich}
 exclude:
   - {layout: fixed_3rovers, reward: local}
   - {layout: fixed_3rovers, reward: mixed}
 eval_overrides:
-  env.layout.mode: fixed
   env.max_steps: 100
 budgets:
-  train_samples: 49000
-  eval_episodes: 2
-  eval_num_envs: 2
+  train_samples: 1500000
+  eval_episodes: 100
+  eval_num_envs: 16
+  eval_seed: 20261215
+  torch_threads: 1
 report:
+  thesis_eval: {map: fixed_map}
   thesis:
     - {match: {algo: ippo, reward: local, layout: fixed}, label: "IPPO local (fixed)", targets: 115}
     - {match: {algo: mappo, reward: local, layout: fixed}, label: "MAPPO local (fixed)", targets: 97}
@@ -53,10 +62,11 @@ report:
     - {match: {algo: ippo, reward: global, layout: fixed_3rovers}, label: "IPPO global, 3 rovers", targets: 107}
     - {match: {algo: mappo, reward: global, layout: fixed_3rovers}, label: "MAPPO global, 3 rovers", targets: 91}
   notes: >
-    Honest budget: 49,000 agent-samples per training (10 iterations of 4,900 = 70 episodes of 7
-    rovers), against ~1.2-2 x 10^5 episodes in the thesis - well under 0.1% of its training. MAPPO uses
-    the project's shared-grid critic (algo.critic=shared) instead of the thesis CNN per agent-sample
-    (~200 s per iteration on this 2-core machine), everything else is Algorithm 1. The fixed map is
-    layout seed 0 with 140 targets (the thesis's figures show 141). Rich-trained policies are
-    evaluated in the same fixed map. A deterministic policy in a fixed map gives identical episodes,
-    so the intervals come from the seeds.
+    Budget: 1.5M agent-samples per IPPO training and 1.0M per MAPPO training (~2,100 and ~1,400
+    episodes of 7 rovers; the thesis trained ~1.2-2 x 10^5 episodes with Algorithm 1), one torch thread
+    per training, two at a time on the 2-core machine. Algorithm 1 costs ~200 s per iteration with the
+    thesis CNN critic, so this grid runs the project's default learner instead; Algorithm 1 at the 49k
+    samples it affords is results/thesis_algorithm1. The fixed map is layout seed 0 with 140 targets (the
+    thesis's figures show 141); the thesis table uses it, as the thesis did. A deterministic policy in
+    the fixed map repeats one episode, so its intervals come from the seeds; fresh_rich evaluates every
+    policy on 100 rich layouts (evaluation seed 20261215) no training saw.
