@@ -155,6 +155,46 @@ def test_resume_skips_finished_cells(local_run: tuple[Path, Path, int], monkeypa
     assert after == {p.name: p.read_text() for p in (out / "cells").glob("*.json")}
 
 
+def test_reuse_takes_another_grids_trainings(local_run: tuple[Path, Path, int], tmp_path: Path,
+                                            monkeypatch: pytest.MonkeyPatch,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    """A grid whose training has the same resolved config as a finished one elsewhere evaluates that policy
+    instead of training again (the scalability grid evaluates the thesis grid's policies this way)."""
+    _, source, _ = local_run
+    spec = {
+        "name": "reuser", "overrides": TINY, "train_backends": ["kinematic"], "eval_backends": ["kinematic"],
+        "seeds": [0],
+        "axes": [{"name": "family", "stage": "train", "values": {"same_config": {}}},
+                 {"name": "agents", "stage": "eval", "values": {"n5": {"env.num_agents": 5}}}],
+        "budgets": {"train_samples": 144, "eval_episodes": 2, "eval_num_envs": 2},
+    }
+    grid = tmp_path / "reuser.yaml"
+    grid.write_text(yaml.safe_dump(spec, sort_keys=False))
+    out = tmp_path / "out"
+    capsys.readouterr()
+    assert run_cli(monkeypatch, grid, "--out", out, "--reuse", source) == 0
+    log = capsys.readouterr().err
+    assert "1 finished before or reused, 1 to run" in log, log
+    train = json.loads((out / "cells" / "train.kinematic.family=same_config.s0.json").read_text())
+    assert train["reused_from"] == str(source / "cells" / "train.kinematic.setup=ok.s0.json")
+    assert (out / train["result"]["checkpoint"]).resolve() == (
+        source / "runs" / "train.kinematic.setup=ok.s0" / "checkpoints" / "final.pt").resolve()
+    assert not (out / "runs").exists() or not list((out / "runs").iterdir())  # nothing was trained here
+    (ev,) = [r for r in read_rows(out) if r["kind"] == "eval"]
+    assert ev["status"] == "ok" and int(ev["episodes"]) == 2
+    # a changed config is not the same training: it would run again
+    spec["overrides"] = {**TINY, "algo.epochs": 2}
+    grid.write_text(yaml.safe_dump(spec, sort_keys=False))
+    assert run_cli(monkeypatch, grid, "--out", tmp_path / "out2", "--reuse", source, "--dry-run") == 0
+    from mjswarm.ablate.cells import expand
+    from mjswarm.ablate.grid import load_grid
+    from mjswarm.ablate.runner import reused_trainings
+
+    assert reused_trainings(expand(load_grid(grid)), str(tmp_path / "out2"), (str(source),)) == []
+    with pytest.raises(ValueError, match="not a grid's output directory"):
+        reused_trainings([], str(out), (str(tmp_path),))
+
+
 def test_refuses_to_overwrite_without_resume(local_run: tuple[Path, Path, int],
                                              monkeypatch: pytest.MonkeyPatch) -> None:
     grid, out, _ = local_run

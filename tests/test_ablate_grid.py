@@ -143,3 +143,13 @@ def test_a_train_axis_value_may_set_its_own_budget(tmp_path: Path) -> None:
     budgets = {c.labels["algo"]: c.config["train"]["total_samples"] for c in cells if c.kind == "train"}
     assert budgets == {"ippo": BASE["budgets"]["train_samples"], "long": 12345}
     assert {c.config["train"]["seed"] for c in cells if c.kind == "train"} == set(BASE["seeds"])
+
+
+def test_scalability_grid_trains_exactly_the_thesis_grids_rich_policies() -> None:
+    """results/scalability evaluates results/thesis's policies (``--reuse``): their digests must agree."""
+    root = Path(__file__).resolve().parents[1] / "configs" / "ablations"
+    scalability = {c.labels["policy"] + c.labels["seed"]: c.digest
+                   for c in expand(load_grid(root / "scalability.yaml")) if c.kind == "train"}
+    thesis = {f"{c.labels['algo']}_{c.labels['reward']}{c.labels['seed']}": c.digest
+              for c in expand(load_grid(root / "thesis.yaml")) if c.kind == "train" and c.labels["layout"] == "rich"}
+    assert scalability and all(thesis.get(k) == v for k, v in scalability.items()), (scalability, thesis)

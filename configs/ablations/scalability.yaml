@@ -1,27 +1,28 @@
-# Deployment scalability (thesis Figs. 17-19): 7-rover policies run with 3 to 20 rovers,
-# 70 steps, 100 targets, 10 runs per size, on both backends.
+# Deployment scalability (thesis Figs. 17-19): the thesis's three 7-rover policy families (IPPO local,
+# MAPPO mixed, MAPPO global, trained on rich layouts with the default learner) run with 3 to 20 rovers,
+# 70 steps, 100 targets, 10 runs per size, on both backends. The trainings are exactly those of
+# configs/ablations/thesis.yaml (same resolved configs and budgets), so the grid evaluates its policies:
+#   mjswarm-ablate configs/ablations/scalability.yaml --resume --workers 2 --threads 1 --reuse results/thesis
 name: scalability
 description: >
-  7-rover policies (IPPO local rich, MAPPO mixed rich, MAPPO global rich; trained on the kinematic
-  backend) deployed with 3 to 20 rovers for 70 steps among 100 targets, 10 runs per size, on both
-  backends.
+  7-rover policies (IPPO local rich, MAPPO mixed rich, MAPPO global rich; the default learner, trained on
+  the kinematic backend, 3 seeds) deployed with 3 to 20 rovers for 70 steps among 100 targets, 10 runs
+  per size, on both backends.
 base: ../default.yaml
 overrides:
-  env.num_agents: 7
-  env.layout.mode: rich
-  algo.critic: shared
   train.device: cpu
-  train.checkpoint_every: 1000
+  train.checkpoint_every: 20
 train_backends: [kinematic]
 eval_backends: [kinematic, mujoco]
-seeds: [0, 1]
+seeds: [0, 1, 2]
 axes:
   - name: policy
     stage: train
     values:
-      ippo_local: {algo.name: ippo, env.reward_type: local, env.occupancy_grid: false}
-      mappo_mixed: {algo.name: mappo, env.reward_type: mixed}
-      mappo_global: {algo.name: mappo, env.reward_type: global}
+      ippo_local: {algo.name: ippo, env.occupancy_grid: false, env.reward_type: local, env.layout.mode: rich,
+                   train.total_samples: 3000000}
+      mappo_mixed: {env.reward_type: mixed, env.layout.mode: rich, train.total_samples: 2000000}
+      mappo_global: {env.reward_type: global, env.layout.mode: rich, train.total_samples: 2000000}
   - name: rovers
     stage: eval
     values:
@@ -39,12 +40,15 @@ eval_overrides:
   env.layout.num_targets: 100
   env.layout.mode: rich
 budgets:
-  train_samples: 72000
+  train_samples: 3000000
   eval_episodes: 10
   eval_num_envs: 10
+  eval_seed: 20261215
+  torch_threads: 1
 report:
   scalability_axis: rovers
   notes: >
-    Training budget: 72,000 agent-samples per policy (~100 episodes; the thesis trained for
-    ~1.2-2 x 10^5 episodes), MAPPO with the project's shared-grid critic. Evaluation episodes use
-    new rich layouts (seeds 1000..1000+r), the same for every policy and size.
+    Training: the default learner (configs/default.yaml), 3.0M agent-samples for IPPO and 2.0M for MAPPO,
+    taken from results/thesis (`--reuse`; the trainings' configs and digests are identical). Evaluation:
+    deterministic actions on 10 rich layouts per size from evaluation seed 20261215 (never used in
+    training), the same layouts for every policy at one size.

@@ -12,6 +12,7 @@ import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from mjswarm.ablate.cells import Cell
@@ -33,6 +34,9 @@ class RunOptions:
     """Skip cells whose record is ok and whose digest matches; rerun the rest."""
     torch_threads: int | None = None
     """Threads per cell; None: cores // workers (at least 1)."""
+    reuse: tuple[str, ...] = ()
+    """Other grids' output directories: a training whose digest matches a finished training there is not
+    run again; its record is copied here (``reused_from`` names the source) and its evaluations run."""
 
 
 def default_workers() -> int:
@@ -56,8 +60,11 @@ def run_cells(
             rec = store.read(cell.id)
             if rec is not None and rec.get("status") == "ok" and rec.get("digest") == cell.digest:
                 records[cell.id] = rec
+    for rec in reused_trainings([c for c in cells if c.id not in records], opts.out_dir, opts.reuse):
+        store.write(rec)
+        records[rec["id"]] = rec
     todo = [c for c in cells if c.id not in records]
-    log(f"{len(cells)} cells: {len(records)} finished before, {len(todo)} to run on "
+    log(f"{len(cells)} cells: {len(records)} finished before or reused, {len(todo)} to run on "
         f"{'ray ' + opts.ray if opts.ray else 'a local pool'} ({workers} workers x {threads} threads)")
     if not todo:
         return records
@@ -102,6 +109,33 @@ def run_cells(
         raise RuntimeError(f"cells never ran (their dependencies never reported): {left}")
     log(f"grid done in {time.perf_counter() - t0:.1f} s")
     return records
+
+
+def reused_trainings(cells: list[Cell], out_dir: str, sources: tuple[str, ...]) -> list[dict[str, Any]]:
+    """Records for the trainings among ``cells`` that another grid in ``sources`` already finished with the
+    same digest (the same resolved config and budget) and whose checkpoint is still on disk, rewritten for
+    this grid: its cell id and labels, the checkpoint path relative to ``out_dir``."""
+    found: dict[str, tuple[Path, dict[str, Any]]] = {}
+    for source in sources:
+        src = Path(source)
+        if not (src / "cells").is_dir():
+            raise ValueError(f"--reuse {source}: no cells/ directory there (not a grid's output directory)")
+        for path in sorted((src / "cells").glob("*.json")):
+            rec = CellStore(src).read(path.stem)
+            if rec and rec.get("kind") == "train" and rec.get("status") == "ok" and rec.get("digest"):
+                found.setdefault(rec["digest"], (src, rec))
+    out = []
+    for cell in cells:
+        if cell.kind != "train" or cell.digest not in found:
+            continue
+        src, rec = found[cell.digest]
+        checkpoint = src / rec["result"]["checkpoint"]
+        if not checkpoint.is_file():
+            continue
+        result = {**rec["result"], "checkpoint": os.path.relpath(checkpoint, out_dir)}
+        out.append({**rec, "id": cell.id, "labels": cell.labels, "result": result,
+                    "reused_from": str(src / "cells" / f"{rec['id']}.json")})
+    return out
 
 
 def _blocked(cell: Cell, parent: dict[str, Any]) -> dict[str, Any]:

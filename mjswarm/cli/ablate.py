@@ -1,14 +1,15 @@
 """``mjswarm-ablate``: run a grid of trainings and evaluations, then write its report.
 
-    mjswarm-ablate GRID.yaml [--workers K] [--ray ADDRESS] [--resume] [--out DIR] [--report-only]
+    mjswarm-ablate GRID.yaml [--workers K] [--ray ADDRESS] [--resume] [--reuse DIR] [--out DIR] [--report-only]
 
 Cells run in a local process pool (spawn, ``--workers`` at a time, default: the machine's
 cores) or, with ``--ray ADDRESS``, as Ray tasks on an existing cluster (``--ray local`` starts
 a private instance). Each finished cell is stored in ``OUT/cells/<id>.json``; ``--resume``
-skips those. On a multi-node Ray cluster ``OUT`` must be a path every node sees (a shared
-filesystem): trainings write checkpoints there and evaluations read them. ``OUT`` defaults
-to ``results/<grid name>``. Exit status: 0 when every cell is ok, 1 when some failed (the
-report lists them), 2 for an invalid grid.
+skips those; ``--reuse DIR`` takes trainings another grid already finished with the same
+resolved config (its evaluations still run here). On a multi-node Ray cluster ``OUT`` must be
+a path every node sees (a shared filesystem): trainings write checkpoints there and evaluations
+read them. ``OUT`` defaults to ``results/<grid name>``. Exit status: 0 when every cell is ok, 1
+when some failed (the report lists them), 2 for an invalid grid.
 """
 
 from __future__ import annotations
@@ -34,6 +35,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true", help="skip cells already finished in OUT")
     p.add_argument("--out", type=Path, help="output directory (default: results/<grid name>)")
     p.add_argument("--threads", type=int, help="torch threads per cell (default: cores // workers)")
+    p.add_argument("--reuse", type=Path, action="append", default=[], metavar="DIR",
+                   help="another grid's output directory whose finished trainings with the same config are "
+                        "reused instead of trained again (repeatable)")
     p.add_argument("--report-only", action="store_true", help="only rewrite the report from OUT/cells")
     p.add_argument("--dry-run", action="store_true", help="validate the grid and list its cells")
     return p
@@ -62,7 +66,7 @@ def _main() -> int:
         out.mkdir(parents=True, exist_ok=True)
         (out / "command.txt").write_text(command + "\n")
         threads = args.threads or grid.budgets.torch_threads  # the command line wins over the grid file
-        opts = RunOptions(str(out), args.workers, args.ray, args.resume, threads)
+        opts = RunOptions(str(out), args.workers, args.ray, args.resume, threads, tuple(map(str, args.reuse)))
         records = run_cells(cells, opts)
     path = write_report(grid, str(args.grid), cells, records, out, command)
     bad = [c.id for c in cells if records.get(c.id, {}).get("status") != "ok"]
