@@ -180,9 +180,12 @@ class PPO:
                 mb = torch.as_tensor(mb, device=self.device)
                 count = len(mb) * n
 
-                # actor: maximise min(ratio * A, clip(ratio, 1 - eps, 1 + eps) * A)
+                # actor: maximise min(ratio * A, clip(ratio, 1 - eps, 1 + eps) * A); critic: MSE to the
+                # (normalised) returns. The two share no parameters, so one backward pass of their sum gives
+                # each exactly its own gradient, at half the autograd calls.
                 self.actor_opt.zero_grad(set_to_none=True)
-                actor_loss = kl = clipped = 0.0
+                self.critic_opt.zero_grad(set_to_none=True)
+                actor_loss = critic_loss = kl = clipped = 0.0
                 for idx in mb.split(chunk):
                     dist = self.actor.dist(own[idx])
                     logp = dist.log_prob(actions[idx]).sum(-1)
@@ -190,22 +193,16 @@ class PPO:
                     surrogate, ratio = clipped_surrogate(log_ratio, adv_t[idx], cfg.clip)
                     if cfg.entropy_coef > 0:
                         surrogate = surrogate + cfg.entropy_coef * dist.entropy().sum(-1)
-                    loss = -surrogate.sum() / count
-                    loss.backward()
-                    actor_loss += loss.item()
+                    a_loss = -surrogate.sum() / count
+                    v = self.critic(own[idx], positions[idx], None if grid is None else grid[idx])
+                    c_loss = ((v - target[idx]) ** 2).sum() / count
+                    (a_loss + c_loss).backward()
+                    actor_loss += a_loss.item()
+                    critic_loss += c_loss.item()
                     with torch.no_grad():
                         kl += ((ratio - 1) - log_ratio).sum().item() / count
                         clipped += ((ratio - 1).abs() > cfg.clip).float().sum().item() / count
                 self._step(self.actor, self.actor_opt, actor_loss, "actor")
-
-                # critic: MSE to the (normalised) returns
-                self.critic_opt.zero_grad(set_to_none=True)
-                critic_loss = 0.0
-                for idx in mb.split(chunk):
-                    v = self.critic(own[idx], positions[idx], None if grid is None else grid[idx])
-                    loss = ((v - target[idx]) ** 2).sum() / count
-                    loss.backward()
-                    critic_loss += loss.item()
                 self._step(self.critic, self.critic_opt, critic_loss, "critic")
 
                 stats["actor_loss"].append(actor_loss)
