@@ -35,7 +35,7 @@ from mjswarm.ablate.grid import load_grid  # noqa: E402
 from mjswarm.ablate.plots import seed_curve  # noqa: E402
 from mjswarm.ablate.store import CellStore  # noqa: E402
 from mjswarm.config import load_config  # noqa: E402
-from mjswarm.learn.evaluate import mean_ci95  # noqa: E402
+from mjswarm.stats import mean_ci95  # noqa: E402
 from mjswarm.typedconfig import to_dict  # noqa: E402
 
 TASK = "thesis_rich"

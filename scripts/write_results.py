@@ -23,8 +23,9 @@ from export_baselines import yaml_value  # noqa: E402
 
 from mjswarm.ablate.grid import load_grid  # noqa: E402
 from mjswarm.config import load_config  # noqa: E402
-from mjswarm.learn.evaluate import evaluate, mean_ci95  # noqa: E402
+from mjswarm.learn.evaluate import evaluate  # noqa: E402
 from mjswarm.policies import RandomPolicy  # noqa: E402
+from mjswarm.stats import mean_ci95  # noqa: E402
 
 STUDIES = ("learner_ippo", "learner_mappo")
 

@@ -141,7 +141,7 @@ def test_resume_skips_finished_cells(local_run: tuple[Path, Path, int], monkeypa
     assert run_cli(monkeypatch, grid, "--out", out, "--workers", 2, "--resume") == 1
     log = capsys.readouterr().err
     # only the failed training, its blocked evaluations and the dropped cell run again
-    assert f"{len(ok_before) - 1} finished before, 8 to run" in log, log
+    assert f"{len(ok_before) - 1} finished before or reused, 8 to run" in log, log
     assert f"ok      {dropped}" in log
     after = {p.name: p.read_text() for p in (out / "cells").glob("*.json")}
     for name, text in ok_before.items():

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -53,3 +54,12 @@ def test_wheel_installs_and_trains_and_renders_from_outside_the_checkout(tmp_pat
     assert (work / "episode.mp4").stat().st_size > 0
     run([bin_ / "mjswarm-eval", "planner", "--config", "configs/quick.yaml", "--episodes", "1", "--steps", "5"],
         work, env)
+    # named tasks ship with the package: list them, train on a MuJoCo one (its own 7-rover world, one iteration)
+    listed = run([bin_ / "mjswarm-tasks", "--json"], work, env).stdout
+    assert "thesis_rich_mujoco_slide" in {t["name"] for t in json.loads(listed)}
+    one_iteration = ["env.num_envs=1", "algo.batch_size=700", "train.total_samples=700", "train.progress=false",
+                     "train.tensorboard=false", "train.final_eval_episodes=0", "env.mujoco.workers=1",
+                     "train.device=cpu"]
+    run([bin_ / "mjswarm-train", "--task", "thesis_rich_mujoco_slide", "--out", "task_run", "--set", *one_iteration],
+        work, env)
+    assert (work / "task_run" / "policy.pt").is_file()

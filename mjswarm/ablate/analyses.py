@@ -9,10 +9,15 @@ import numpy as np
 from mjswarm.ablate.cells import Cell
 from mjswarm.ablate.grid import GridSpec
 from mjswarm.ablate.stats import estimate, gap
-from mjswarm.ablate.tables import eval_key_names, groups, samples, select, train_key_names
+from mjswarm.ablate.tables import eval_key_names, groups, samples, scenario_of, select, train_key_names
+from mjswarm.scenarios import Scenario
 
 Records = dict[str, dict[str, Any]]
-GAP_METRICS = ("targets_explored", "agent_collisions", "obstacle_collisions")
+
+
+def gap_metrics(scenario: type[Scenario]) -> tuple[str, ...]:
+    """What the evaluation and transfer tables compare: the scenario's primary metric and the collisions."""
+    return (scenario.primary, "agent_collisions", "obstacle_collisions")
 
 
 def md_table(header: list[str], rows: list[list[str]]) -> str:
@@ -23,18 +28,21 @@ def md_table(header: list[str], rows: list[list[str]]) -> str:
 
 def evaluation_table(grid: GridSpec, cells: list[Cell], records: Records) -> str:
     names = eval_key_names(grid)
+    scenario = scenario_of(cells)
     rows = []
     for key, members in groups([c for c in cells if c.kind == "eval"], names).items():
         ok = [c for c in members if records.get(c.id, {}).get("status") == "ok"]
-        est = [estimate(samples(ok, records, m)) for m in GAP_METRICS]
+        est = [estimate(samples(ok, records, m)) for m in gap_metrics(scenario)]
         n = est[0].n
         rows.append([*key, f"{len(ok)}/{len(members)}", str(n), *(e.fmt() for e in est)])
-    header = [*names, "seeds ok", "episodes", "targets explored", "agent-agent collisions", "obstacle collisions"]
+    header = [*names, "seeds ok", "episodes", scenario.label(scenario.primary), "agent-agent collisions",
+              "obstacle collisions"]
     return md_table(header, rows)
 
 
 def training_table(grid: GridSpec, cells: list[Cell], records: Records) -> str:
     names = train_key_names(grid)
+    scenario = scenario_of(cells)
     rows = []
     for key, members in groups([c for c in cells if c.kind == "train"], names).items():
         ok = [records[c.id] for c in members if records.get(c.id, {}).get("status") == "ok"]
@@ -49,8 +57,9 @@ def training_table(grid: GridSpec, cells: list[Cell], records: Records) -> str:
         samples_ = sorted({r["result"]["samples"] for r in ok})
         wall = [r["wall_s"] for r in ok]
         rows.append([*key, f"{len(ok)}/{len(members)}", ",".join(str(s) for s in samples_) or "n/a",
-                     col("return"), col("targets_explored"), f"{np.mean(wall):.0f}" if wall else "n/a"])
-    header = [*names, "seeds ok", "samples", "train return (last 10%)", "train targets (last 10%)", "wall s / seed"]
+                     col("return"), col(scenario.primary), f"{np.mean(wall):.0f}" if wall else "n/a"])
+    header = [*names, "seeds ok", "samples", "train return (last 10%)", f"train {scenario.short} (last 10%)",
+              "wall s / seed"]
     return md_table(header, rows)
 
 
@@ -77,6 +86,8 @@ def _reference(grid: GridSpec, backend: str, chosen: dict[str, str] | None = Non
 def transfer(grid: GridSpec, cells: list[Cell], records: Records) -> tuple[str, list[dict[str, Any]]]:
     """Train backend x eval backend at the reference eval settings, and the gap to same-backend evaluation."""
     names = train_key_names(grid)[1:]
+    scenario = scenario_of(cells)
+    primary, metrics = scenario.primary, gap_metrics(scenario)
     parts, data = [], []
     families = groups([c for c in cells if c.kind == "train"], names)
     for key in families:
@@ -89,11 +100,11 @@ def transfer(grid: GridSpec, cells: list[Cell], records: Records) -> tuple[str, 
             row = [f"trained on {a}"]
             for b in grid.eval_backends:
                 ev = _eval_cells(cells, {"train_backend": a, **fam}, b, _reference(grid, b))
-                est = estimate(samples(ev, records, "targets_explored"))
+                est = estimate(samples(ev, records, primary))
                 row.append(est.fmt())
-                data.append({"family": title, "train": a, "eval": b, "targets": est.mean})
+                data.append({"family": title, "train": a, "eval": b, "value": est.mean})
             rows.append(row)
-        parts.append(f"**{title}** - targets explored, mean [95% CI]\n\n"
+        parts.append(f"**{title}** - {scenario.label(primary)}, mean [95% CI]\n\n"
                      + md_table(["", *(f"eval on {b}" for b in grid.eval_backends)], rows))
         gap_rows = []
         for a in grid.train_backends:
@@ -102,18 +113,20 @@ def transfer(grid: GridSpec, cells: list[Cell], records: Records) -> tuple[str, 
                 if b == a or a not in grid.eval_backends or not _trained(cells, a, fam):
                     continue
                 other = _eval_cells(cells, {"train_backend": a, **fam}, b, _reference(grid, b))
-                gaps = [gap(samples(other, records, m), samples(same, records, m)) for m in GAP_METRICS]
+                gaps = [gap(samples(other, records, m), samples(same, records, m)) for m in metrics]
                 gap_rows.append([f"{a} -> {b}", *(g.fmt() for g in gaps)])
         if gap_rows:
+            header = ["transfer", scenario.short, "agent-agent collisions", "obstacle collisions"]
             parts.append("Gap (evaluated elsewhere minus evaluated on the training backend), mean [95% CI]\n\n"
-                         + md_table(["transfer", "targets", "agent-agent collisions", "obstacle collisions"], gap_rows))
+                         + md_table(header, gap_rows))
     return "\n\n".join(parts), data
 
 
 def knob_ranking(grid: GridSpec, cells: list[Cell], records: Records) -> str:
-    """Rank the knob axis's values by how much they shrink |sim-to-sim gap| in targets explored."""
+    """Rank the knob axis's values by how much they shrink |sim-to-sim gap| in the primary metric."""
     axis = grid.axis(grid.report.knob_axis)
     names = train_key_names(grid)[1:]
+    primary = scenario_of(cells).primary
     rows = []
     for key in groups([c for c in cells if c.kind == "train"], names):
         fam = dict(zip(names, key, strict=True))
@@ -126,7 +139,7 @@ def knob_ranking(grid: GridSpec, cells: list[Cell], records: Records) -> str:
                 def gap_for(value: str, train: dict[str, str] = train, a: str = a, b: str = b) -> Any:
                     same = _eval_cells(cells, train, a, _reference(grid, a, {axis.name: value}))
                     other = _eval_cells(cells, train, b, _reference(grid, b, {axis.name: value}))
-                    return gap(samples(other, records, "targets_explored"), samples(same, records, "targets_explored"))
+                    return gap(samples(other, records, primary), samples(same, records, primary))
 
                 ref = gap_for(axis.reference)
                 for value in list(axis.values)[1:]:
@@ -151,6 +164,7 @@ def knob_ranking(grid: GridSpec, cells: list[Cell], records: Records) -> str:
 
 
 def thesis_table(grid: GridSpec, cells: list[Cell], records: Records) -> str:
+    scenario = scenario_of(cells)
     rows = []
     for row in grid.report.thesis:
         train = {k: v for k, v in row.match.items() if k in train_key_names(grid)}
@@ -161,25 +175,25 @@ def thesis_table(grid: GridSpec, cells: list[Cell], records: Records) -> str:
         for b in backends:
             ref = _reference(grid, b, chosen)
             ev = [c for c in members if c.labels["eval_backend"] == b and all(c.labels[k] == v for k, v in ref.items())]
-            est = estimate(samples(ev, records, "targets_explored"))
-            per_seed = samples(ev, records, "targets_explored")
+            est = estimate(samples(ev, records, scenario.primary))
+            per_seed = samples(ev, records, scenario.primary)
             seeds = " ".join(f"{np.mean(v):.0f}" for _, v in sorted(per_seed.items()))
             tr = [records[c.id] for c in select(cells, "train", **train) if records.get(c.id, {}).get("status") == "ok"]
             ret = [r["result"]["final"]["return"] for r in tr if r["result"]["final"].get("return") is not None]
             rows.append([row.label, b, f"{row.targets:g}", est.fmt(), seeds or "n/a",
                          f"{np.mean(ret):.1f}" if ret else "n/a"])
-    header = ["setting", "eval backend", "thesis targets", "ours: targets [95% CI]", "ours per seed",
+    header = ["setting", "eval backend", "thesis targets", f"ours: {scenario.short} [95% CI]", "ours per seed",
               "ours: train return (last 10%)"]
     return md_table(header, rows)
 
 
-def _reach(train: dict[str, Any], level: float) -> tuple[float, float]:
-    """(agent-samples, wall seconds) at the first logged iteration whose 10-iteration mean reaches ``level``;
-    records without per-iteration wall times get the run's mean rate."""
+def _reach(train: dict[str, Any], level: float, metric: str) -> tuple[float, float]:
+    """(agent-samples, wall seconds) at the first logged iteration whose 10-iteration mean of ``metric`` reaches
+    ``level``; records without per-iteration wall times get the run's mean rate."""
     from mjswarm.ablate.plots import seed_curve
 
     curve = train["curve"]
-    x, y = seed_curve(curve, "samples")
+    x, y = seed_curve(curve, "samples", metric=metric)
     hit = np.flatnonzero(y >= level)
     if not len(hit):
         return float("nan"), float("nan")
@@ -188,31 +202,35 @@ def _reach(train: dict[str, Any], level: float) -> tuple[float, float]:
     return float(sample), (walls[0] if walls else sample * train["train_wall_s"] / train["samples"])
 
 
-def _at_fraction(curve: list[dict[str, Any]], fraction: float) -> float:
-    """Training targets (10-iteration mean) at ``fraction`` of the run's samples."""
+def _at_fraction(curve: list[dict[str, Any]], fraction: float, metric: str) -> float:
+    """Training ``metric`` (10-iteration mean) at ``fraction`` of the run's samples."""
     from mjswarm.ablate.plots import seed_curve
 
-    x, y = seed_curve(curve, "samples")
+    x, y = seed_curve(curve, "samples", metric=metric)
     return float(np.interp(fraction * x[-1], x, y)) if len(x) else float("nan")
 
 
 def learner_table(grid: GridSpec, cells: list[Cell], records: Records) -> str:
-    """One row per value of the learner axis: evaluation targets and the gap to the reference value, training
-    targets along the budget, throughput, and samples / wall seconds to reach the threshold."""
+    """One row per value of the learner axis: the evaluated primary metric and its gap to the reference value, the
+    training metric along the budget, throughput, and samples / wall seconds to reach the threshold."""
     axis = grid.axis(grid.report.learner_axis)
     level = grid.report.learner_threshold
+    scenario = scenario_of(cells)
+    primary, short = scenario.primary, scenario.short
     ref_evals = select(cells, "eval", **{axis.name: axis.reference})
     rows = []
     for value in axis.values:
         evals = select(cells, "eval", **{axis.name: value})
         trains = [records[c.id]["result"] for c in select(cells, "train", **{axis.name: value})
                   if records.get(c.id, {}).get("status") == "ok"]
-        ev = estimate(samples(evals, records, "targets_explored"))
-        delta = gap(samples(evals, records, "targets_explored"), samples(ref_evals, records, "targets_explored"))
+        ev = estimate(samples(evals, records, primary))
+        delta = gap(samples(evals, records, primary), samples(ref_evals, records, primary))
         curves = [t["curve"] for t in trains if t.get("curve")]
-        fractions = [np.mean([_at_fraction(c, f) for c in curves]) if curves else float("nan") for f in (0.25, 0.5, 1)]
+        fractions = [np.mean([_at_fraction(c, f, primary) for c in curves]) if curves else float("nan")
+                     for f in (0.25, 0.5, 1)]
         rate = [t["samples"] / t["train_wall_s"] for t in trains if t.get("train_wall_s")]
-        reach = np.array([_reach(t, level) for t in trains if t.get("curve")]) if curves else np.full((1, 2), np.nan)
+        reach = (np.array([_reach(t, level, primary) for t in trains if t.get("curve")]) if curves
+                 else np.full((1, 2), np.nan))
 
         def fmt(v: float, digits: int = 0) -> str:
             return f"{v:,.{digits}f}" if np.isfinite(v) else "not reached"
@@ -225,7 +243,7 @@ def learner_table(grid: GridSpec, cells: list[Cell], records: Records) -> str:
             fmt(reach[:, 0].mean()) if all_reached else "not reached",
             fmt(reach[:, 1].mean()) if all_reached else "not reached",
         ])
-    header = [axis.name, "seeds", "eval targets [95% CI]", "vs reference [95% CI]",
-              "train targets at 25% / 50% / 100% of samples", "agent-samples / s",
-              f"samples to {level:g} train targets", f"wall s to {level:g}"]
+    header = [axis.name, "seeds", f"eval {short} [95% CI]", "vs reference [95% CI]",
+              f"train {short} at 25% / 50% / 100% of samples", "agent-samples / s",
+              f"samples to {level:g} train {short}", f"wall s to {level:g}"]
     return md_table(header, rows)

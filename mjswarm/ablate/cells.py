@@ -129,7 +129,15 @@ def expand(grid: GridSpec) -> list[Cell]:
                 if _excluded(grid, {**train.labels, "eval_backend": backend, **picked}):
                     continue
                 cells.append(_eval_cell(grid, train, backend, picked, eval_axes))
+    _check_one_scenario(cells)
     return cells
+
+
+def _check_one_scenario(cells: list[Cell]) -> None:
+    """A grid compares policies on one task: its report ranks them by that scenario's primary metric."""
+    used = sorted({c.config["env"]["scenario"] for c in cells})
+    if len(used) > 1:
+        raise ConfigError(f"env.scenario: a grid runs one scenario, its cells use {used}; make a grid per scenario")
 
 
 def _eval_cell(grid: GridSpec, train: Cell, backend: str, picked: dict[str, str], eval_axes: list[AxisSpec]) -> Cell:

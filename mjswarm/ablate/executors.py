@@ -8,13 +8,12 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import multiprocessing
-import os
-import sys
 import time
 from typing import Any, Protocol
 
 from mjswarm.ablate.cells import Cell
 from mjswarm.ablate.jobs import run_cell
+from mjswarm.processes import connect_ray, die_with_parent
 
 
 class Executor(Protocol):
@@ -35,18 +34,6 @@ def _lost(cell: Cell, error: BaseException) -> dict[str, Any]:
     }
 
 
-def _die_with_parent() -> None:
-    """Pool initializer: a worker gets SIGKILL when the driver dies (Linux), so a killed ``mjswarm-ablate``
-    leaves no orphan training that goes on writing into the grid's run directories."""
-    if sys.platform.startswith("linux"):
-        import ctypes
-        import signal
-
-        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL))  # PR_SET_PDEATHSIG
-        if os.getppid() == 1:  # the driver died before the call: follow it now
-            os._exit(1)
-
-
 class LocalExecutor:
     """``workers`` spawned processes on this machine (each dies with the driver)."""
 
@@ -57,7 +44,7 @@ class LocalExecutor:
 
     def _pool(self) -> cf.ProcessPoolExecutor:
         return cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"),
-                                      initializer=_die_with_parent)
+                                      initializer=die_with_parent)
 
     def submit(self, cell: Cell, checkpoint: str | None) -> None:
         fut = self.pool.submit(run_cell, cell.to_dict(), self.out_dir, self.threads, checkpoint)
@@ -97,21 +84,8 @@ class RayExecutor:
     """One Ray task per cell on the cluster at ``address`` ('local': start a private instance)."""
 
     def __init__(self, out_dir: str, address: str, workers: int, threads: int) -> None:
-        try:
-            import ray
-        except ImportError as exc:
-            raise RuntimeError("--ray needs Ray: pip install 'mjswarm[ray]'") from exc
+        ray, self.owned = connect_ray(address, workers * threads)
         self.ray = ray
-        self.owned = not ray.is_initialized()
-        if self.owned:
-            if address == "local":
-                ray.init(num_cpus=workers * threads, include_dashboard=False, log_to_driver=False)
-            else:
-                try:
-                    ray.init(address=address, log_to_driver=False)
-                except Exception as exc:  # Ray raises ConnectionError, RuntimeError, ValueError, ...
-                    first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-                    raise RuntimeError(f"--ray {address}: cannot connect to a Ray cluster: {first}") from None
         self.out_dir = out_dir
         self.task = ray.remote(num_cpus=threads, max_retries=0)(run_cell)
         self.threads = threads

@@ -111,14 +111,16 @@ class ReportSpec:
     """Which analyses the report adds to the per-cell tables."""
 
     scalability_axis: str | None = None
-    """Eval axis whose values are swarm sizes: box plots of targets and collisions per size (Figs. 17-19)."""
+    """Eval axis whose values are swarm sizes: box plots of the primary metric (targets) and collisions per size
+    (Figs. 17-19)."""
     knob_axis: str | None = None
     """Eval axis of fidelity knobs: rank its values by how much they shrink the sim-to-sim gap."""
     learner_axis: str | None = None
-    """Train axis of learner settings: a table of targets per agent-sample and per wall-second, each value
+    """Train axis of learner settings: a table of the primary metric per agent-sample and per wall-second, each value
     against the axis's reference."""
     learner_threshold: float = 80.0
-    """learner_axis: the training targets-explored level whose samples and wall seconds to reach are reported."""
+    """learner_axis: the training level of the scenario's primary metric (exploration: targets explored) whose
+    samples and wall seconds to reach are reported."""
     thesis: list[ThesisRow] = field(default_factory=list)
     """Thesis numbers to put beside the evaluation results."""
     thesis_eval: Any = None

@@ -18,8 +18,12 @@ from pathlib import Path
 from typing import Any
 
 from mjswarm.ablate.cells import Cell
+from mjswarm.scenarios import scenario_type
 
-TRAIN_SUMMARY = ("return", "targets_explored", "agent_collisions", "obstacle_collisions", "episode_length")
+
+def train_summary(primary: str) -> tuple[str, ...]:
+    """metrics.csv columns a training record averages over its last tenth (``primary``: the scenario's metric)."""
+    return ("return", primary, "agent_collisions", "obstacle_collisions", "episode_length")
 
 
 def run_cell(cell_data: dict[str, Any], out_dir: str, threads: int, checkpoint: str | None = None) -> dict[str, Any]:
@@ -69,10 +73,11 @@ def _train(cell: Cell, out: Path, threads: int) -> dict[str, Any]:
     run_dir.mkdir(parents=True, exist_ok=True)
     stamp.write_text(cell.digest)
     counters = train(cfg, run_dir, resume=resume)
+    primary = scenario_type(cfg.env.scenario).primary
     rows = _metrics(run_dir / "metrics.csv")
     tail = rows[-max(1, len(rows) // 10):]
     summary = {}
-    for key in TRAIN_SUMMARY:
+    for key in train_summary(primary):
         vals = [float(r[key]) for r in tail if r.get(key) not in (None, "")]
         vals = [v for v in vals if math.isfinite(v)]
         summary[key] = sum(vals) / len(vals) if vals else float("nan")
@@ -84,7 +89,7 @@ def _train(cell: Cell, out: Path, threads: int) -> dict[str, Any]:
         "episodes": int(counters["episodes"]),
         "train_wall_s": float(counters["wall_s"]),
         "final": summary,
-        "curve": [{k: r[k] for k in ("iteration", "samples", "return", "targets_explored", "wall_s")} for r in rows],
+        "curve": [{k: r[k] for k in ("iteration", "samples", "return", primary, "wall_s")} for r in rows],
     }
 
 

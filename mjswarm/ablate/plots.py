@@ -14,11 +14,16 @@ import numpy as np  # noqa: E402
 from mjswarm.ablate.cells import Cell  # noqa: E402
 from mjswarm.ablate.grid import GridSpec  # noqa: E402
 from mjswarm.ablate.stats import estimate  # noqa: E402
-from mjswarm.ablate.tables import eval_key_names, groups, samples, train_key_names  # noqa: E402
+from mjswarm.ablate.tables import eval_key_names, groups, samples, scenario_of, train_key_names  # noqa: E402
+from mjswarm.scenarios import Scenario  # noqa: E402
 
 Records = dict[str, dict[str, Any]]
-SCALE_METRICS = {"targets_explored": "targets explored", "agent_collisions": "agent-agent collisions",
-                 "obstacle_collisions": "obstacle collisions"}
+
+
+def scale_metrics(scenario: type[Scenario]) -> dict[str, str]:
+    """The scalability plots' metrics and their axis labels: the primary metric and the collisions."""
+    return {scenario.primary: scenario.label(scenario.primary), "agent_collisions": "agent-agent collisions",
+            "obstacle_collisions": "obstacle collisions"}
 
 
 def _name(key: tuple[str, ...]) -> str:
@@ -26,10 +31,13 @@ def _name(key: tuple[str, ...]) -> str:
 
 
 def plot_targets(grid: GridSpec, cells: list[Cell], records: Records, path: Path) -> None:
+    """The primary metric per evaluation setting (bars with 95% CIs)."""
+    scenario = scenario_of(cells)
+    label = scenario.label(scenario.primary)
     data = groups([c for c in cells if c.kind == "eval"], eval_key_names(grid))
     labels, means, lo, hi = [], [], [], []
     for key, members in data.items():
-        est = estimate(samples(members, records, "targets_explored"))
+        est = estimate(samples(members, records, scenario.primary))
         labels.append(_name(key))
         means.append(est.mean)
         lo.append(est.mean - est.lo if np.isfinite(est.lo) else 0.0)
@@ -38,28 +46,29 @@ def plot_targets(grid: GridSpec, cells: list[Cell], records: Records, path: Path
     x = np.arange(len(labels))
     ax.bar(x, np.nan_to_num(means), yerr=[lo, hi], capsize=3, color="tab:blue")
     ax.set_xticks(x, labels, rotation=70, ha="right", fontsize=7)
-    ax.set_ylabel("targets explored (mean, 95% CI)")
-    ax.set_title(f"{grid.name}: targets explored per evaluation setting")
+    ax.set_ylabel(f"{label} (mean, 95% CI)")
+    ax.set_title(f"{grid.name}: {label} per evaluation setting")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
-def plot_transfer(grid: GridSpec, data: list[dict[str, Any]], path: Path) -> None:
+def plot_transfer(grid: GridSpec, data: list[dict[str, Any]], path: Path, label: str = "targets explored") -> None:
+    """Train backend x eval backend of ``transfer``'s data (the primary metric, called ``label``)."""
     families = list(dict.fromkeys(d["family"] for d in data))
     fig, axes = plt.subplots(1, len(families), figsize=(3.6 * len(families) + 0.5, 3.4), squeeze=False)
     for ax, fam in zip(axes[0], families, strict=True):
         m = np.full((len(grid.train_backends), len(grid.eval_backends)), np.nan)
         for d in data:
             if d["family"] == fam:
-                m[grid.train_backends.index(d["train"]), grid.eval_backends.index(d["eval"])] = d["targets"]
+                m[grid.train_backends.index(d["train"]), grid.eval_backends.index(d["eval"])] = d["value"]
         ax.imshow(m, cmap="viridis")
         for (i, j), v in np.ndenumerate(m):
             ax.text(j, i, "n/a" if np.isnan(v) else f"{v:.1f}", ha="center", va="center", color="w")
         ax.set_xticks(range(len(grid.eval_backends)), [f"eval {b}" for b in grid.eval_backends])
         ax.set_yticks(range(len(grid.train_backends)), [f"train {b}" for b in grid.train_backends])
         ax.set_title(fam, fontsize=8)
-    fig.suptitle("targets explored: train backend x eval backend")
+    fig.suptitle(f"{label}: train backend x eval backend")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -70,7 +79,7 @@ def plot_scalability(grid: GridSpec, cells: list[Cell], records: Records, out: P
     axis = grid.axis(grid.report.scalability_axis)
     families = groups([c for c in cells if c.kind == "eval"], train_key_names(grid))
     paths = []
-    for metric, title in SCALE_METRICS.items():
+    for metric, title in scale_metrics(scenario_of(cells)).items():
         fig, axes = plt.subplots(len(families), len(grid.eval_backends), squeeze=False,
                                  figsize=(5.5 * len(grid.eval_backends), 3.2 * len(families)))
         for i, (fam, members) in enumerate(families.items()):
@@ -93,11 +102,12 @@ def plot_scalability(grid: GridSpec, cells: list[Cell], records: Records, out: P
     return paths
 
 
-def seed_curve(curve: list[dict[str, Any]], x_key: str, window: int = 10) -> tuple[np.ndarray, np.ndarray]:
-    """(x, training targets explored) of one training, a trailing mean over ``window`` logged
+def seed_curve(curve: list[dict[str, Any]], x_key: str, window: int = 10,
+               metric: str = "targets_explored") -> tuple[np.ndarray, np.ndarray]:
+    """(x, training ``metric``: the scenario's primary) of one training, a trailing mean over ``window`` logged
     iterations; iterations without a finished episode are skipped."""
-    pts = [(float(r[x_key]), float(r["targets_explored"])) for r in curve
-           if r.get(x_key) not in ("", None) and r.get("targets_explored") not in ("", None)]
+    pts = [(float(r[x_key]), float(r[metric])) for r in curve
+           if r.get(x_key) not in ("", None) and r.get(metric) not in ("", None)]
     if not pts:
         return np.zeros(0), np.zeros(0)
     x, y = np.array(pts).T
@@ -117,8 +127,9 @@ def _with_wall(result: dict[str, Any]) -> tuple[list[dict[str, Any]], bool]:
 
 
 def plot_curves(grid: GridSpec, cells: list[Cell], records: Records, path: Path) -> bool:
-    """Training curves of targets explored against agent-samples and against training wall seconds:
+    """Training curves of the primary metric against agent-samples and against training wall seconds:
     per training family the mean over seeds (each smoothed over 10 iterations), with a band of +- 1 std."""
+    scenario = scenario_of(cells)
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.2))
     drawn = interpolated = False
     families = groups([c for c in cells if c.kind == "train"], train_key_names(grid))
@@ -134,7 +145,7 @@ def plot_curves(grid: GridSpec, cells: list[Cell], records: Records, path: Path)
         if not curves:
             continue
         for ax, x_key in zip(axes, ("samples", "wall_s"), strict=True):
-            runs = [seed_curve(c, x_key) for c in curves]
+            runs = [seed_curve(c, x_key, metric=scenario.primary) for c in curves]
             runs = [(x, y) for x, y in runs if len(x) > 1]
             if not runs:
                 continue
@@ -148,7 +159,7 @@ def plot_curves(grid: GridSpec, cells: list[Cell], records: Records, path: Path)
     wall = "training wall seconds (one core per run" + ("; from each run's mean rate)" if interpolated else ")")
     for ax, xlabel in zip(axes, ("agent-samples", wall), strict=True):
         ax.set_xlabel(xlabel)
-        ax.set_ylabel("training targets explored (finished episodes)")
+        ax.set_ylabel(f"training {scenario.label(scenario.primary)} (finished episodes)")
         ax.grid(alpha=0.3)
     if drawn and len(families) <= 20:
         axes[0].legend(fontsize=6, loc="lower right")

@@ -12,7 +12,7 @@ import yaml
 from mjswarm.ablate import analyses, plots
 from mjswarm.ablate.cells import Cell
 from mjswarm.ablate.grid import GridSpec
-from mjswarm.ablate.tables import cell_rows, episode_rows, write_csv
+from mjswarm.ablate.tables import cell_rows, episode_rows, scenario_of, write_csv
 
 Records = dict[str, dict[str, Any]]
 
@@ -20,11 +20,14 @@ Records = dict[str, dict[str, Any]]
 def write_report(grid: GridSpec, grid_file: str, cells: list[Cell], records: Records, out: Path, command: str) -> Path:
     """Write every output; returns the report path."""
     out.mkdir(parents=True, exist_ok=True)
+    scenario = scenario_of(cells)
+    primary = scenario.label(scenario.primary)
     write_csv(out / "results.csv", cell_rows(grid, cells, records))
     write_csv(out / "episodes.csv", episode_rows(grid, cells, records))
     images: list[str] = []
-    plots.plot_targets(grid, cells, records, out / "targets.png")
-    images.append("targets.png")
+    bars = f"{scenario.short}.png"  # the primary metric per setting; exploration: targets.png
+    plots.plot_targets(grid, cells, records, out / bars)
+    images.append(bars)
     if plots.plot_curves(grid, cells, records, out / "training_curves.png"):
         images.append("training_curves.png")
 
@@ -65,21 +68,22 @@ def write_report(grid: GridSpec, grid_file: str, cells: list[Cell], records: Rec
                      + analyses.thesis_table(grid, cells, records))
     if len(grid.train_backends) > 1 or len(grid.eval_backends) > 1:
         text, data = analyses.transfer(grid, cells, records)
-        plots.plot_transfer(grid, data, out / "transfer.png")
+        plots.plot_transfer(grid, data, out / "transfer.png", primary)
         images.append("transfer.png")
         parts.append("## Transfer matrix\n\n" + text)
     if grid.report.knob_axis:
         parts.append(
             f"## Which knobs explain the gap\n\nEach value of axis `{grid.report.knob_axis}` changes one fidelity knob "
             "(toward or away from the kinematic model; see the grid file). Rows are ranked by how much the knob "
-            "shrinks the absolute gap in targets explored: a knob whose move toward the kinematic model closes the "
+            f"shrinks the absolute gap in {primary}: a knob whose move toward the kinematic model closes the "
             "gap, or whose move away opens it, explains that much of it.\n\n"
             + analyses.knob_ranking(grid, cells, records))
     if grid.report.learner_axis:
         parts.append(
             f"## Learner settings\n\nEach value of axis `{grid.report.learner_axis}` changes the learner (see the grid "
-            "file). Evaluation targets: mean [95% seed-clustered bootstrap CI] over seeds x episodes; training "
-            "targets: the stochastic policy's finished episodes, a 10-iteration trailing mean, averaged over seeds; "
+            f"file). Evaluation {scenario.short}: mean [95% seed-clustered bootstrap CI] over seeds x episodes; "
+            f"training {scenario.short}: the stochastic policy's finished episodes, a 10-iteration trailing mean, "
+            "averaged over seeds; "
             "throughput and wall seconds are those of the training loop (collection + updates).\n\n"
             + analyses.learner_table(grid, cells, records))
     if grid.report.scalability_axis:

@@ -10,11 +10,23 @@ from typing import Any
 from mjswarm.ablate.cells import Cell
 from mjswarm.ablate.grid import GridSpec
 from mjswarm.ablate.stats import Samples
+from mjswarm.scenarios import Scenario, scenario_type
 
-METRICS = ("targets_explored", "agent_collisions", "obstacle_collisions", "return", "length", "reachable_targets")
-"""Per-episode metrics of an evaluation (SwarmEnv episode statistics)."""
-TRAIN_METRICS = ("return", "targets_explored", "agent_collisions", "obstacle_collisions")
-"""Training metrics averaged over the last tenth of the iterations."""
+
+def scenario_of(cells: Iterable[Cell]) -> type[Scenario]:
+    """The scenario the grid's cells run (``expand`` allows one per grid; exploration for no cells)."""
+    return scenario_type(next((c.config["env"]["scenario"] for c in cells), "exploration"))
+
+
+def eval_metrics(scenario: type[Scenario]) -> tuple[str, ...]:
+    """Per-episode metrics of an evaluation in results.csv and episodes.csv: the primary metric, the collisions,
+    return and length, then the scenario's context (exploration: reachable targets)."""
+    return (scenario.primary, "agent_collisions", "obstacle_collisions", "return", "length", *scenario.context_metrics)
+
+
+def train_metrics(scenario: type[Scenario]) -> tuple[str, ...]:
+    """Training metrics averaged over the last tenth of the iterations."""
+    return ("return", scenario.primary, "agent_collisions", "obstacle_collisions")
 
 
 def label_columns(grid: GridSpec) -> list[str]:
@@ -40,6 +52,7 @@ def episodes_of(rec: dict[str, Any] | None) -> list[dict[str, float]]:
 
 def cell_rows(grid: GridSpec, cells: list[Cell], records: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
     """One row per cell for results.csv (means over the cell's episodes)."""
+    scenario = scenario_of(cells)
     rows = []
     for cell in cells:
         rec = records.get(cell.id) or {"status": "missing"}
@@ -48,11 +61,11 @@ def cell_rows(grid: GridSpec, cells: list[Cell], records: dict[str, dict[str, An
         row["train_cell"] = cell.depends or ""
         eps = episodes_of(rec)
         row["episodes"] = len(eps)
-        for key in METRICS:
+        for key in eval_metrics(scenario):
             row[key] = sum(e[key] for e in eps) / len(eps) if eps else ""
         result = rec.get("result", {}) if rec["status"] == "ok" else {}
         final = result.get("final", {}) if cell.kind == "train" else {}
-        for key in TRAIN_METRICS:
+        for key in train_metrics(scenario):
             value = final.get(key)
             row[f"train_{key}"] = "" if value is None else value
         row["train_samples"] = result.get("samples", "") if cell.kind == "train" else ""
@@ -74,12 +87,13 @@ def write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
 
 
 def episode_rows(grid: GridSpec, cells: list[Cell], records: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
+    metrics = eval_metrics(scenario_of(cells))
     rows = []
     for cell in cells:
         for i, ep in enumerate(episodes_of(records.get(cell.id))):
             row: dict[str, Any] = {"cell": cell.id, **{k: cell.labels.get(k, "") for k in label_columns(grid)}}
             row["episode"] = i
-            row.update({k: ep[k] for k in METRICS})
+            row.update({k: ep[k] for k in metrics})
             rows.append(row)
     return rows
 

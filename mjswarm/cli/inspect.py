@@ -21,6 +21,7 @@ from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.features import as_seen_by
 from mjswarm.policies import SCRIPTED, bind_env, load_named_policy
 from mjswarm.record.episode import EpisodeRecord, episode_params, run_episode
+from mjswarm.scenarios import scenario_type
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -111,7 +112,8 @@ def main() -> int:
     if record["physics_resets"]:
         print(f"warning: the physics diverged and was reset at {record['physics_resets']} step(s): "
               f"{record['physics_reset_reasons'][0]}", file=sys.stderr)
-    print(f"{n} steps, {found} targets found; wrote {args.json}" + (f" and {args.png}" if args.png else ""))
+    unit = scenario_type(cfg.env.scenario).found_label
+    print(f"{n} steps, {found} {unit}; wrote {args.json}" + (f" and {args.png}" if args.png else ""))
     return 0
 
 

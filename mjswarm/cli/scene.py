@@ -15,6 +15,7 @@ from mjswarm.cli.common import add_config_args, check_output, check_seed
 from mjswarm.config import ConfigError, load_config
 from mjswarm.envs.mujoco.scene import build_scene
 from mjswarm.layout import LayoutGenerator
+from mjswarm.scenarios import make_scenario
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -37,7 +38,8 @@ def main(argv: list[str] | None = None) -> int:
             overrides.append(f"env.layout.seed={args.seed}")
         env = load_config(args.config, overrides).env
         generator = LayoutGenerator(env.layout, env.num_agents, env.rover_radius)
-        layout = generator.sample(np.random.default_rng(env.layout.seed))
+        scenario = make_scenario(env, 1, generator.capacity()[0])  # the scenario's layout (coverage: no targets)
+        layout = scenario.sample_layout(generator, np.random.default_rng(env.layout.seed))
         scene = build_scene(layout, env)
     except (ConfigError, ValueError, FileNotFoundError) as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -3,6 +3,11 @@
 mjswarm-train --config configs/quick.yaml [--set a.b=c ...] [--out DIR] [--device cpu|cuda|auto]
 mjswarm-train --config quick ...        (a preset shipped in the package, from any directory)
 mjswarm-train --resume RUN_DIR [--set train.total_samples=...]
+mjswarm-train ... --set env.workers=4 [--ray ADDRESS]    (rollouts in 4 worker processes, or 4 Ray actors)
+mjswarm-train --task NAME [--config FILE|PRESET] [--set ...]   (a named task: mjswarm-tasks lists them)
+
+--task NAME puts the task's environment settings over the config (default: the task's preset) and refuses a
+--set that changes them or a train.seed whose training resets could reach the task's held-out evaluation seeds.
 """
 
 from __future__ import annotations
@@ -16,6 +21,7 @@ from mjswarm.cli.common import add_set_arg
 from mjswarm.config import ConfigError, config_from_dict, load_config
 from mjswarm.learn.checkpoint import CheckpointError, checkpoint_config, load_checkpoint
 from mjswarm.learn.trainer import RunDirError, TrainingDiverged, train
+from mjswarm.tasks import get_task
 from mjswarm.typedconfig import merge, parse_overrides, read_mapping
 
 
@@ -26,9 +32,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--config", help="YAML config (base: files are merged underneath), or a packaged preset: "
                                      "quick, default, ippo, mujoco/slide, mujoco/diffdrive, thesis/...")
     add_set_arg(p)
-    p.add_argument("--out", help="run directory (default: train.out_dir/<config name>-<time>)")
+    p.add_argument("--task", help="a named task (mjswarm-tasks): its environment over --config (default: the task's "
+                                   "preset)")
+    p.add_argument("--out", help="run directory (default: train.out_dir/<task or config name>-<time>)")
     p.add_argument("--resume", metavar="RUN_DIR", help="continue a run from RUN_DIR/checkpoints/last.pt")
     p.add_argument("--device", choices=["cpu", "cuda", "auto"], help="overrides train.device")
+    p.add_argument("--ray", metavar="ADDRESS", help="step the env.workers shards as Ray actors on this cluster "
+                                                    "('auto', 'ray://host:10001', 'local'); sets env.ray")
     return p
 
 
@@ -37,12 +47,14 @@ def main(argv: list[str] | None = None) -> int:
     overrides = list(args.overrides)
     if args.device:
         overrides.append(f"train.device={args.device}")
+    if args.ray:
+        overrides.append(f"env.ray={args.ray}")
     run_dir: Path | None = None
     try:
         if args.resume:
-            if args.config:
+            if args.config or args.task:
                 raise ConfigError(
-                    "--resume takes the config stored in the run; drop --config (use --set to change train.*)"
+                    "--resume takes the config stored in the run; drop --config/--task (use --set to change train.*)"
                 )
             run_dir = Path(args.resume)
             last = run_dir / "checkpoints" / "last.pt"
@@ -54,13 +66,19 @@ def main(argv: list[str] | None = None) -> int:
                 raise CheckpointError(f"{str(run_dir)!r} is not a run directory (neither {last} nor config.yaml)")
             cfg = config_from_dict(merge(base, parse_overrides(overrides)))
         else:
-            if not args.config:
-                raise ConfigError("--config FILE is required (or --resume RUN_DIR)")
-            cfg = load_config(args.config, overrides)
+            if args.task:
+                task = get_task(args.task)
+                cfg = task.config(args.config, overrides)
+                task.check_train_seed(cfg.train.seed)
+            elif not args.config:
+                raise ConfigError("--config FILE or --task NAME is required (or --resume RUN_DIR)")
+            else:
+                cfg = load_config(args.config, overrides)
             if args.out:
                 run_dir = Path(args.out)
             else:
-                name = cfg.train.run_name or f"{Path(args.config).stem}-{time.strftime('%Y%m%d-%H%M%S')}"
+                stem = args.task or Path(args.config).stem
+                name = cfg.train.run_name or f"{stem}-{time.strftime('%Y%m%d-%H%M%S')}"
                 run_dir = Path(cfg.train.out_dir) / name
         print(f"run directory: {run_dir}", file=sys.stderr)
         result = train(cfg, run_dir, resume=bool(args.resume))

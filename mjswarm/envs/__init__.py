@@ -9,7 +9,12 @@ BACKENDS = ("kinematic", "mujoco")
 
 
 def make_env(cfg: EnvConfig, autoreset: bool = True) -> SwarmEnv:
-    """Build the batched environment for ``cfg.backend`` (with action latency if configured)."""
+    """Build the batched environment for ``cfg.backend`` (with action latency if configured), in
+    ``cfg.workers`` worker processes (or Ray actors, ``cfg.ray``) when that is more than one."""
+    if cfg.workers > 1 or cfg.ray is not None:
+        from mjswarm.envs.workers import WorkerPoolEnv
+
+        return WorkerPoolEnv(cfg, autoreset=autoreset)  # type: ignore[return-value]
     if cfg.backend == "kinematic":
         from mjswarm.envs.kinematic import KinematicSwarmEnv
 

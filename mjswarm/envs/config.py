@@ -1,4 +1,4 @@
-"""The environment section of a config: counts, radii, sensing, rewards, backend."""
+"""The environment section of a config: counts, radii, sensing, rewards, backend, scenario."""
 
 from __future__ import annotations
 
@@ -8,7 +8,11 @@ from typing import Literal
 from mjswarm.envs.features import FeatureConfig
 from mjswarm.envs.mujoco_config import MujocoConfig
 from mjswarm.layout import LayoutConfig
+from mjswarm.scenarios.registry import SCENARIOS, ScenarioSections
 from mjswarm.typedconfig import require
+
+ScenarioName = Literal[tuple(SCENARIOS)]  # type: ignore[valid-type]
+"""The registered scenario names (a bad one fails listing them)."""
 
 SIZE_LIMITS = {"num_envs": 4096, "num_agents": 1000, "max_steps": 1_000_000, "lidar_beams": 3600}
 """Upper bounds of the size fields: beyond them the arrays exhaust memory long before anything useful runs."""
@@ -23,6 +27,9 @@ class EnvConfig:
 
     backend: Literal["kinematic", "mujoco"] = "kinematic"
     """kinematic: the thesis model, vectorised; mujoco: MJCF physics with a low-level controller."""
+    scenario: ScenarioName = "exploration"
+    """The task (mjswarm/scenarios): exploration (the thesis's: collect targets) or coverage (sweep the free
+    ground with the rovers' sensor footprints); its settings are env.scenarios.<name>."""
     num_envs: int = 8
     """Environments stepped together (the batch dimension E)."""
     num_agents: int = 7
@@ -47,6 +54,12 @@ class EnvConfig:
     """Guidance actions reach the rovers this many steps late (0: none); a fidelity knob."""
     lidar_noise: float = 0.0
     """Std of Gaussian noise added to normalised LIDAR readings (clipped to [0, 1])."""
+    workers: int = 1
+    """Processes that step the environments, each a contiguous shard of them (1: this process). Results are
+    bit-identical for any count; on a 2-core machine 2 pays where env steps are costly (MuJoCo)."""
+    ray: str | None = None
+    """Run the ``workers`` shards as Ray actors on this cluster ('auto', 'ray://host:10001', 'host:6379', or
+    'local' for a private instance) instead of local processes; None: local processes. Bit-identical too."""
     occupancy_grid: bool = True
     """Compute the critic's shared occupancy grid (MAPPO needs it; IPPO does not)."""
     grid_cells: tuple[int, int] = (100, 100)
@@ -65,6 +78,8 @@ class EnvConfig:
     """How layouts are generated."""
     mujoco: MujocoConfig = field(default_factory=MujocoConfig)
     """Physics settings (mujoco backend only)."""
+    scenarios: ScenarioSections = field(default_factory=ScenarioSections)
+    """Each scenario's settings; only env.scenario's section is read."""
 
     def validate(self) -> None:
         for name, hi in SIZE_LIMITS.items():
@@ -80,6 +95,13 @@ class EnvConfig:
             "env.max_action",
             f"must be at most the map's larger side ({max(w, h)} m), got {self.max_action}",
         )
+        require(
+            1 <= self.workers <= self.num_envs,
+            "env.workers",
+            f"must lie in [1, env.num_envs={self.num_envs}], got {self.workers}",
+        )
+        require(self.ray is None or self.ray.strip() != "", "env.ray",
+                "must be a Ray address ('auto', 'ray://host:10001', 'host:6379', 'local') or null")
         require(self.action_latency >= 0, "env.action_latency", f"must be >= 0, got {self.action_latency}")
         require(
             0 <= self.lidar_noise <= 1, "env.lidar_noise", f"must lie in [0, 1], got {self.lidar_noise}"
@@ -102,6 +124,7 @@ class EnvConfig:
             f"a rover of radius {self.rover_radius} does not fit a {w} x {h} map",
         )
         self.layout.check_ring(self.num_agents, self.collision_radius)
+        SCENARIOS[self.scenario].check_env(self)
 
     @property
     def occupancy_mode(self) -> str:

@@ -1,9 +1,11 @@
-"""The batched swarm-exploration environment: state, rules and episode bookkeeping.
+"""The batched swarm environment: state, sensing, collisions and episode bookkeeping.
 
-``SwarmEnv`` holds everything both backends share - layouts, targets, rewards, metrics,
-termination and auto-reset - and leaves three hooks to a backend, named after when they run:
-``_initialize_episodes`` (after new layouts are loaded), ``_apply_guidance`` (move the rovers
-for one guidance step) and ``_scan_lidar`` / ``_observe_grid`` (sense the current state).
+``SwarmEnv`` composes a backend with a scenario (``mjswarm/scenarios``). It holds what every
+task shares - layouts, collisions, the common metrics, auto-reset, observations - and asks the
+scenario for layouts, progress, rewards, termination and its metrics (``self.scenario``). A
+backend subclass provides the hooks named after when they run: ``_initialize_episodes`` (after
+new layouts are loaded), ``_apply_guidance`` (move the rovers for one guidance step),
+``_on_targets_collected`` (targets disappeared) and ``_scan_lidar`` / ``_observe_grid`` (sense).
 """
 
 from __future__ import annotations
@@ -16,18 +18,21 @@ from mjswarm.envs import rules
 from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.features import FeatureState
 from mjswarm.layout import Layout, LayoutGenerator
+from mjswarm.scenarios import Scenario, make_scenario
 from mjswarm.sensing.lidar import encode_lidar, lidar_scan
 from mjswarm.sensing.occupancy import OccupancyRaster
 
-EPISODE_KEYS = (
-    "return", "length", "targets_explored", "reachable_targets", "total_targets",
-    "agent_collisions", "obstacle_collisions", "physics_resets",
-)
+COMMON_KEYS = ("agent_collisions", "obstacle_collisions", "physics_resets")
+"""Episode metrics of every scenario (after return, length and the scenario's own)."""
 
 
-_STATE_ARRAYS = ("positions", "targets", "targets_valid", "targets_alive", "targets_reachable", "obstacles",
-                 "obstacles_valid", "step_count")
-"""The per-environment arrays of ``SwarmEnv`` that ``state_dict`` saves (layout arrays, masks, step counts)."""
+def episode_keys(scenario: type[Scenario] | Scenario) -> tuple[str, ...]:
+    """The per-episode statistics a scenario's episodes report (``info["episode"]``), in order."""
+    return ("return", "length", *scenario.metrics, *COMMON_KEYS)
+
+
+_STATE_ARRAYS = ("positions", "obstacles", "obstacles_valid", "step_count")
+"""The per-environment arrays of ``SwarmEnv`` that ``state_dict`` saves (the scenario saves its own)."""
 
 
 @dataclass
@@ -114,7 +119,8 @@ class StepResult:
 
 
 class SwarmEnv:
-    """E environments x N rovers in arrays; subclasses provide the motion and may replace sensing."""
+    """E environments x N rovers in arrays running ``cfg.scenario``; subclasses provide the motion and may
+    replace sensing."""
 
     backend = "base"
 
@@ -129,11 +135,8 @@ class SwarmEnv:
         self.generators = [LayoutGenerator(cfg.layout, cfg.num_agents, cfg.rover_radius) for _ in range(self.num_envs)]
         num_targets, num_obstacles = self.generators[0].capacity()
         e, n = self.num_envs, self.num_agents
+        self.scenario = make_scenario(cfg, e, num_targets)
         self.positions = np.zeros((e, n, 2))
-        self.targets = np.zeros((e, num_targets, 2))
-        self.targets_valid = np.zeros((e, num_targets), dtype=bool)
-        self.targets_alive = np.zeros((e, num_targets), dtype=bool)
-        self.targets_reachable = np.zeros((e, num_targets), dtype=bool)
         self.obstacles = np.zeros((e, num_obstacles, 4))
         self.obstacles_valid = np.zeros((e, num_obstacles), dtype=bool)
         self.step_count = np.zeros(e, dtype=np.int64)
@@ -141,23 +144,47 @@ class SwarmEnv:
         self.raster = OccupancyRaster(self.map_size, cfg.grid_cells) if cfg.occupancy_grid else None
         self._rock_grid = None if self.raster is None else np.zeros((e, *self.raster.shape), dtype=np.uint8)
         self._target_count = None if self.raster is None else np.zeros((e, *self.raster.shape), dtype=np.uint8)
-        self._stats = {k: np.zeros(e) for k in EPISODE_KEYS}
+        self._stats = {k: np.zeros(e) for k in episode_keys(self.scenario)}
         self.memory = FeatureState(cfg.features, e, n, self.map_size, cfg.max_action, cfg.max_steps)
+        self.seed_slots = (0, e)
+        """(first slot, slots): where these environments sit in the seed tree of ``reset`` - a worker of a
+        pool holding environments [a, a + E) of T gets (a, T), so it draws exactly what they draw serially."""
         self._rngs = [np.random.default_rng(s) for s in np.random.SeedSequence().spawn(e)]
-        self._noise_rng = np.random.default_rng()
+        self._noise_rngs = [np.random.default_rng(s) for s in np.random.SeedSequence().spawn(e)]
         self._started = False
 
     # ----------------------------------------------------------------- public API
+    @property
+    def targets(self) -> np.ndarray:
+        """[E, T, 2] the scenario's target centres (what the LIDAR's target channel senses)."""
+        return self.scenario.targets
+
+    @property
+    def targets_valid(self) -> np.ndarray:
+        """[E, T] bool: slots holding a target of the layout."""
+        return self.scenario.targets_valid
+
+    @property
+    def targets_alive(self) -> np.ndarray:
+        """[E, T] bool: targets not collected yet."""
+        return self.scenario.targets_alive
+
+    @property
+    def targets_reachable(self) -> np.ndarray:
+        """[E, T] bool: targets some legal rover position can collect."""
+        return self.scenario.targets_reachable
+
     @property
     def grid_shape(self) -> tuple[int, int, int] | None:
         return None if self.raster is None else (3, *self.raster.shape)
 
     def reset(self, seed: int | None = None) -> Observation:
         """Start a new episode in every environment; the same seed gives the same rollouts."""
-        seq = np.random.SeedSequence(seed)
-        children = seq.spawn(self.num_envs + 1)
-        self._rngs = [np.random.default_rng(s) for s in children[:-1]]
-        self._noise_rng = np.random.default_rng(children[-1])
+        first, slots = self.seed_slots
+        mine = slice(first, first + self.num_envs)
+        children = np.random.SeedSequence(seed).spawn(slots + 1)  # one stream per environment, then noise
+        self._rngs = [np.random.default_rng(s) for s in children[mine]]
+        self._noise_rngs = [np.random.default_rng(s) for s in children[-1].spawn(slots)[mine]]
         self._start_episodes(np.arange(self.num_envs))
         self._started = True
         return self.observe()
@@ -184,33 +211,30 @@ class SwarmEnv:
         agent_flag = agent_flag & ~unstable[:, None]
         pairs = np.where(unstable, 0, pairs)
 
-        found, collected = rules.collect_targets(positions, self.targets, self.targets_alive, self.cfg.target_radius)
-        found[unstable] = 0
-        collected[unstable] = False
-        if collected.any():
-            self.targets_alive &= ~collected
+        s = self._stats
+        progress = self.scenario.after_step(self, unstable, s)
+        collected = progress.collected
+        if collected is not None and collected.any():
             if self._target_count is not None:
                 self.raster.add_discs(self._target_count, self.targets, collected, self.cfg.target_radius, -1)
             self._on_targets_collected(collected)
         collided = obstacle_flag | agent_flag
-        reward = rules.rewards(found, collided, self.cfg.reward_type, self.cfg.collision_weight, self.cfg.mixed_weight)
+        reward = self.scenario.reward(self, progress, collided)
         reward[unstable] = 0.0
 
         self.step_count += 1
-        s = self._stats
         s["return"] += reward.sum(axis=1)
         s["length"] += 1
-        s["targets_explored"] += found.sum(axis=1)
         s["agent_collisions"] += pairs
         s["obstacle_collisions"] += obstacle_flag.sum(axis=1)
         s["physics_resets"] += unstable
-        terminated = ~(self.targets_alive & self.targets_reachable).any(axis=1) & ~unstable
+        terminated = self.scenario.terminated(self) & ~unstable
         truncated = ((self.step_count >= self.cfg.max_steps) & ~terminated) | unstable
 
         obs = self.observe()
         done = terminated | truncated
         info = {
-            "found": found,
+            "found": progress.found,
             "collided": collided,
             "agent_collisions": pairs,
             "obstacle_collisions": obstacle_flag.sum(axis=1),
@@ -232,7 +256,8 @@ class SwarmEnv:
         scan = self._scan_lidar()
         lidar = encode_lidar(scan, self.cfg.lidar_range, self.cfg.lidar_occlusion)
         if self.cfg.lidar_noise > 0:
-            lidar += self._noise_rng.normal(0.0, self.cfg.lidar_noise, lidar.shape).astype(np.float32)
+            for i, rng in enumerate(self._noise_rngs):  # per environment, so shards draw what serial draws
+                lidar[i] += rng.normal(0.0, self.cfg.lidar_noise, lidar.shape[1:]).astype(np.float32)
             np.clip(lidar, 0.0, 1.0, out=lidar)
         grid = self._observe_grid() if self.raster is not None else None
         features = self.memory.observe(self.positions, self.step_count)
@@ -263,20 +288,29 @@ class SwarmEnv:
             "stats": {k: t(v) for k, v in self._stats.items()},
             "layouts": [None if lay is None else {k: t(getattr(lay, k)) for k in ("agents", "targets", "obstacles")}
                         | {"map_size": list(lay.map_size)} for lay in self.layouts],
+            "scenario_name": self.scenario.name,
+            "scenario": self.scenario.state_dict(),
             "rngs": [r.bit_generator.state for r in self._rngs],
-            "noise_rng": self._noise_rng.bit_generator.state,
+            "noise_rngs": [r.bit_generator.state for r in self._noise_rngs],
             "memory": self.memory.state_dict(),
             "started": self._started,
         }
 
     def load_state_dict(self, state: dict) -> None:
         """Restore what ``state_dict`` saved; raises ValueError when it belongs to another environment."""
+        if "shards" in state:
+            raise ValueError(f"saved environment state is that of env.workers={len(state['shards'])} worker shards "
+                             f"{state['shards']}; resume with that env.workers")
         shape = [self.num_envs, self.num_agents, *self.targets.shape[1:2], *self.obstacles.shape[1:2]]
-        if not self.resumable or state.get("backend") != self.backend or list(state.get("shape", [])) != shape:
+        # states written before scenarios existed are exploration's, its arrays among the env's
+        scenario = state.get("scenario_name", "exploration")
+        if (not self.resumable or state.get("backend") != self.backend or list(state.get("shape", [])) != shape
+                or scenario != self.scenario.name):
             raise ValueError(
-                f"saved environment state ({state.get('backend')}, envs/agents/targets/rocks {state.get('shape')}) "
-                f"does not fit this {self.backend} environment ({shape})"
+                f"saved environment state ({state.get('backend')}, {scenario}, envs/agents/targets/rocks "
+                f"{state.get('shape')}) does not fit this {self.backend} environment ({self.scenario.name}, {shape})"
             )
+        self.scenario.load_state_dict(state.get("scenario", state["arrays"]))
         for name in _STATE_ARRAYS:
             setattr(self, name, state["arrays"][name].numpy().copy())
         if self.raster is not None:
@@ -290,20 +324,24 @@ class SwarmEnv:
         ]
         for rng, saved in zip(self._rngs, state["rngs"], strict=True):
             rng.bit_generator.state = saved
-        self._noise_rng.bit_generator.state = state["noise_rng"]
+        # states written before noise was drawn per environment hold one stream: its first env keeps it
+        for rng, saved in zip(self._noise_rngs, state.get("noise_rngs", [state.get("noise_rng")]), strict=False):
+            rng.bit_generator.state = saved
         self.memory.load_state_dict(state["memory"])
         self._started = bool(state["started"])
 
     # ----------------------------------------------------------------- episodes
     def _start_episodes(self, env_ids: np.ndarray, layouts: list[Layout] | None = None) -> None:
+        scenario = self.scenario
         for j, i in enumerate(env_ids):
-            layout = layouts[j] if layouts is not None else self.generators[i].sample(self._rngs[i])
+            if layouts is not None:
+                layout = scenario.adapt_layout(layouts[j])
+            else:
+                layout = scenario.sample_layout(self.generators[i], self._rngs[i])
             self._load_layout(int(i), layout)
         for k in self._stats:
             self._stats[k][env_ids] = 0.0
         self.step_count[env_ids] = 0
-        self._stats["reachable_targets"][env_ids] = self.targets_reachable[env_ids].sum(axis=1)
-        self._stats["total_targets"][env_ids] = self.targets_valid[env_ids].sum(axis=1)
         self.memory.reset(np.asarray(env_ids), self.positions)
         if self.raster is not None:
             ids = np.asarray(env_ids)
@@ -311,6 +349,7 @@ class SwarmEnv:
             radius = self.cfg.target_radius
             self._target_count[ids] = self.raster.discs(self.targets[ids], self.targets_alive[ids], radius)
         self._initialize_episodes(np.asarray(env_ids))
+        scenario.initialize_episodes(self, np.asarray(env_ids), self._stats)  # after the backend placed the rovers
 
     def _load_layout(self, i: int, layout: Layout) -> None:
         n_t, n_k = len(layout.targets), len(layout.obstacles)
@@ -323,13 +362,7 @@ class SwarmEnv:
             raise ValueError(f"layout has {len(layout.agents)} rovers, env.num_agents is {self.num_agents}")
         self.layouts[i] = layout
         self.positions[i] = layout.agents
-        self.targets[i] = 0.0
-        self.targets[i, :n_t] = layout.targets
-        self.targets_valid[i] = False
-        self.targets_valid[i, :n_t] = True
-        self.targets_alive[i] = self.targets_valid[i]
-        self.targets_reachable[i] = False
-        self.targets_reachable[i, :n_t] = layout.reachable(self.cfg.rover_radius, self.cfg.target_radius)
+        self.scenario.load_layout(i, layout)
         self.obstacles[i] = 0.0
         self.obstacles[i, :n_k] = layout.obstacles
         self.obstacles_valid[i] = False

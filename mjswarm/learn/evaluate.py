@@ -9,7 +9,6 @@ auto-reset), with any number of rovers: the actor is per-rover. A policy is anyt
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -20,58 +19,23 @@ from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.core import Observation
 from mjswarm.envs.features import as_seen_by
 from mjswarm.policies import bind_env
+from mjswarm.scenarios import scenario_type
+from mjswarm.stats import mean_ci95  # the one statistics module; re-exported for callers of this one
 
-METRICS = ("targets_explored", "agent_collisions", "obstacle_collisions", "return", "length", "physics_resets")
-"""Per-episode metrics of the eval table and summary (physics_resets: MuJoCo resets of diverged physics, 0 or 1)."""
 
-# two-sided 95% Student t critical values for df = 1..30 (beyond: normal 1.96)
-_T95 = (
-    12.706,
-    4.303,
-    3.182,
-    2.776,
-    2.571,
-    2.447,
-    2.365,
-    2.306,
-    2.262,
-    2.228,
-    2.201,
-    2.179,
-    2.160,
-    2.145,
-    2.131,
-    2.120,
-    2.110,
-    2.101,
-    2.093,
-    2.086,
-    2.080,
-    2.074,
-    2.069,
-    2.064,
-    2.060,
-    2.056,
-    2.052,
-    2.048,
-    2.045,
-    2.042,
-)
+def eval_metrics(scenario: str) -> tuple[str, ...]:
+    """Per-episode metrics of the eval table of ``scenario``: its primary metric, then the collisions, return,
+    length and physics resets (MuJoCo resets of diverged physics, 0 or 1)."""
+    return (scenario_type(scenario).primary, "agent_collisions", "obstacle_collisions", "return", "length",
+            "physics_resets")
+
+
+METRICS = eval_metrics("exploration")
+"""The eval table's metrics for the thesis task."""
 
 
 class ActsOnObservations(Protocol):
     def act(self, obs: Observation, deterministic: bool = True) -> np.ndarray: ...
-
-
-def mean_ci95(values: list[float] | np.ndarray) -> tuple[float, float]:
-    """Mean and half-width of its 95% confidence interval (Student t)."""
-    x = np.asarray(values, dtype=np.float64)
-    if x.size == 0:
-        return float("nan"), float("nan")
-    if x.size == 1:
-        return float(x[0]), float("nan")
-    t = _T95[x.size - 2] if x.size - 1 <= len(_T95) else 1.96
-    return float(x.mean()), float(t * x.std(ddof=1) / math.sqrt(x.size))
 
 
 @dataclass
@@ -87,17 +51,23 @@ class Trajectory:
     obstacles: np.ndarray
     """[K, 4] rocks (xmin, ymin, xmax, ymax)."""
     map_size: tuple[float, float]
+    headline: str | None = None
+    """The episode's result in words (the scenario's ``headline``), for figure titles."""
 
 
 @dataclass
 class EvalResult:
     records: list[dict] = field(default_factory=list)
-    """One dict per episode: episode, targets_explored, reachable_targets, total_targets, collisions, return, length."""
+    """One dict per episode: episode and its statistics (return, length, the scenario's metrics, collisions)."""
     trajectories: list[Trajectory] = field(default_factory=list)
+    scenario: str = "exploration"
+    """The scenario the episodes ran (which metrics the records hold)."""
 
     def summary(self) -> dict[str, dict[str, float]]:
+        """Mean and 95% CI of the eval table's metrics, then of the scenario's other metrics."""
+        table = eval_metrics(self.scenario)
         out = {}
-        for key in (*METRICS, "reachable_targets", "total_targets"):
+        for key in (*table, *(k for k in scenario_type(self.scenario).metrics if k not in table)):
             mean, ci = mean_ci95([r[key] for r in self.records])
             out[key] = {"mean": mean, "ci95": ci}
         return out
@@ -116,7 +86,8 @@ def evaluate(
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
     env_cfg = as_seen_by(policy, env_cfg)
-    result = EvalResult()
+    result = EvalResult(scenario=env_cfg.scenario)
+    headline = scenario_type(env_cfg.scenario).headline
     done_total = 0
     chunk = 0
     while done_total < episodes:
@@ -157,6 +128,7 @@ def evaluate(
                             collected[i][valid[i]],
                             obstacles[i][obstacles_valid[i]],
                             env.map_size,
+                            headline(rec),
                         )
                     )
         finally:

@@ -3,12 +3,13 @@
 Run directory::
 
     RUN/config.yaml            resolved config (plain YAML; also stored inside every checkpoint)
-    RUN/metrics.csv            one row per iteration (columns: METRIC_COLUMNS)
+    RUN/metrics.csv            one row per iteration (columns: metric_columns(env.scenario))
     RUN/tb/                    TensorBoard events
     RUN/.lock                  held (flock) by the process training in RUN; a second one is refused
     RUN/checkpoints/last.pt    periodic (every train.checkpoint_every iterations) - resume point; it holds
                                the environments' state too (bit-identical resume, both backends)
-    RUN/checkpoints/best.pt    best mean targets explored in an iteration's finished episodes (written
+    RUN/checkpoints/best.pt    best mean of the scenario's primary metric (exploration: targets explored) in an
+                               iteration's finished episodes (written
                                together with last.pt, so it never comes from an iteration a resume discards)
     RUN/checkpoints/final.pt   end of training
     RUN/policy.pt              the final actor alone with its config (what to deploy or commit)
@@ -45,27 +46,23 @@ from mjswarm.learn.evaluate import evaluate
 from mjswarm.learn.policy import Policy
 from mjswarm.learn.ppo import PPO, NonFiniteLossError, resolve_device
 from mjswarm.record.training_video import maybe_record_training_video, prepare_training_video
+from mjswarm.scenarios import scenario_type
 from mjswarm.typedconfig import to_dict
 
 UPDATE_STATS = ("actor_loss", "critic_loss", "approx_kl", "clip_frac", "explained_variance", "action_std", "actor_lr")
 """What ``PPO.update`` reports that metrics.csv keeps."""
 
-METRIC_COLUMNS = (
-    "iteration",
-    "samples",
-    "env_steps",
-    "episodes",
-    "return",
-    "targets_explored",
-    "agent_collisions",
-    "obstacle_collisions",
-    "episode_length",
-    "physics_resets",
-    *UPDATE_STATS,
-    "samples_per_s",
-    "iter_s",
-    "wall_s",
-)
+
+
+def metric_columns(scenario: str) -> tuple[str, ...]:
+    """The columns of metrics.csv for a run of ``scenario``: its primary metric follows the return."""
+    return ("iteration", "samples", "env_steps", "episodes", "return", scenario_type(scenario).primary,
+            "agent_collisions", "obstacle_collisions", "episode_length", "physics_resets", *UPDATE_STATS,
+            "samples_per_s", "iter_s", "wall_s")
+
+
+METRIC_COLUMNS = metric_columns("exploration")
+"""metrics.csv's columns for the thesis task."""
 
 
 class TrainingDiverged(RuntimeError):
@@ -172,8 +169,13 @@ def run_lock(run_dir: Path) -> Iterator[None]:
         os.close(fd)
 
 
+EXECUTION_FIELDS = ("env.workers", "env.ray", "env.mujoco.workers")
+"""Config fields that say where environments are stepped, not what they are: results are bit-identical."""
+
+
 def task_changes(cfg: Config, saved_yaml: str) -> list[str]:
-    """``env.*`` / ``algo.*`` values of ``cfg`` that differ from the saved config (``'key: old -> new'``)."""
+    """``env.*`` / ``algo.*`` values of ``cfg`` that differ from the saved config (``'key: old -> new'``); where
+    the environments run (``env.ray``, ``env.workers``) is not the task (a pool's saved state names its shards)."""
     saved = config_from_dict(yaml.safe_load(saved_yaml) or {})
     changes: list[str] = []
 
@@ -181,7 +183,7 @@ def task_changes(cfg: Config, saved_yaml: str) -> list[str]:
         if isinstance(old, dict) and isinstance(new, dict):
             for key in dict.fromkeys([*old, *new]):
                 walk(old.get(key), new.get(key), f"{path}.{key}")
-        elif old != new:
+        elif old != new and path not in EXECUTION_FIELDS:
             changes.append(f"{path}: {old!r} -> {new!r}")
 
     for section in ("env", "algo"):
@@ -189,12 +191,12 @@ def task_changes(cfg: Config, saved_yaml: str) -> list[str]:
     return changes
 
 
-def _write_rows(path: Path, rows: list[dict[str, str]]) -> None:
+def _write_rows(path: Path, rows: list[dict[str, str]], columns: tuple[str, ...]) -> None:
     """metrics.csv rewritten atomically (a temporary file renamed into place)."""
     tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
     try:
         with open(tmp, "w", newline="") as f:
-            writer = csv.DictWriter(f, fieldnames=METRIC_COLUMNS, extrasaction="ignore")
+            writer = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore")
             writer.writeheader()
             writer.writerows(rows)
             f.flush()
@@ -216,6 +218,8 @@ def _train(cfg: Config, run_dir: Path, resume: bool) -> dict[str, Any]:
     except RuntimeError as exc:
         raise ConfigError(str(exc)) from None
     text = config_yaml(cfg)
+    scenario = scenario_type(cfg.env.scenario)
+    primary, columns = scenario.primary, metric_columns(cfg.env.scenario)
     prepare_training_video(cfg)  # video on: choose the GL backend before mujoco is imported, fail early
 
     data = None
@@ -250,7 +254,7 @@ def _train(cfg: Config, run_dir: Path, resume: bool) -> dict[str, Any]:
         (ckpt_dir / "best.pt").unlink(missing_ok=True)  # it came from iterations that are discarded now
         print(f"note: {run_dir} was stopped before its first checkpoint; starting it over", file=sys.stderr)
     (run_dir / "config.yaml").write_text(text)
-    _write_rows(metrics_path, rows)  # a resumed run drops rows after its checkpoint
+    _write_rows(metrics_path, rows, columns)  # a resumed run drops rows after its checkpoint
 
     writer_tb = None
     if cfg.train.tensorboard:
@@ -326,7 +330,7 @@ def _train(cfg: Config, run_dir: Path, resume: bool) -> dict[str, Any]:
                 "env_steps": counters["env_steps"],
                 "episodes": counters["episodes"],
                 "return": ep_mean("return"),
-                "targets_explored": ep_mean("targets_explored"),
+                primary: ep_mean(primary),
                 "agent_collisions": ep_mean("agent_collisions"),
                 "obstacle_collisions": ep_mean("obstacle_collisions"),
                 "episode_length": ep_mean("length"),
@@ -337,15 +341,15 @@ def _train(cfg: Config, run_dir: Path, resume: bool) -> dict[str, Any]:
                 "wall_s": counters["wall_s"],
             }
             with open(metrics_path, "a", newline="") as f:
-                csv.DictWriter(f, fieldnames=METRIC_COLUMNS).writerow({k: _fmt(v) for k, v in row.items()})
+                csv.DictWriter(f, fieldnames=columns).writerow({k: _fmt(v) for k, v in row.items()})
             if writer_tb is not None and counters["iteration"] % cfg.train.log_every == 0:
                 for k, v in row.items():
                     if k != "iteration" and isinstance(v, float) and math.isfinite(v):
                         writer_tb.add_scalar(f"train/{k}", v, counters["iteration"])
                 writer_tb.flush()
             _check_physics(cfg, env, episodes, counters["iteration"], last)
-            if episodes and row["targets_explored"] > counters["best"]:
-                counters["best"] = row["targets_explored"]
+            if episodes and row[primary] > counters["best"]:
+                counters["best"] = row[primary]
                 best_pending = (copy.deepcopy(learner.state_dict()), dict(counters), env_state())
             if counters["iteration"] % cfg.train.checkpoint_every == 0:
                 checkpoint("last.pt")
@@ -355,12 +359,16 @@ def _train(cfg: Config, run_dir: Path, resume: bool) -> dict[str, Any]:
                 bar.update(min(per_iter, total - bar.n))
                 bar.set_postfix(
                     it=counters["iteration"],
-                    targets=f"{row['targets_explored']:.1f}",
+                    **{scenario.short: f"{row[primary]:.1f}"},
                     ret=f"{row['return']:.1f}",
                     kl=f"{stats['approx_kl']:.4f}",
                     ev=f"{stats['explained_variance']:.2f}",
                     sps=f"{row['samples_per_s']:.0f}",
                 )
+        # the final checkpoints hold the environment's state, so they are written before it closes
+        checkpoint("last.pt")
+        save_checkpoint(ckpt_dir / "final.pt", text, learner.state_dict(), dict(counters), env_state())
+        save_policy(run_dir / "policy.pt", text, learner.actor.state_dict(), dict(counters))
     finally:
         if bar is not None:
             bar.close()
@@ -368,12 +376,9 @@ def _train(cfg: Config, run_dir: Path, resume: bool) -> dict[str, Any]:
             writer_tb.close()
         env.close()
 
-    checkpoint("last.pt")
-    save_checkpoint(ckpt_dir / "final.pt", text, learner.state_dict(), dict(counters), env_state())
-    save_policy(run_dir / "policy.pt", text, learner.actor.state_dict(), dict(counters))
     from mjswarm.record.plots import plot_learning_curve, plot_trajectories
 
-    plot_learning_curve(metrics_path, run_dir / "learning_curve.png", title=run_dir.name)
+    plot_learning_curve(metrics_path, run_dir / "learning_curve.png", title=run_dir.name, scenario=scenario.name)
     result: dict[str, Any] = {k: v for k, v in counters.items()}
     if cfg.train.final_eval_episodes > 0:
         policy = Policy(learner.actor, cfg, device)
@@ -382,9 +387,9 @@ def _train(cfg: Config, run_dir: Path, resume: bool) -> dict[str, Any]:
         (run_dir / "eval.json").write_text(json.dumps({"summary": summary, "episodes": ev.records}, indent=1))
         plot_trajectories(ev.trajectories[0], run_dir / "trace.png")
         result["eval"] = summary
-        te = summary["targets_explored"]
+        te = summary[primary]
         print(
-            f"final eval ({cfg.train.final_eval_episodes} episodes): targets explored {te['mean']:.1f} "
+            f"final eval ({cfg.train.final_eval_episodes} episodes): {scenario.label(primary)} {te['mean']:.1f} "
             f"+- {te['ci95']:.1f} (95% CI); trace: {run_dir / 'trace.png'}",
             file=sys.stderr,
         )

@@ -14,6 +14,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Circle, Rectangle  # noqa: E402
 
+from mjswarm.scenarios import scenario_type  # noqa: E402
+
 
 def read_metrics(path: str | Path) -> dict[str, np.ndarray]:
     """metrics.csv as columns of floats (empty cells become NaN)."""
@@ -31,15 +33,19 @@ def plot_learning_curve(
     metrics_csv: str | Path,
     out_png: str | Path,
     title: str | None = None,
-    keys: Sequence[str] = ("targets_explored", "return", "critic_loss", "explained_variance"),
+    keys: Sequence[str] | None = None,
+    scenario: str = "exploration",
 ) -> Path:
-    """One panel per metric against agent-samples."""
+    """One panel per metric against agent-samples (default: the scenario's primary metric, return, critic loss and
+    explained variance)."""
+    keys = keys or (scenario_type(scenario).primary, "return", "critic_loss", "explained_variance")
     m = read_metrics(metrics_csv)
     fig, axes = plt.subplots(1, len(keys), figsize=(4 * len(keys), 3.2))
     axes = np.atleast_1d(axes)
     for ax, key in zip(axes, keys, strict=True):
         if m and key in m:
-            ax.plot(m["samples"], m[key], lw=1.2)
+            ok = np.isfinite(m[key])  # episode metrics are empty in iterations where no episode finished
+            ax.plot(m["samples"][ok], m[key][ok], lw=1.2)
         ax.set_xlabel("agent-samples")
         ax.set_title(key.replace("_", " "))
         ax.grid(alpha=0.3)
@@ -104,7 +110,8 @@ def plot_trajectories(traj, out_png: str | Path, title: str | None = None) -> Pa
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_title(title or f"{n} rovers, {int(traj.collected.sum())}/{len(t)} targets explored")
+    headline = traj.headline or f"{int(traj.collected.sum())}/{len(t)} targets explored"
+    ax.set_title(title or f"{n} rovers, {headline}")
     fig.tight_layout()
     fig.savefig(out_png, dpi=110)
     plt.close(fig)

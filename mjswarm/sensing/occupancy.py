@@ -25,11 +25,13 @@ class OccupancyRaster:
     def shape(self) -> tuple[int, int]:
         return self.height, self.width
 
-    def disc_cells(self, centres: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def disc_cells(self, centres: np.ndarray, radius: float,
+                   touch: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Cells overlapped by discs: returns (disc index, row, col) of every covered cell.
 
         centres [M, 2]. Each disc is tested against the fixed window of cells its bounding box
-        can touch, so the work is M x window, with no loop over discs.
+        can touch, so the work is M x window, with no loop over discs. ``touch=False`` keeps only
+        the cells whose centre lies inside a disc (an unbiased raster of its area, for measuring).
         """
         cx, cy = self.cell
         wx = int(math.ceil(2 * radius / cx)) + 1
@@ -38,8 +40,11 @@ class OccupancyRaster:
         y0 = np.floor((centres[:, 1] - radius) / cy).astype(np.int64)
         ix = x0[:, None, None] + np.arange(wx)[None, None, :]  # [M, 1, wx]
         iy = y0[:, None, None] + np.arange(wy)[None, :, None]  # [M, wy, 1]
-        qx = np.clip(centres[:, 0, None, None], ix * cx, (ix + 1) * cx)
-        qy = np.clip(centres[:, 1, None, None], iy * cy, (iy + 1) * cy)
+        if touch:  # the cell's point nearest to the disc centre
+            qx = np.clip(centres[:, 0, None, None], ix * cx, (ix + 1) * cx)
+            qy = np.clip(centres[:, 1, None, None], iy * cy, (iy + 1) * cy)
+        else:
+            qx, qy = (ix + 0.5) * cx, (iy + 0.5) * cy
         inside = (qx - centres[:, 0, None, None]) ** 2 + (qy - centres[:, 1, None, None]) ** 2 < radius * radius
         inside &= (ix >= 0) & (ix < self.width) & (iy >= 0) & (iy < self.height)
         m, r, c = np.nonzero(inside)

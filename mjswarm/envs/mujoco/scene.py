@@ -1,8 +1,9 @@
 """Layout -> MJCF scene, built in code with ``mujoco.MjSpec`` (no task logic here).
 
 An arena (ground, four walls whose inner faces are the map edges, lights, cameras), rocks as
-boxes with height, target markers that rovers drive through (no contacts) and rover entities
-attached from assets/. Geom groups tell classes apart for rays and segmentation:
+boxes with height, what the scenario adds (``Scenario.add_to_scene``: exploration's target markers,
+which rovers drive through without contacts) and rover entities attached from assets/. Geom
+groups tell classes apart for rays and segmentation:
 
     0 ground | 1 rover shells | 2 rocks | 3 targets | 4 walls | 5 never sensed (hidden
     targets, wheels, casters, decorations)
@@ -26,6 +27,7 @@ from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.mujoco.rover import RoverJoints, load_rover
 from mjswarm.envs.rovers import RoverModel, rover_model
 from mjswarm.layout import Layout
+from mjswarm.scenarios import scenario_type
 
 GROUND, ROVER, ROCK, TARGET, WALL, HIDDEN = range(6)
 CLASS_OF_GROUP = {ROVER: 0, TARGET: 1, ROCK: 2}
@@ -193,12 +195,11 @@ def build_scene(layout: Layout, cfg: EnvConfig) -> Scene:
     spec = mujoco.MjSpec()
     build_arena(spec, layout.map_size, cfg, cfg.grid_cells)
     add_rocks(spec, layout.obstacles, cfg.mujoco.rock_height)
-    add_targets(spec, layout.targets, cfg.target_radius, cfg.mujoco.marker_height)
+    markers = scenario_type(cfg.scenario).add_to_scene(spec, layout, cfg)
     add_rovers(spec, load_rover(cfg), layout.agents)
     add_contact_sensors(spec, len(layout.agents))
     model = spec.compile()
-    index = SceneIndex(model, len(layout.agents), len(layout.targets), len(layout.obstacles),
-                       rover_model(cfg.mujoco.rover))
+    index = SceneIndex(model, len(layout.agents), markers, len(layout.obstacles), rover_model(cfg.mujoco.rover))
     _check_beams(model, index, cfg.mujoco.beam_height)
     _check_shells_skip_ground(model, index)
     return Scene(spec, model, index)

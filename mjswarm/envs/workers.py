@@ -1,0 +1,404 @@
+"""Environments stepped by workers: the E environments split into W contiguous shards behind the
+``SwarmEnv`` interface (``env.workers``), in local processes or as Ray actors (``env.ray``).
+
+Each shard seeds its environments with their own slots of the serial seed tree
+(``SwarmEnv.seed_slots``), so a pool steps bit for bit as one ``SwarmEnv`` of all E environments
+does, on either backend and either transport. Every array a step moves has a fixed place in one
+block (``block_layout``: actions in; observations, rewards, flags, step info, episode statistics
+and the scene arrays out). Local workers share that block with the parent (shared memory: a step
+is a one-word message to each worker and a one-word reply, nothing pickled); Ray actors, which
+may sit on other machines, return their shard's part of it through Ray's object store. Local
+workers are spawned (no forked MuJoCo or GL state) and die with their parent.
+"""
+
+from __future__ import annotations
+
+import io
+import multiprocessing
+import traceback
+from dataclasses import dataclass
+from multiprocessing import shared_memory
+from typing import Any
+
+import numpy as np
+
+from mjswarm.envs.config import EnvConfig
+from mjswarm.envs.core import Observation, StepResult, episode_keys
+from mjswarm.layout import Layout, LayoutGenerator
+from mjswarm.scenarios import make_scenario, scenario_type
+from mjswarm.sensing.occupancy import OccupancyRaster
+from mjswarm.typedconfig import from_dict, to_dict
+
+OBS_FIELDS = ("lidar", "positions", "grid", "features")
+INFO_FIELDS = ("found", "collided", "agent_collisions", "obstacle_collisions", "physics_reset")
+STEP_FIELDS = ("rewards", "terminated", "truncated", *INFO_FIELDS)
+SCENE_FIELDS = ("state_positions", "targets", "targets_valid", "targets_alive", "obstacles", "obstacles_valid")
+
+
+@dataclass(frozen=True)
+class Field:
+    """One array of the shared block: ``[E, *shape]`` of ``dtype`` at byte ``offset``."""
+
+    name: str
+    dtype: str
+    shape: tuple[int, ...]
+    offset: int = 0
+
+
+def block_layout(cfg: EnvConfig) -> tuple[list[Field], int]:
+    """The shared block's arrays for ``cfg`` and its size in bytes (each array 64-byte aligned)."""
+    n = cfg.num_agents
+    capacity, num_obstacles = LayoutGenerator(cfg.layout, n, cfg.rover_radius).capacity()
+    num_targets = make_scenario(cfg, 1, capacity).targets.shape[1]  # what the scenario keeps (coverage: none)
+    obs: list[tuple[str, str, tuple[int, ...]]] = [("lidar", "float32", (n, cfg.obs_dim)),
+                                                   ("positions", "float32", (n, 2))]
+    if cfg.occupancy_grid:
+        raster = OccupancyRaster(tuple(float(v) for v in cfg.layout.map_size), cfg.grid_cells)
+        obs.append(("grid", "uint8", (3, *raster.shape)))
+    if cfg.features.dim:
+        obs.append(("features", "float32", (n, cfg.features.dim)))
+    specs = [*obs, *[(f"final_{name}", dt, shape) for name, dt, shape in obs],
+             ("actions", "float64", (n, 2)), ("rewards", "float32", (n,)), ("terminated", "bool", ()),
+             ("truncated", "bool", ()), ("found", "int64", (n,)), ("collided", "bool", (n,)),
+             ("agent_collisions", "int64", ()), ("obstacle_collisions", "int64", ()), ("physics_reset", "bool", ()),
+             *[(f"episode_{k}", "float64", ()) for k in episode_keys(scenario_type(cfg.scenario))],
+             ("episode_done", "bool", ()),
+             ("state_positions", "float64", (n, 2)), ("targets", "float64", (num_targets, 2)),
+             ("targets_valid", "bool", (num_targets,)), ("targets_alive", "bool", (num_targets,)),
+             ("obstacles", "float64", (num_obstacles, 4)), ("obstacles_valid", "bool", (num_obstacles,))]
+    fields, offset = [], 0
+    for name, dtype, shape in specs:
+        fields.append(Field(name, dtype, shape, offset))
+        size = cfg.num_envs * int(np.prod(shape, dtype=np.int64)) * np.dtype(dtype).itemsize
+        offset += -(-size // 64) * 64
+    return fields, max(offset, 64)
+
+
+def block_views(buf: Any, fields: list[Field], num_envs: int) -> dict[str, np.ndarray]:
+    """Numpy views of every array of the block in ``buf`` (shared memory or a plain bytearray)."""
+    return {f.name: np.ndarray((num_envs, *f.shape), dtype=f.dtype, buffer=buf, offset=f.offset) for f in fields}
+
+
+def shards(num_envs: int, workers: int) -> list[tuple[int, int]]:
+    """(first env, env count) of each worker: contiguous, sizes differing by at most one."""
+    parts = np.array_split(np.arange(num_envs), min(workers, num_envs))
+    return [(int(p[0]), len(p)) for p in parts]
+
+
+def _to_bytes(state: Any) -> bytes:
+    import torch
+
+    buf = io.BytesIO()
+    torch.save(state, buf)
+    return buf.getvalue()
+
+
+def _from_bytes(data: bytes) -> Any:
+    import torch
+
+    return torch.load(io.BytesIO(data), weights_only=True)
+
+
+# ----------------------------------------------------------------------------------------- worker side
+class Shard:
+    """Environments [first, first + count) of a pool: their own env, writing into ``views`` (that slice of
+    the block) what each command produces."""
+
+    def __init__(self, cfg_data: dict, first: int, count: int, autoreset: bool) -> None:
+        from mjswarm.envs import make_env
+
+        cfg = from_dict(EnvConfig, cfg_data, "env")
+        local = from_dict(EnvConfig, {**cfg_data, "num_envs": count, "workers": 1, "ray": None}, "env")
+        self.env = make_env(local, autoreset=autoreset)
+        self.base = getattr(self.env, "env", self.env)  # under ActionLatency
+        self.base.seed_slots = (first, cfg.num_envs)
+        self.keys = episode_keys(self.base.scenario)
+        self.views: dict[str, np.ndarray] = {}
+
+    def serve(self, cmd: str, arg: Any) -> Any:
+        v, env = self.views, self.env
+        if cmd == "step":
+            res = env.step(v["actions"])
+            self._write_obs(res.obs)
+            v["rewards"][...], v["terminated"][...], v["truncated"][...] = res.rewards, res.terminated, res.truncated
+            for name in INFO_FIELDS:
+                v[name][...] = res.info[name]
+            episode = res.info["episode"]
+            stats = episode if episode is not None else self.base._stats  # not-done envs: their running statistics
+            for k in self.keys:
+                v[f"episode_{k}"][...] = stats[k]
+            v["episode_done"][...] = False if episode is None else episode["done"]
+            self._write_obs(res.info["final_obs"] if res.info["final_obs"] is not None else res.obs, "final_")
+            self._write_scene()
+            reasons = getattr(self.base, "last_unstable_reasons", None)
+            return episode is not None, (list(reasons) if reasons is not None and res.info["physics_reset"].any()
+                                         else None)
+        if cmd == "reset":
+            self._write_obs(env.reset(arg))
+        elif cmd == "observe":
+            self._write_obs(env.observe())
+        elif cmd == "set_layout":
+            env.set_layout(*arg)
+            self._write_obs(env.observe())
+        elif cmd == "state_dict":
+            return _to_bytes(env.state_dict())
+        elif cmd == "load_state_dict":
+            env.load_state_dict(_from_bytes(arg))
+        elif cmd == "resumable":
+            return bool(env.resumable)
+        elif cmd != "close":
+            raise ValueError(f"unknown worker command {cmd!r}")
+        self._write_scene()
+        return None
+
+    def _write_obs(self, obs: Observation, prefix: str = "") -> None:
+        for name in OBS_FIELDS:
+            value = getattr(obs, name)
+            if value is not None and prefix + name in self.views:
+                self.views[prefix + name][...] = value
+
+    def _write_scene(self) -> None:
+        self.views["state_positions"][...] = self.base.positions
+        for name in SCENE_FIELDS[1:]:
+            self.views[name][...] = getattr(self.base, name)
+
+    def close(self) -> None:
+        self.env.close()
+
+
+def _process_worker(cfg_data: dict, first: int, count: int, autoreset: bool, shm_name: str, conn: Any) -> None:
+    """A local worker: serves its shard's commands over ``conn``, through the parent's shared block."""
+    from mjswarm.processes import die_with_parent
+
+    die_with_parent()
+    try:
+        shm = shared_memory.SharedMemory(name=shm_name)
+        shard = Shard(cfg_data, first, count, autoreset)
+        fields, _ = block_layout(from_dict(EnvConfig, cfg_data, "env"))
+        block = block_views(shm.buf, fields, cfg_data["num_envs"])
+        shard.views = {k: a[first : first + count] for k, a in block.items()}
+        conn.send(("ok", None))
+    except BaseException:  # noqa: BLE001 - reported to the parent, which raises it
+        conn.send(("error", traceback.format_exc()))
+        return
+    try:
+        while True:
+            cmd, arg = conn.recv()
+            try:
+                conn.send(("ok", shard.serve(cmd, arg)))
+            except Exception:  # noqa: BLE001 - reported to the parent, which raises it
+                conn.send(("error", traceback.format_exc()))
+            if cmd == "close":
+                return
+    except (EOFError, KeyboardInterrupt):
+        return
+    finally:
+        shard.close()
+        shard.views = {}
+        shm.close()
+
+
+class RayShard(Shard):
+    """A shard as a Ray actor: its part of the block is its own, returned after each command."""
+
+    OUTPUTS = {"step": (*OBS_FIELDS, *(f"final_{n}" for n in OBS_FIELDS), *STEP_FIELDS, "episode_done")}
+
+    def __init__(self, cfg_data: dict, first: int, count: int, autoreset: bool) -> None:
+        super().__init__(cfg_data, first, count, autoreset)
+        fields, size = block_layout(from_dict(EnvConfig, {**cfg_data, "num_envs": count}, "env"))
+        self.views = block_views(bytearray(size), fields, count)
+
+    def call(self, cmd: str, arg: Any) -> tuple[Any, dict[str, np.ndarray]]:
+        if cmd == "step":
+            self.views["actions"][...] = arg
+        reply = self.serve(cmd, arg)
+        names = [*self.OUTPUTS.get(cmd, OBS_FIELDS), *(f"episode_{k}" for k in self.keys), *SCENE_FIELDS]
+        return reply, {n: self.views[n] for n in names if n in self.views}
+
+
+# ----------------------------------------------------------------------------------------- parent side
+class WorkerPoolEnv:
+    """``cfg.num_envs`` environments in ``cfg.workers`` shards, with the interface of ``SwarmEnv``: local
+    processes, or Ray actors on the cluster at ``cfg.ray``."""
+
+    def __init__(self, cfg: EnvConfig, autoreset: bool = True) -> None:
+        cfg.validate()
+        self.cfg = cfg
+        self.autoreset = autoreset
+        self.backend = cfg.backend
+        self.num_envs, self.num_agents, self.obs_dim = cfg.num_envs, cfg.num_agents, cfg.obs_dim
+        self.map_size = tuple(float(v) for v in cfg.layout.map_size)
+        self.shards = shards(cfg.num_envs, cfg.workers)
+        self.keys = episode_keys(scenario_type(cfg.scenario))
+        self.last_unstable_reasons: list[str] = [""] * cfg.num_envs
+        self._conns: list[Any] = []
+        self._procs: list[Any] = []
+        self._actors: list[Any] = []
+        self._shm: shared_memory.SharedMemory | None = None
+        fields, size = block_layout(cfg)
+        data = to_dict(cfg)
+        try:
+            if cfg.ray is None:
+                self._shm = shared_memory.SharedMemory(create=True, size=size)
+                self._views = block_views(self._shm.buf, fields, cfg.num_envs)
+                self._start_processes(data)
+            else:
+                self._views = block_views(bytearray(size), fields, cfg.num_envs)
+                self._start_actors(data, cfg.ray)
+            self.resumable = all(self._call("resumable"))
+        except BaseException:
+            self.close()
+            raise
+        self.grid_shape = self._views["grid"].shape[1:] if "grid" in self._views else None
+
+    def _start_processes(self, data: dict) -> None:
+        ctx = multiprocessing.get_context("spawn")
+        for first, count in self.shards:
+            parent, child = ctx.Pipe()
+            proc = ctx.Process(target=_process_worker, daemon=True, name=f"mjswarm-env-{first}",
+                               args=(data, first, count, self.autoreset, self._shm.name, child))
+            proc.start()
+            child.close()
+            self._conns.append(parent)
+            self._procs.append(proc)
+        self._gather(self._conns)
+
+    def _start_actors(self, data: dict, address: str) -> None:
+        from mjswarm.processes import connect_ray
+
+        self._ray, self._ray_owned = connect_ray(address, len(self.shards), "env.ray")
+        actor = self._ray.remote(num_cpus=1, max_restarts=0)(RayShard)
+        self._actors = [actor.remote(data, first, count, self.autoreset) for first, count in self.shards]
+
+    # ------------------------------------------------------------------ transport
+    def _gather(self, conns: list[Any]) -> list[Any]:
+        replies, errors = [], []
+        for k, conn in enumerate(conns):
+            try:
+                status, value = conn.recv()
+            except EOFError:
+                status, value = "error", f"env worker {k} died (exit code {self._procs[k].exitcode})"
+            if status == "error":
+                errors.append(value)
+            replies.append(value)
+        if errors:
+            raise RuntimeError(f"env worker failed:\n{errors[0]}")
+        return replies
+
+    def _call(self, cmd: str, arg: Any = None, only: int | None = None) -> list[Any]:
+        """Run ``cmd`` on every shard (or shard ``only``); their replies, the block updated."""
+        ids = range(len(self.shards)) if only is None else [only]
+        if self._actors:
+            refs = []
+            for k in ids:
+                first, count = self.shards[k]
+                part = self._views["actions"][first : first + count] if cmd == "step" else arg
+                refs.append(self._actors[k].call.remote(cmd, part))
+            try:
+                results = self._ray.get(refs)
+            except Exception as exc:  # RayTaskError (the shard raised) or RayActorError (it died)
+                raise RuntimeError(f"env worker failed: {exc}") from None
+            for k, (_, arrays) in zip(ids, results, strict=True):
+                first, count = self.shards[k]
+                for name, value in arrays.items():
+                    self._views[name][first : first + count] = value
+            return [reply for reply, _ in results]
+        for k in ids:
+            try:
+                self._conns[k].send((cmd, arg))
+            except OSError:  # BrokenPipeError: the worker is gone
+                raise RuntimeError(f"env worker {k} died (exit code {self._procs[k].exitcode})") from None
+        return self._gather([self._conns[k] for k in ids])
+
+    def _obs(self, prefix: str = "") -> Observation:
+        get = lambda name: self._views[prefix + name].copy() if prefix + name in self._views else None  # noqa: E731
+        return Observation(get("lidar"), get("positions"), get("grid"), get("features"))
+
+    # ------------------------------------------------------------------ SwarmEnv interface
+    def reset(self, seed: int | None = None) -> Observation:
+        """As ``SwarmEnv.reset``: a None seed draws fresh entropy, shared by every shard."""
+        self._call("reset", np.random.SeedSequence().entropy if seed is None else seed)
+        return self._obs()
+
+    def step(self, actions: np.ndarray) -> StepResult:
+        actions = np.asarray(actions, dtype=np.float64)
+        expected = (self.num_envs, self.num_agents, 2)
+        if actions.shape != expected:
+            raise ValueError(f"actions must have shape {expected} (envs, agents, dx/dy), got {actions.shape}")
+        v = self._views
+        v["actions"][...] = actions
+        replies = self._call("step")
+        for (first, count), (_, reasons) in zip(self.shards, replies, strict=True):
+            if reasons is not None:
+                self.last_unstable_reasons[first : first + count] = reasons
+        info: dict[str, Any] = {name: v[name].copy() for name in INFO_FIELDS}
+        info["final_obs"] = info["episode"] = None
+        if any(done for done, _ in replies):
+            info["episode"] = {k: v[f"episode_{k}"].copy() for k in self.keys}
+            info["episode"]["done"] = v["episode_done"].copy()
+            if self.autoreset:
+                info["final_obs"] = self._obs("final_")
+        return StepResult(self._obs(), v["rewards"].copy(), v["terminated"].copy(), v["truncated"].copy(), info)
+
+    def observe(self) -> Observation:
+        self._call("observe")
+        return self._obs()
+
+    def set_layout(self, i: int, layout: Layout) -> None:
+        """Start environment ``i`` on a given layout (in the shard that holds it)."""
+        for k, (first, count) in enumerate(self.shards):
+            if first <= i < first + count:
+                self._call("set_layout", (i - first, layout), only=k)
+                return
+        raise IndexError(f"environment {i} out of range [0, {self.num_envs})")
+
+    def state_dict(self) -> dict:
+        """Every shard's full state (as ``SwarmEnv.state_dict``), loadable with weights_only=True."""
+        return {"backend": self.backend, "shards": [list(s) for s in self.shards],
+                "workers": [_from_bytes(b) for b in self._call("state_dict")]}
+
+    def load_state_dict(self, state: dict) -> None:
+        if state.get("shards") != [list(s) for s in self.shards]:
+            saved = state.get("shards", "none (a serial environment's)")
+            raise ValueError(f"saved environment state holds worker shards {saved}; this pool of "
+                             f"env.workers={self.cfg.workers} has {[list(s) for s in self.shards]}")
+        for k, sub in enumerate(state["workers"]):
+            self._call("load_state_dict", _to_bytes(sub), only=k)
+
+    # the scene arrays of every environment, as the serial env keeps them (evaluation records trajectories)
+    positions = property(lambda self: self._views["state_positions"])
+    targets = property(lambda self: self._views["targets"])
+    targets_valid = property(lambda self: self._views["targets_valid"])
+    targets_alive = property(lambda self: self._views["targets_alive"])
+    obstacles = property(lambda self: self._views["obstacles"])
+    obstacles_valid = property(lambda self: self._views["obstacles_valid"])
+
+    def close(self) -> None:
+        """Stop the workers and free the shared block (idempotent)."""
+        for conn in self._conns:
+            try:
+                conn.send(("close", None))
+                conn.recv()
+            except (OSError, EOFError):
+                pass
+            conn.close()
+        for proc in self._procs:
+            proc.join(timeout=10)
+            if proc.is_alive():
+                proc.kill()
+        for actor in self._actors:
+            self._ray.kill(actor)
+        if self._actors and self._ray_owned:
+            self._ray.shutdown()
+        self._conns, self._procs, self._actors = [], [], []
+        if self._shm is not None:
+            self._views = {}
+            self._shm.close()
+            self._shm.unlink()
+            self._shm = None
+
+    def __del__(self) -> None:
+        try:
+            self.close()
+        except Exception:  # noqa: BLE001 - interpreter shutdown
+            pass

@@ -1,0 +1,101 @@
+"""The thesis's exploration task: collect the targets scattered over the map.
+
+A target is collected when a rover ends a step closer than ``env.target_radius`` to it and is
+credited to the nearest such rover (lowest index on ties); the swarm's count counts it once.
+Rewards follow Eq. 7 (``env.reward_type``: local, mixed or global, collisions always individual).
+The episode terminates when every reachable target is gone. Targets are the markers of the
+MuJoCo scene and what the LIDAR's target channel sees.
+
+Its settings are the env's own fields (``target_radius``, ``reward_type``, ``collision_weight``,
+``mixed_weight``, ``layout.num_targets``), where every config and committed policy has them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, ClassVar
+
+import numpy as np
+
+from mjswarm.scenarios.base import Metrics, Scenario, StepProgress
+
+if TYPE_CHECKING:
+    import mujoco
+
+    from mjswarm.envs.config import EnvConfig
+    from mjswarm.envs.core import SwarmEnv
+    from mjswarm.layout import Layout
+
+
+@dataclass
+class ExplorationConfig:
+    """The exploration task has no settings of its own (see the module docstring)."""
+
+    def validate(self) -> None:
+        pass
+
+
+def collect_targets(
+    positions: np.ndarray, targets: np.ndarray, alive: np.ndarray, radius: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Targets collected this step and who gets the credit.
+
+    positions [E, N, 2], targets [E, T, 2], alive [E, T]. A target is collected when a rover
+    ends the step closer than ``radius``; it goes to the nearest such rover (lowest index on
+    ties). Returns (found [E, N] int, collected [E, T] bool).
+    """
+    e, n, _ = positions.shape
+    found = np.zeros((e, n), dtype=np.int64)
+    if targets.shape[1] == 0:
+        return found, np.zeros_like(alive)
+    dx = positions[:, :, None, 0] - targets[:, None, :, 0]
+    dy = positions[:, :, None, 1] - targets[:, None, :, 1]
+    d2 = dx * dx + dy * dy  # [E, N, T]
+    within = (d2 < radius * radius) & alive[:, None, :]
+    collected = within.any(axis=1)
+    winner = np.argmin(np.where(within, d2, np.inf), axis=1)  # first minimum = lowest index
+    ei, ti = np.nonzero(collected)
+    np.add.at(found, (ei, winner[ei, ti]), 1)
+    return found, collected
+
+
+class ExplorationScenario(Scenario):
+    """Collect targets: the thesis task."""
+
+    name = "exploration"
+    Config = ExplorationConfig
+    metrics: ClassVar[dict[str, str]] = {
+        "targets_explored": "targets explored",
+        "reachable_targets": "reachable targets",
+        "total_targets": "targets",
+    }
+    primary = "targets_explored"
+    short = "targets"
+    found_label = "targets found"
+    context_metrics = ("reachable_targets",)
+
+    @classmethod
+    def headline(cls, record: dict[str, float]) -> str:
+        return f"{int(record['targets_explored'])}/{int(record['total_targets'])} targets explored"
+
+    def initialize_episodes(self, env: SwarmEnv, env_ids: np.ndarray, metrics: Metrics) -> None:
+        metrics["reachable_targets"][env_ids] = self.targets_reachable[env_ids].sum(axis=1)
+        metrics["total_targets"][env_ids] = self.targets_valid[env_ids].sum(axis=1)
+
+    def after_step(self, env: SwarmEnv, unstable: np.ndarray, metrics: Metrics) -> StepProgress:
+        found, collected = collect_targets(env.positions, self.targets, self.targets_alive, env.cfg.target_radius)
+        found[unstable] = 0
+        collected[unstable] = False
+        self.targets_alive &= ~collected
+        metrics["targets_explored"] += found.sum(axis=1)
+        return StepProgress(found=found, gain=found, collected=collected)
+
+    def terminated(self, env: SwarmEnv) -> np.ndarray:
+        return ~(self.targets_alive & self.targets_reachable).any(axis=1)
+
+    @classmethod
+    def add_to_scene(cls, spec: mujoco.MjSpec, layout: Layout, env_cfg: EnvConfig) -> int:
+        from mjswarm.envs.mujoco.scene import add_targets  # mujoco only where a scene is built
+
+        add_targets(spec, layout.targets, env_cfg.target_radius, env_cfg.mujoco.marker_height)
+        return len(layout.targets)
