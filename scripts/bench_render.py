@@ -23,8 +23,9 @@ import tempfile
 import time
 from pathlib import Path
 
-os.environ.setdefault("MUJOCO_GL", "egl")
-os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
+from mjswarm.gl import select_gl_backend  # noqa: E402
+
+select_gl_backend(strict=False)  # before mujoco is first imported
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -39,7 +40,7 @@ cfg = load_config(None, ["algo.name=ippo", "env.occupancy_grid=false", "env.num_
                          "train.progress=false", "train.checkpoint_every=1000"])
 train(cfg, sys.argv[1])
 loaded = sorted(m for m in sys.modules if m == "mujoco" or m.startswith(("OpenGL", "mjswarm.record.render",
-                "mjswarm.record.gl", "mjswarm.envs.mujoco.replay")))
+                "mjswarm.gl", "mjswarm.envs.mujoco.replay")))
 print(time.perf_counter() - t0, time.process_time(), loaded)
 """
 
@@ -109,7 +110,7 @@ def main() -> None:
     args = p.parse_args()
     out = {
         "machine": {"cpus": os.cpu_count(), "load_avg_1m": round(os.getloadavg()[0], 2),
-                    "MUJOCO_GL": os.environ["MUJOCO_GL"]},
+                    "MUJOCO_GL": os.environ.get("MUJOCO_GL", "default")},
         "render": [bench_render(args.steps, s) for s in (480, 720)],
         "one_training_video": bench_eval_video(100),
         "train_video_off": bench_train(args.train_samples, ""),

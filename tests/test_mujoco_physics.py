@@ -248,13 +248,13 @@ def test_default_timesteps_track_a_fine_reference(rover, scenario):
 def test_timestep_defaults_follow_the_rover():
     cfg = mujoco_config("slide")
     assert cfg.mujoco.physics_timestep == 0.01 and cfg.mujoco.substeps == 50
-    cfg = mujoco_config("diffdrive")
-    assert cfg.mujoco.physics_timestep == 0.002 and cfg.mujoco.control_substeps == 10
+    cfg = mujoco_config("diffdrive")  # issue #13: 0.01 s (was 0.002 s) and a 0.1 s control period (was 0.02 s)
+    assert cfg.mujoco.physics_timestep == 0.01 and cfg.mujoco.control_substeps == 10
     cfg = mujoco_config("slide", timestep=0.002)
     assert cfg.mujoco.substeps == 250
     env = make_env(mujoco_config("diffdrive"))
     try:
         env.reset(seed=0)
-        assert env.worlds[0].model.opt.timestep == 0.002
+        assert env.worlds[0].model.opt.timestep == 0.01
     finally:
         env.close()

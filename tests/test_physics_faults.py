@@ -67,7 +67,15 @@ def test_slide_rover_accepts_a_coarse_timestep():
     cfg = load_config(None, ["env.mujoco.timestep=0.05", "env.mujoco.guidance_period=0.5"])
     assert cfg.env.mujoco.physics_timestep == 0.05
     with pytest.raises(ConfigError, match="env.mujoco.control_period"):
-        load_config(None, ["env.mujoco.rover=diffdrive", "env.mujoco.timestep=0.05"])
+        load_config(None, ["env.mujoco.rover=diffdrive", "env.mujoco.timestep=0.05", "env.mujoco.control_period=0.02"])
+
+
+def test_diffdrive_control_period_is_a_multiple_of_the_timestep():
+    """A period that is no multiple of the step would run rounded, off a finer simulation's update times."""
+    with pytest.raises(ConfigError, match="env.mujoco.control_period: must be a multiple"):
+        load_config(None, ["env.mujoco.rover=diffdrive", "env.mujoco.timestep=0.008"])
+    cfg = load_config(None, ["env.mujoco.rover=diffdrive", "env.mujoco.timestep=0.004"])
+    assert cfg.env.mujoco.control_substeps == 25
 
 
 def run_cli(module: str, args: list[str], monkeypatch, capsys) -> tuple[int, str, str]:

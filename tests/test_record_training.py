@@ -60,7 +60,7 @@ def test_no_renderer_without_video():
         "prepare_training_video(cfg)\n"
         "assert maybe_record_training_video(cfg, '.', 10, lambda: None) is None\n"
         "bad = [m for m in sys.modules if m == 'mujoco' or m.startswith(('OpenGL', 'mjswarm.record.render',"
-        " 'mjswarm.record.gl', 'mjswarm.envs.mujoco.replay'))]\n"
+        " 'mjswarm.gl', 'mjswarm.envs.mujoco.replay'))]\n"
         "print(bad)\n"
     )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=120)

@@ -6,7 +6,7 @@ env:
   occupancy: rendered
   mujoco:
     rover: diffdrive
-    # timestep: the rover's default (0.002 s for diffdrive; env.mujoco.timestep overrides)
+    # timestep: the rover's default (0.01 s for diffdrive; env.mujoco.timestep overrides);
+    # control_period: the default 0.1 s (MuJoCo ramps the wheel speeds in between)
     guidance_period: 1.5
-    control_period: 0.02
     workers: 2

@@ -7,7 +7,6 @@ its traceback, so the grid goes on. Checkpoints go to ``OUT/runs/<cell id>/``; t
 
 from __future__ import annotations
 
-import csv
 import math
 import os
 import platform
@@ -57,6 +56,7 @@ def run_cell(cell_data: dict[str, Any], out_dir: str, threads: int, checkpoint: 
 
 def _train(cell: Cell, out: Path, threads: int) -> dict[str, Any]:
     from mjswarm.config import config_from_dict
+    from mjswarm.learn.metrics import read_rows
     from mjswarm.learn.trainer import train
 
     cfg = config_from_dict(cell.config)
@@ -74,7 +74,7 @@ def _train(cell: Cell, out: Path, threads: int) -> dict[str, Any]:
     stamp.write_text(cell.digest)
     counters = train(cfg, run_dir, resume=resume)
     primary = scenario_type(cfg.env.scenario).primary
-    rows = _metrics(run_dir / "metrics.csv")
+    rows = read_rows(run_dir / "metrics.csv")
     tail = rows[-max(1, len(rows) // 10):]
     summary = {}
     for key in train_summary(primary):
@@ -91,13 +91,6 @@ def _train(cell: Cell, out: Path, threads: int) -> dict[str, Any]:
         "final": summary,
         "curve": [{k: r[k] for k in ("iteration", "samples", "return", primary, "wall_s")} for r in rows],
     }
-
-
-def _metrics(path: Path) -> list[dict[str, str]]:
-    if not path.is_file():
-        return []
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
 
 
 def _evaluate(cell: Cell, checkpoint: Path) -> dict[str, Any]:

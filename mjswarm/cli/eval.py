@@ -188,9 +188,9 @@ def main(argv: list[str] | None = None) -> int:
         write_episodes_mcap(record_episodes(policy, env, episodes, seed=seed), args.mcap)
         print(f"mcap: {args.mcap}")
     if args.trace:
-        from mjswarm.record.plots import plot_trajectories
+        from mjswarm.record.plots import plot_episode
 
-        plot_trajectories(result.trajectories[0], args.trace)
+        plot_episode(result.trajectories[0], args.trace)
         print(f"trace: {args.trace}")
     return 0
 

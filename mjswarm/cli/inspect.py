@@ -104,9 +104,9 @@ def main() -> int:
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(record))
     if args.png is not None:
-        from mjswarm.record.plots import draw_lidar_scene
+        from mjswarm.record.plots import plot_episode
 
-        draw_lidar_scene(record, args.beams_of, args.png)
+        plot_episode(rec, args.png, beams_of=args.beams_of)
     n = len(record["steps"])
     found = sum(sum(s["found"]) for s in record["steps"])
     if record["physics_resets"]:

@@ -64,7 +64,7 @@ def _load(args: argparse.Namespace):
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        from mjswarm.record.gl import select_gl_backend
+        from mjswarm.gl import select_gl_backend
 
         backend = select_gl_backend()  # first: mujoco binds its GL backend when imported
         if args.episodes < 1:

@@ -124,6 +124,8 @@ class EnvConfig:
             f"a rover of radius {self.rover_radius} does not fit a {w} x {h} map",
         )
         self.layout.check_ring(self.num_agents, self.collision_radius)
+        if self.backend == "mujoco" and self.mujoco.world == "terrain":
+            self.mujoco.terrain.check_map(self.layout.map_size)
         SCENARIOS[self.scenario].check_env(self)
 
     @property

@@ -3,17 +3,21 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
+from typing import Literal, get_args
 
 from mjswarm.envs.rovers import ROVERS
+from mjswarm.envs.terrain_config import TerrainConfig
 from mjswarm.typedconfig import require
+
+World = Literal["flat", "terrain"]
+"""The ground rovers drive on (``env.mujoco.world``)."""
 
 SANE_RANGES = {
     "rover_mass": (0.1, 1.0e4), "kp": (0.0, 1.0e7), "kv": (0.0, 1.0e6), "force_limit": (0.0, 1.0e6),
     "wheel_gain": (0.0, 1.0e4), "wheel_torque_limit": (0.0, 1.0e4), "drive_gain": (0.0, 100.0),
-    "heading_gain": (0.0, 100.0), "max_speed": (0.0, 100.0), "max_turn_rate": (0.0, 100.0),
+    "heading_gain": (0.0, 100.0), "max_speed": (0.0, 100.0), "max_turn_rate": (0.0, 100.0), "wheel_accel": (0.0, 100.0),
     "goal_tolerance": (0.0, 10.0), "ground_friction": (0.0, 10.0), "rock_height": (0.0, 100.0),
     "wall_thickness": (0.0, 100.0), "marker_height": (0.0, 100.0), "beam_height": (0.0, 100.0),
     "runaway_speed": (0.0, 1.0e3), "guidance_period": (0.0, 60.0), "control_period": (0.0, 60.0),
@@ -25,7 +29,7 @@ NON_NEGATIVE = ("kv", "drive_gain", "heading_gain", "goal_tolerance")
 
 ROVER_TIMESTEPS = {name: model.timestep for name, model in ROVERS.items()}
 """Default physics timestep of each rover model (s), from the rover registry (``mjswarm/envs/rovers.py``):
-slide 0.01, diffdrive 0.002, the coarsest that end a guidance step within ~5 cm of a 0.0005 s simulation."""
+slide 0.01, diffdrive 0.01, the coarsest that end a guidance step within ~5 cm of a 0.0005 s simulation."""
 
 
 @dataclass
@@ -38,7 +42,7 @@ class MujocoConfig:
     rover_file: str | None = None
     """MJCF file of the rover (a body named 'rover'), tuned and driven as ``rover``; None: the registry's asset."""
     timestep: float | None = None
-    """Physics timestep (s); None: the rover model's default (the registry: slide 0.01, diffdrive 0.002)."""
+    """Physics timestep (s); None: the rover model's default (the registry: slide 0.01, diffdrive 0.01)."""
     guidance_period: float = 0.5
     """Seconds the low-level controller runs per guidance action."""
     integrator: Literal["Euler", "implicitfast", "implicit", "RK4"] = "implicitfast"
@@ -52,19 +56,28 @@ class MujocoConfig:
     force_limit: float = 1500.0
     """slide: actuator force limit per axis (N)."""
     wheel_gain: float = 40.0
-    """diffdrive: velocity-actuator gain of each wheel (N m s/rad)."""
+    """diffdrive: velocity-servo gain of each wheel (N m s/rad)."""
     wheel_torque_limit: float = 40.0
-    """diffdrive: wheel torque limit (N m)."""
-    control_period: float = 0.02
-    """diffdrive: seconds between go-to-goal controller updates (a multiple of timestep)."""
+    """diffdrive: wheel torque limit (N m); about what the grip of a wheel on the default ground
+    (friction 1) transmits, so a wheel slips when the servo saturates."""
+    control_period: float = 0.1
+    """diffdrive: seconds between go-to-goal controller updates (10 Hz; a multiple of timestep). Between
+    updates MuJoCo ramps the wheel speeds itself, so a longer period costs no step in the command;
+    it costs Python calls (each update ends one physics rollout)."""
     drive_gain: float = 3.0
     """diffdrive: forward speed per metre of distance to the setpoint (1/s)."""
-    heading_gain: float = 6.0
+    heading_gain: float = 3.0
     """diffdrive: turn rate per radian of heading error (1/s)."""
     max_speed: float = 5.0
     """diffdrive: forward speed limit (m/s)."""
-    max_turn_rate: float = 6.0
+    max_turn_rate: float = 2.0
     """diffdrive: turn rate limit (rad/s)."""
+    wheel_accel: float = 4.0
+    """diffdrive, ramped wheel servos (the packaged asset): the largest acceleration of a wheel's rim speed
+    the controller commands (m/s^2). MuJoCo ramps each wheel's speed setpoint at up to this rate, and
+    speed and turn rate never exceed what half of it brakes to a stop at the goal. 4 m/s^2 needs ~30 N m
+    of the 40 a wheel has (motor inertia included) and stays inside the grip of the default ground
+    (friction 1); on slippery ground (friction below ~0.5) the wheels spin."""
     goal_tolerance: float = 0.05
     """diffdrive: the rover stops within this distance of its setpoint (m)."""
     ground_friction: float = 1.0
@@ -86,9 +99,17 @@ class MujocoConfig:
     a physics reset (1.0: never stop)."""
     workers: int = 1
     """Threads that step environments in parallel (a guidance step is one GIL-free rollout call)."""
+    world: World = "flat"
+    """flat: a ground plane at z = 0. terrain: a seeded heightfield per layout (hills, craters, roughness;
+    ``terrain``) that rocks, markers and rovers stand on; diffdrive rovers tilt and slip on its slopes, slide
+    rovers follow it on an added vertical slide joint."""
+    terrain: TerrainConfig = field(default_factory=TerrainConfig)
+    """The heightfield of world=terrain (ignored on flat)."""
 
     def validate(self) -> None:
         require(self.rover in ROVERS, "env.mujoco.rover", f"{self.rover!r} is not one of {sorted(ROVERS)}")
+        worlds = list(get_args(World))
+        require(self.world in worlds, "env.mujoco.world", f"{self.world!r} is not one of {worlds}")
         model = ROVERS[self.rover]
         if self.timestep is not None:
             require(
@@ -106,6 +127,15 @@ class MujocoConfig:
             model.controller != "go_to_goal" or self.control_period >= dt,
             "env.mujoco.control_period",
             f"must be >= the physics timestep ({dt}), got {self.control_period} (the diffdrive controller's period)",
+        )
+        # A period that is no multiple of the step would run rounded (0.096 s for 0.1 s at 0.008 s steps),
+        # off the update times of a finer simulation: measured, 0.008 s steps then end 0.058 m from the
+        # 0.0005 s reference, further than 0.01 s steps (0.046 m).
+        ratio = self.control_period / dt
+        require(
+            model.controller != "go_to_goal" or abs(ratio - round(ratio)) < 1e-6 * max(1.0, ratio),
+            "env.mujoco.control_period",
+            f"must be a multiple of the physics timestep ({dt}), got {self.control_period}",
         )
         for name, (lo, hi) in SANE_RANGES.items():
             value = getattr(self, name)

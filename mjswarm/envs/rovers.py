@@ -49,9 +49,12 @@ ROVERS: dict[str, RoverModel] = {
         asset="slide.xml", timestep=0.01, tuning="position_servo", controller="setpoint", actuators=("x", "y"),
         summary="x/y slide joints with position actuators (the default)",
     ),
-    # Wheels near their traction limit need 500 Hz: at 200 Hz its first 2 m move ends 0.6 m off.
+    # 100 Hz: with the motors' reflected inertia (armature), frictionless casters and wheel speeds ramped
+    # inside MuJoCo its guidance steps end within 5 cm of a 0.0005 s simulation (0.046 m over
+    # scripts/timestep_convergence.py's three steps; every lever in scripts/bench_diffdrive.py). The
+    # rover before issue #13 needed 0.002 s and still drifted 0.27 m.
     "diffdrive": RoverModel(
-        asset="diffdrive.xml", timestep=0.002, tuning="wheel_velocity", controller="go_to_goal",
+        asset="diffdrive.xml", timestep=0.01, tuning="wheel_velocity", controller="go_to_goal",
         actuators=("left", "right"), wheels=("wheel_left", "wheel_right"),
         summary="a free chassis on two driven wheels and two casters, go-to-goal control",
     ),

@@ -1,4 +1,4 @@
-"""Evaluation of a policy: per-episode records and per-step trajectories.
+"""Evaluation of a policy: per-episode statistics and the recorded episodes (``record.episode``).
 
 ``evaluate(policy, env_cfg, episodes, seed)`` runs ``episodes`` episodes (batched, no
 auto-reset), with any number of rovers: the actor is per-rover. A policy is anything with
@@ -19,6 +19,7 @@ from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.core import Observation
 from mjswarm.envs.features import as_seen_by
 from mjswarm.policies import bind_env
+from mjswarm.record.episode import EpisodeRecord, rollout
 from mjswarm.scenarios import scenario_type
 from mjswarm.stats import mean_ci95  # the one statistics module; re-exported for callers of this one
 
@@ -39,27 +40,11 @@ class ActsOnObservations(Protocol):
 
 
 @dataclass
-class Trajectory:
-    """One episode: rover positions per step, and the world it ran in."""
-
-    positions: np.ndarray
-    """[T + 1, N, 2] rover centres, the start included."""
-    targets: np.ndarray
-    """[M, 2] target centres at the start."""
-    collected: np.ndarray
-    """[M] bool: collected during the episode."""
-    obstacles: np.ndarray
-    """[K, 4] rocks (xmin, ymin, xmax, ymax)."""
-    map_size: tuple[float, float]
-    headline: str | None = None
-    """The episode's result in words (the scenario's ``headline``), for figure titles."""
-
-
-@dataclass
 class EvalResult:
     records: list[dict] = field(default_factory=list)
     """One dict per episode: episode and its statistics (return, length, the scenario's metrics, collisions)."""
-    trajectories: list[Trajectory] = field(default_factory=list)
+    trajectories: list[EpisodeRecord] = field(default_factory=list)
+    """The episodes as recorded (``record.episode.rollout``), when ``evaluate(trajectories=True)``."""
     scenario: str = "exploration"
     """The scenario the episodes ran (which metrics the records hold)."""
 
@@ -87,7 +72,6 @@ def evaluate(
         raise ValueError(f"episodes must be >= 1, got {episodes}")
     env_cfg = as_seen_by(policy, env_cfg)
     result = EvalResult(scenario=env_cfg.scenario)
-    headline = scenario_type(env_cfg.scenario).headline
     done_total = 0
     chunk = 0
     while done_total < episodes:
@@ -96,43 +80,16 @@ def evaluate(
         env = make_env(cfg, autoreset=False)
         bind_env(policy, env)
         try:
-            obs = env.reset(seed + 7919 * chunk)
-            path = [obs.positions.copy()]
-            start_targets = env.targets.copy()
-            valid = env.targets_valid.copy()
-            obstacles, obstacles_valid = env.obstacles.copy(), env.obstacles_valid.copy()
-            finished = np.zeros(e, dtype=bool)
-            length = np.zeros(e, dtype=np.int64)
-            records: list[dict | None] = [None] * e
-            collected = np.zeros_like(valid)
-            while not finished.all():
-                res = env.step(policy.act(obs, deterministic=deterministic))
-                obs = res.obs
-                path.append(obs.positions.copy())
-                length[~finished] += 1
-                collected[~finished] |= valid[~finished] & ~env.targets_alive[~finished]
-                ep = res.info["episode"]
-                if ep is not None:
-                    for i in np.flatnonzero(ep["done"] & ~finished):
-                        records[i] = {k: float(v[i]) for k, v in ep.items() if k != "done"}
-                    finished |= ep["done"]
-            for i in range(e):
-                rec = {"episode": done_total + i, **records[i]}
-                result.records.append(rec)
-                if trajectories:
-                    traj = np.stack(path)[: length[i] + 1, i]
-                    result.trajectories.append(
-                        Trajectory(
-                            traj,
-                            start_targets[i][valid[i]],
-                            collected[i][valid[i]],
-                            obstacles[i][obstacles_valid[i]],
-                            env.map_size,
-                            headline(rec),
-                        )
-                    )
+            records = rollout(env, lambda obs: policy.act(obs, deterministic=deterministic), seed + 7919 * chunk,
+                              max_steps=cfg.max_steps + 1)  # the step limit ends every episode
         finally:
             env.close()
+        for i, rec in enumerate(records):
+            if not rec.stats:
+                raise RuntimeError(f"evaluation episode {done_total + i} did not end within env.max_steps")
+            result.records.append({"episode": done_total + i, **rec.stats})
+            if trajectories:
+                result.trajectories.append(rec)
         done_total += e
         chunk += 1
     return result

@@ -21,7 +21,6 @@ Run directory::
 from __future__ import annotations
 
 import copy
-import csv
 import fcntl
 import json
 import math
@@ -43,26 +42,12 @@ from mjswarm.envs import make_env
 from mjswarm.envs.core import Observation
 from mjswarm.learn.checkpoint import CheckpointError, load_checkpoint, save_checkpoint, save_policy
 from mjswarm.learn.evaluate import evaluate
+from mjswarm.learn.metrics import UPDATE_STATS, append_row, metric_columns, read_rows, write_rows
 from mjswarm.learn.policy import Policy
 from mjswarm.learn.ppo import PPO, NonFiniteLossError, resolve_device
 from mjswarm.record.training_video import maybe_record_training_video, prepare_training_video
 from mjswarm.scenarios import scenario_type
 from mjswarm.typedconfig import to_dict
-
-UPDATE_STATS = ("actor_loss", "critic_loss", "approx_kl", "clip_frac", "explained_variance", "action_std", "actor_lr")
-"""What ``PPO.update`` reports that metrics.csv keeps."""
-
-
-
-def metric_columns(scenario: str) -> tuple[str, ...]:
-    """The columns of metrics.csv for a run of ``scenario``: its primary metric follows the return."""
-    return ("iteration", "samples", "env_steps", "episodes", "return", scenario_type(scenario).primary,
-            "agent_collisions", "obstacle_collisions", "episode_length", "physics_resets", *UPDATE_STATS,
-            "samples_per_s", "iter_s", "wall_s")
-
-
-METRIC_COLUMNS = metric_columns("exploration")
-"""metrics.csv's columns for the thesis task."""
 
 
 class TrainingDiverged(RuntimeError):
@@ -77,19 +62,6 @@ def seed_everything(seed: int) -> None:
 
 def config_yaml(cfg: Config) -> str:
     return yaml.safe_dump(to_dict(cfg), sort_keys=False)
-
-
-def _read_rows(path: Path, upto: int) -> list[dict[str, str]]:
-    """Rows 1..upto of metrics.csv; a row cut short by a kill, and anything after it, is dropped."""
-    if not path.is_file():
-        return []
-    rows = []
-    with open(path, newline="") as f:
-        for row in csv.DictReader(f):
-            if None in row.values() or row.get("iteration") != str(len(rows) + 1) or len(rows) >= upto:
-                break
-            rows.append(row)
-    return rows
 
 
 def _drop_discarded_best(best: Path, counters: dict[str, Any]) -> None:
@@ -123,12 +95,6 @@ def _check_physics(cfg: Config, env: Any, episodes: list[dict], iteration: int, 
             f"{reason}), more than env.mujoco.max_reset_fraction={limit}; check env.mujoco (masses, gains, timestep); "
             f"stopping ({kept})"
         )
-
-
-def _fmt(v: Any) -> str:
-    if isinstance(v, float):
-        return "" if math.isnan(v) else f"{v:.6g}"
-    return str(v)
 
 
 def train(cfg: Config, run_dir: str | Path, resume: bool = False) -> dict[str, Any]:
@@ -191,22 +157,6 @@ def task_changes(cfg: Config, saved_yaml: str) -> list[str]:
     return changes
 
 
-def _write_rows(path: Path, rows: list[dict[str, str]], columns: tuple[str, ...]) -> None:
-    """metrics.csv rewritten atomically (a temporary file renamed into place)."""
-    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
-    try:
-        with open(tmp, "w", newline="") as f:
-            writer = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore")
-            writer.writeheader()
-            writer.writerows(rows)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except OSError:
-        tmp.unlink(missing_ok=True)
-        raise
-
-
 def _train(cfg: Config, run_dir: Path, resume: bool) -> dict[str, Any]:
     ckpt_dir = run_dir / "checkpoints"
     last = ckpt_dir / "last.pt"
@@ -248,13 +198,13 @@ def _train(cfg: Config, run_dir: Path, resume: bool) -> dict[str, Any]:
         except (RuntimeError, KeyError, ValueError, TypeError, AttributeError) as exc:
             raise CheckpointError(f"{last} does not match the config (algo/env changed?): {exc}") from exc
         counters.update(data["counters"])
-        rows = _read_rows(metrics_path, counters["iteration"])
+        rows = read_rows(metrics_path, counters["iteration"])
         _drop_discarded_best(ckpt_dir / "best.pt", counters)
     elif metrics_path.exists() or (ckpt_dir / "best.pt").exists():
         (ckpt_dir / "best.pt").unlink(missing_ok=True)  # it came from iterations that are discarded now
         print(f"note: {run_dir} was stopped before its first checkpoint; starting it over", file=sys.stderr)
     (run_dir / "config.yaml").write_text(text)
-    _write_rows(metrics_path, rows, columns)  # a resumed run drops rows after its checkpoint
+    write_rows(metrics_path, rows, columns)  # a resumed run drops rows after its checkpoint
 
     writer_tb = None
     if cfg.train.tensorboard:
@@ -340,8 +290,7 @@ def _train(cfg: Config, run_dir: Path, resume: bool) -> dict[str, Any]:
                 "iter_s": dt,
                 "wall_s": counters["wall_s"],
             }
-            with open(metrics_path, "a", newline="") as f:
-                csv.DictWriter(f, fieldnames=columns).writerow({k: _fmt(v) for k, v in row.items()})
+            append_row(metrics_path, row, columns)
             if writer_tb is not None and counters["iteration"] % cfg.train.log_every == 0:
                 for k, v in row.items():
                     if k != "iteration" and isinstance(v, float) and math.isfinite(v):
@@ -376,7 +325,7 @@ def _train(cfg: Config, run_dir: Path, resume: bool) -> dict[str, Any]:
             writer_tb.close()
         env.close()
 
-    from mjswarm.record.plots import plot_learning_curve, plot_trajectories
+    from mjswarm.record.plots import plot_episode, plot_learning_curve
 
     plot_learning_curve(metrics_path, run_dir / "learning_curve.png", title=run_dir.name, scenario=scenario.name)
     result: dict[str, Any] = {k: v for k, v in counters.items()}
@@ -385,7 +334,7 @@ def _train(cfg: Config, run_dir: Path, resume: bool) -> dict[str, Any]:
         ev = evaluate(policy, cfg.env, cfg.train.final_eval_episodes, seed=cfg.train.seed + 10_000)
         summary = ev.summary()
         (run_dir / "eval.json").write_text(json.dumps({"summary": summary, "episodes": ev.records}, indent=1))
-        plot_trajectories(ev.trajectories[0], run_dir / "trace.png")
+        plot_episode(ev.trajectories[0], run_dir / "trace.png")
         result["eval"] = summary
         te = summary[primary]
         print(

@@ -1,4 +1,5 @@
-"""One recorded episode as arrays: what the video, the MCAP log and the figures are drawn from.
+"""One recorded episode as arrays, and the one rollout loop that records it: what evaluation, the video,
+the MCAP log, ``mjswarm-inspect`` and the figures read.
 
 Recording is backend-agnostic: it only reads the shared ``SwarmEnv`` state, so a kinematic
 and a mujoco episode give the same record and are replayed the same way.
@@ -14,6 +15,7 @@ import numpy as np
 from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.core import Observation, SwarmEnv
 from mjswarm.layout import Layout
+from mjswarm.scenarios import scenario_type
 
 Actor = Callable[[Observation], np.ndarray]
 
@@ -52,6 +54,11 @@ class EpisodeRecord:
     params: dict = field(default_factory=dict)
     """rover_radius, target_radius, lidar_beams, lidar_range, max_steps, guidance_period, backend, ..."""
     seed: int = 0
+    stats: dict = field(default_factory=dict)
+    """The episode's statistics as the environment reports them when it ends (return, length, the scenario's
+    metrics, collisions); empty when the recording stopped first (``max_steps``)."""
+    headline: str | None = None
+    """The episode's result in words (the scenario's ``headline``), for figure titles."""
 
     @property
     def steps(self) -> int:
@@ -64,6 +71,11 @@ class EpisodeRecord:
     @property
     def total_targets(self) -> int:
         return self.alive.shape[1]
+
+    @property
+    def collected(self) -> np.ndarray:
+        """[M] bool: layout target m was collected during the episode."""
+        return ~self.alive[-1]
 
     def found_by(self, t: int) -> int:
         """Targets collected in steps 1..t."""
@@ -114,54 +126,81 @@ def episode_params(cfg: EnvConfig) -> dict:
     }
 
 
-def run_episode(env: SwarmEnv, act: Actor, seed: int, max_steps: int | None = None,
-                env_index: int = 0) -> EpisodeRecord:
-    """Reset ``env`` (autoreset off) with ``seed`` and record environment ``env_index`` until it is done."""
+def rollout(env: SwarmEnv, act: Actor, seed: int, max_steps: int | None = None) -> list[EpisodeRecord]:
+    """The one rollout loop: reset ``env`` (autoreset off) with ``seed`` and record every one of its
+    environments until each is done (or ``max_steps`` steps); one record per environment.
+
+    Evaluation, recording (videos, MCAP), inspection and the figures all read these records."""
     if env.autoreset:
-        raise ValueError("run_episode needs an environment built with autoreset=False")
+        raise ValueError("recording an episode needs an environment built with autoreset=False")
     obs = env.reset(seed)
-    i = env_index
-    m = len(env.layouts[i].targets)
+    e, n = env.num_envs, env.num_agents
+    layouts = getattr(env, "layouts", None)  # a worker pool keeps the arrays only
+    valid = None
+    if layouts is None:
+        valid, rocks = env.targets_valid.copy(), env.obstacles_valid.copy()
+        layouts = [Layout(env.map_size, obs.positions[i], env.targets[i][valid[i]], env.obstacles[i][rocks[i]])
+                   for i in range(e)]
     limit = env.cfg.max_steps if max_steps is None else max_steps
-    pos, alive, lidar = [obs.positions[i].copy()], [env.targets_alive[i, :m].copy()], [obs.lidar[i].copy()]
-    rew, found, coll, pairs, hits, acts, term, trunc, resets, reasons = [], [], [], [], [], [], [], [], [], []
+    pos, alive, lidar = [obs.positions.copy()], [env.targets_alive.copy()], [obs.lidar.copy()]
+    rew, found, coll, pairs, hits, acts, term, trunc, resets = [], [], [], [], [], [], [], [], []
+    reasons: list[list[str]] = [[] for _ in range(e)]
+    stats: list[dict] = [{} for _ in range(e)]
+    length = np.zeros(e, dtype=np.int64)
+    done = np.zeros(e, dtype=bool)
     for _ in range(limit):
         actions = np.asarray(act(obs), dtype=np.float64)
         result = env.step(actions)
-        acts.append(actions[i].copy())
-        term.append(bool(result.terminated[i]))
-        trunc.append(bool(result.truncated[i]))
-        resets.append(bool(result.info["physics_reset"][i]))
-        if resets[-1]:
-            reasons.append(getattr(env, "last_unstable_reasons", [""] * (i + 1))[i] or "unknown")
+        live = ~done
+        length[live] += 1
+        acts.append(actions.copy())
+        term.append(np.asarray(result.terminated, dtype=bool).copy())
+        trunc.append(np.asarray(result.truncated, dtype=bool).copy())
+        resets.append(np.asarray(result.info["physics_reset"], dtype=bool).copy())
+        for i in np.flatnonzero(resets[-1] & live):
+            reasons[i].append(getattr(env, "last_unstable_reasons", [""] * e)[i] or "unknown")
         obs = result.obs
-        pos.append(obs.positions[i].copy())
-        alive.append(env.targets_alive[i, :m].copy())
-        lidar.append(obs.lidar[i].copy())
-        rew.append(result.rewards[i].copy())
-        found.append(result.info["found"][i].copy())
-        coll.append(result.info["collided"][i].copy())
-        pairs.append(result.info["agent_collisions"][i])
-        hits.append(result.info["obstacle_collisions"][i])
-        if result.done[i]:
+        pos.append(obs.positions.copy())
+        alive.append(env.targets_alive.copy())
+        lidar.append(obs.lidar.copy())
+        rew.append(result.rewards.copy())
+        found.append(result.info["found"].copy())
+        coll.append(result.info["collided"].copy())
+        pairs.append(np.asarray(result.info["agent_collisions"]).copy())
+        hits.append(np.asarray(result.info["obstacle_collisions"]).copy())
+        ep = result.info["episode"]
+        if ep is not None:
+            for i in np.flatnonzero(ep["done"] & live):
+                stats[i] = {k: float(v[i]) for k, v in ep.items() if k != "done"}
+        done |= np.asarray(result.done, dtype=bool)
+        if done.all():
             break
-    n = env.num_agents
-    return EpisodeRecord(
-        layout=env.layouts[i],
-        positions=np.asarray(pos, dtype=np.float64),
-        alive=np.asarray(alive, dtype=bool),
-        lidar=np.asarray(lidar, dtype=np.float32),
-        rewards=np.asarray(rew, dtype=np.float32).reshape(-1, n),
-        found=np.asarray(found, dtype=np.int64).reshape(-1, n),
-        collided=np.asarray(coll, dtype=bool).reshape(-1, n),
-        agent_collisions=np.asarray(pairs, dtype=np.int64),
-        obstacle_collisions=np.asarray(hits, dtype=np.int64),
-        actions=np.asarray(acts, dtype=np.float64).reshape(-1, n, 2),
-        terminated=np.asarray(term, dtype=bool),
-        truncated=np.asarray(trunc, dtype=bool),
-        physics_reset=np.asarray(resets, dtype=bool),
-        reset_reasons=reasons,
-        params=episode_params(env.cfg),
-        seed=seed,
-    )
+    params = episode_params(env.cfg)
+    headline = scenario_type(env.cfg.scenario).headline
 
+    def steps(rows: list, dtype, shape: tuple[int, ...] = ()) -> np.ndarray:
+        return np.asarray(rows, dtype=dtype).reshape(-1, e, *shape)
+
+    P, A, L = steps(pos, np.float64, (n, 2)), np.asarray(alive, dtype=bool), np.asarray(lidar, dtype=np.float32)
+    R, F, C = steps(rew, np.float32, (n,)), steps(found, np.int64, (n,)), steps(coll, bool, (n,))
+    AC, OC, U = steps(pairs, np.int64), steps(hits, np.int64), steps(acts, np.float64, (n, 2))
+    TE, TR, PR = steps(term, bool), steps(trunc, bool), steps(resets, bool)
+    records = []
+    for i in range(e):
+        t = int(length[i])
+        m = len(layouts[i].targets)
+        targets = A[: t + 1, i, :m] if valid is None else A[: t + 1, i][:, valid[i]]
+        records.append(EpisodeRecord(
+            layout=layouts[i], positions=P[: t + 1, i], alive=targets, lidar=L[: t + 1, i],
+            rewards=R[:t, i], found=F[:t, i], collided=C[:t, i], agent_collisions=AC[:t, i],
+            obstacle_collisions=OC[:t, i], actions=U[:t, i], terminated=TE[:t, i], truncated=TR[:t, i],
+            physics_reset=PR[:t, i], reset_reasons=reasons[i], params=params, seed=seed, stats=stats[i],
+            headline=headline(stats[i]) if stats[i] else None,
+        ))
+    return records
+
+
+def run_episode(env: SwarmEnv, act: Actor, seed: int, max_steps: int | None = None,
+                env_index: int = 0) -> EpisodeRecord:
+    """Reset ``env`` (autoreset off) with ``seed`` and record environment ``env_index`` until it is done."""
+    return rollout(env, act, seed, max_steps)[env_index]

@@ -46,7 +46,7 @@ def render_video(records: list[EpisodeRecord], path: str | Path, size: int = 480
                  env_cfg: EnvConfig | None = None) -> Path:
     """Render ``records`` one after another into the mp4 at ``path`` (atomically), each in the backend's
     MuJoCo scene of its layout (settings: ``env_cfg`` with the records' params; default: defaults)."""
-    from mjswarm.record.gl import select_gl_backend
+    from mjswarm.gl import select_gl_backend
 
     select_gl_backend()
     from mjswarm.record.render import EpisodeRenderer
@@ -72,7 +72,7 @@ def record_eval_video(policy, cfg: Any, path: str | Path, seed: int = 0, episode
     ``policy`` is anything with ``act(obs, deterministic) -> [E, N, 2]``; ``cfg`` a Config or EnvConfig.
     Returns the recorded episodes. The video appears only when complete (temporary name + rename).
     """
-    from mjswarm.record.gl import select_gl_backend
+    from mjswarm.gl import select_gl_backend
 
     select_gl_backend()  # before the mujoco backend (if any) imports mujoco
     check_writable(path)

@@ -3,7 +3,6 @@ evaluation box plots and the LIDAR scene, in the thesis's style."""
 
 from __future__ import annotations
 
-import csv
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -14,19 +13,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Circle, Rectangle  # noqa: E402
 
+from mjswarm.learn.metrics import read_columns  # noqa: E402
 from mjswarm.scenarios import scenario_type  # noqa: E402
-
-
-def read_metrics(path: str | Path) -> dict[str, np.ndarray]:
-    """metrics.csv as columns of floats (empty cells become NaN)."""
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    if not rows:
-        return {}
-    out = {}
-    for key in rows[0]:
-        out[key] = np.array([float(r[key]) if r[key] not in ("", None) else np.nan for r in rows])
-    return out
 
 
 def plot_learning_curve(
@@ -39,7 +27,7 @@ def plot_learning_curve(
     """One panel per metric against agent-samples (default: the scenario's primary metric, return, critic loss and
     explained variance)."""
     keys = keys or (scenario_type(scenario).primary, "return", "critic_loss", "explained_variance")
-    m = read_metrics(metrics_csv)
+    m = read_columns(metrics_csv)
     fig, axes = plt.subplots(1, len(keys), figsize=(4 * len(keys), 3.2))
     axes = np.atleast_1d(axes)
     for ax, key in zip(axes, keys, strict=True):
@@ -57,109 +45,65 @@ def plot_learning_curve(
     return Path(out_png)
 
 
-def plot_curves(
-    curves: dict[str, list[tuple[np.ndarray, np.ndarray]]],
-    out_png: str | Path,
-    ylabel: str,
-    title: str | None = None,
-    xlabel: str = "agent-samples",
-) -> Path:
-    """Mean +- std band over seeds for each label; curves[label] = [(x, y) per seed] on a shared x."""
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for label, runs in curves.items():
-        n = min(len(x) for x, _ in runs)
-        x = runs[0][0][:n]
-        ys = np.stack([y[:n] for _, y in runs])
-        mean, std = np.nanmean(ys, 0), np.nanstd(ys, 0)
-        ax.plot(x, mean, label=f"{label} ({len(runs)} seeds)")
-        ax.fill_between(x, mean - std, mean + std, alpha=0.25)
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
-    if title:
-        ax.set_title(title)
-    ax.grid(alpha=0.3)
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(out_png, dpi=110)
-    plt.close(fig)
-    return Path(out_png)
+CHANNEL_COLOURS = {"agents": "tab:blue", "targets": "tab:green", "obstacles": "tab:red"}
 
 
-def plot_trajectories(traj, out_png: str | Path, title: str | None = None) -> Path:
-    """Trajectory trace: rocks, targets (collected ones hollow), one colour per rover,
-    start triangles and end circles. ``traj`` is a ``learn.evaluate.Trajectory``."""
-    w, h = traj.map_size
-    fig, ax = plt.subplots(figsize=(6, 6))
-    for x0, y0, x1, y1 in traj.obstacles:
+def plot_episode(record, out_png: str | Path, title: str | None = None, beams_of: int | None = None) -> Path:
+    """The one episode figure (a ``record.episode.EpisodeRecord``): rocks, targets (collected ones hollow), one
+    colour per rover with its start triangle, path and end disc, and with ``beams_of`` that rover's LIDAR beams
+    at the last step. Used for the trace of ``mjswarm-eval`` / training and the ``mjswarm-inspect`` figure."""
+    w, h = record.layout.map_size
+    fig, ax = plt.subplots(figsize=(6, 6), dpi=110)
+    for x0, y0, x1, y1 in record.layout.obstacles:
         ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color="0.35", zorder=1))
-    t = traj.targets
+    t = record.layout.targets
     if len(t):
-        c = traj.collected
+        c = record.collected
         ax.scatter(t[~c, 0], t[~c, 1], s=10, c="tab:green", marker="o", zorder=2, label="target")
         ax.scatter(t[c, 0], t[c, 1], s=10, facecolors="none", edgecolors="tab:green", zorder=2, label="explored")
-    cmap = plt.get_cmap("tab10")
-    n = traj.positions.shape[1]
-    for i in range(n):
-        p = traj.positions[:, i]
-        col = cmap(i % 10)
-        ax.plot(p[:, 0], p[:, 1], "-", color=col, lw=1.2, zorder=3)
-        ax.plot(p[0, 0], p[0, 1], "^", color=col, ms=8, mec="k", zorder=4)
-        ax.plot(p[-1, 0], p[-1, 1], "o", color=col, ms=7, mec="k", zorder=4)
+    radius = float(record.params.get("rover_radius", 1.05))
+    colours = plt.get_cmap("tab10")(np.arange(record.num_agents) % 10)
+    for i in range(record.num_agents):
+        p = record.positions[:, i]
+        ax.plot(p[:, 0], p[:, 1], "-", color=colours[i], lw=1.2, zorder=3)
+        ax.plot(p[0, 0], p[0, 1], "^", color=colours[i], ms=8, mec="k", zorder=4)
+        ax.add_patch(Circle(p[-1], radius, color=colours[i], ec="k", zorder=4))
+    if beams_of is not None:
+        _draw_beams(ax, record, beams_of)
     ax.set_xlim(0, w)
     ax.set_ylim(0, h)
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    headline = traj.headline or f"{int(traj.collected.sum())}/{len(t)} targets explored"
-    ax.set_title(title or f"{n} rovers, {headline}")
+    if title is None:
+        headline = record.headline or f"{int(record.collected.sum())}/{len(t)} targets explored"
+        title = f"{record.num_agents} rovers, {headline}"
+        if beams_of is not None:
+            title = f"{record.steps} steps; LIDAR of rover {beams_of}"
+    ax.set_title(title)
+    if beams_of is not None:
+        ax.legend(loc="upper right", fontsize=7)
     fig.tight_layout()
-    fig.savefig(out_png, dpi=110)
+    Path(out_png).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out_png)
     plt.close(fig)
     return Path(out_png)
 
 
-# ---------------------------------------------------------------------- recording figures (issue #5)
-CHANNEL_COLOURS = {"agents": "tab:blue", "targets": "tab:green", "obstacles": "tab:red"}
-
-
-def draw_lidar_scene(record: dict, rover: int, out: str | Path) -> None:
-    """Draw an ``mjswarm-inspect`` record: rocks, remaining targets, paths, and ``rover``'s beams."""
-    lay, params = record["layout"], record["params"]
-    last = record["steps"][-1] if record["steps"] else record["reset"]
-    w, h = lay["map_size"]
-    fig, ax = plt.subplots(figsize=(6, 6), dpi=120)
-    for x0, y0, x1, y1 in lay["obstacles"]:
-        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color="0.45"))
-    remaining = last["targets_remaining"]
-    if remaining:
-        t = np.asarray(lay["targets"])[remaining]
-        ax.scatter(t[:, 0], t[:, 1], s=6, c="tab:green", label="targets")
-    path = np.array([record["reset"]["positions"]] + [s["positions"] for s in record["steps"]])  # [T+1, N, 2]
-    colours = plt.cm.tab10(np.arange(path.shape[1]) % 10)
-    for i in range(path.shape[1]):
-        ax.plot(path[:, i, 0], path[:, i, 1], color=colours[i], lw=1)
-        ax.add_patch(Circle(path[-1, i], params["rover_radius"], fill=True, color=colours[i], zorder=5))
-    beams, rng = params["lidar_beams"], params["lidar_range"]
-    readings = np.asarray(last["lidar"][rover]).reshape(3, beams)
+def _draw_beams(ax, record, rover: int) -> None:
+    """``rover``'s beams at the last step, coloured by channel where they hit."""
+    beams, rng = int(record.params["lidar_beams"]), float(record.params["lidar_range"])
+    readings = record.lidar[-1, rover].reshape(3, beams)
     angles = 2 * np.pi * np.arange(beams) / beams
-    origin = path[-1, rover]
+    origin = record.positions[-1, rover]
     for ch, (name, colour) in enumerate(CHANNEL_COLOURS.items()):
         hit = readings[ch] < 1.0
         ends = origin + (readings[ch] * rng)[:, None] * np.stack([np.cos(angles), np.sin(angles)], -1)
         for k in np.flatnonzero(~hit if ch == 2 else np.zeros(beams, bool)):
-            ax.plot(*zip(origin, ends[k]), color="0.8", lw=0.5)
+            ax.plot(*zip(origin, ends[k]), color="0.8", lw=0.5, zorder=5)
         for k in np.flatnonzero(hit):
-            ax.plot(*zip(origin, ends[k]), color=colour, lw=0.8)
-        ax.scatter(ends[hit, 0], ends[hit, 1], s=8, color=colour, label=f"{name} hits")
-    ax.set_xlim(0, w)
-    ax.set_ylim(0, h)
-    ax.set_aspect("equal")
-    ax.set_title(f"{len(record['steps'])} steps; LIDAR of rover {rover}")
-    ax.legend(loc="upper right", fontsize=7)
-    fig.tight_layout()
-    Path(out).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out)
-    plt.close(fig)
+            ax.plot(*zip(origin, ends[k]), color=colour, lw=0.8, zorder=5)
+        ax.scatter(ends[hit, 0], ends[hit, 1], s=8, color=colour, label=f"{name} hits", zorder=6)
 
 
 def strip_steps(steps: int, panels: int = 5) -> list[int]:

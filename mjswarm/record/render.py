@@ -2,7 +2,7 @@
 
 Every episode, kinematic or mujoco, is replayed through ``mjswarm.envs.mujoco.replay.SceneReplay``
 in the scene ``build_scene(record.layout, env_cfg)`` makes, so both backends look alike. Import
-this module only after :func:`mjswarm.record.gl.select_gl_backend` (it imports mujoco).
+this module only after :func:`mjswarm.gl.select_gl_backend` (it imports mujoco).
 """
 
 from __future__ import annotations
@@ -17,9 +17,9 @@ import numpy as np
 
 from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.mujoco.replay import SceneReplay
+from mjswarm.gl import create_renderer
 from mjswarm.layout import Layout
 from mjswarm.record.episode import EpisodeRecord
-from mjswarm.record.gl import create_renderer
 from mjswarm.record.overlay import add_beams, add_trails, draw_banner
 from mjswarm.record.style import TARGET_RGBA, rover_colours
 

@@ -30,7 +30,7 @@ def prepare_training_video(cfg: Any) -> None:
     """With video on: pick the GL backend before mujoco is imported and fail now, not hours in, if it is unusable."""
     if video_every(cfg) <= 0:
         return
-    from mjswarm.record.gl import create_renderer, select_gl_backend
+    from mjswarm.gl import create_renderer, select_gl_backend
 
     select_gl_backend()
     import mujoco

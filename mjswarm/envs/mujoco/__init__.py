@@ -1,28 +1,38 @@
 """The MuJoCo backend: MJCF scenes from layouts, setpoint control, ray-cast LIDAR, rendered occupancy.
 
-Pieces, each in its own module: ``scene`` (Layout -> MjSpec/MjModel, geom groups, cameras),
+Pieces, each in its own module: ``scene`` (Layout -> MjSpec/MjModel, geom groups, cameras), ``ground``
+(the plane or the terrain's heightfield, and objects standing on it),
 ``rover`` (registered rover entities from the packaged assets), ``controller`` (setpoints -> actuator commands),
-``world`` (one environment's physics, contacts and health), ``lidar`` (mj_multiRay),
-``render`` (segmentation occupancy) and ``env`` (the ``SwarmEnv`` hooks).
+``world`` (one environment's physics, contacts and health) and ``env`` (the ``SwarmEnv`` hooks). Its sensors
+live with the analytic ones: mjswarm/sensing/mujoco_lidar.py (mj_multiRay) and mujoco_occupancy.py
+(segmentation renders).
+
+The names below load on first use, so that the sensors can import ``scene`` without this package
+importing them back.
 """
 
 from __future__ import annotations
 
-import os
-import sys
+import importlib
 
-if "mujoco" not in sys.modules:
-    # Off-screen rendering (occupancy, videos) needs a headless GL: EGL unless the caller chose
-    # (MuJoCo reads MUJOCO_GL when it is first imported; osmesa is the software fallback).
-    os.environ.setdefault("MUJOCO_GL", "egl")
-    os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
+from mjswarm.gl import select_gl_backend
 
-from mjswarm.envs.mujoco.env import MujocoSwarmEnv
-from mjswarm.envs.mujoco.render import OccupancyRenderer
-from mjswarm.envs.mujoco.scene import GROUND, HIDDEN, ROCK, ROVER, TARGET, WALL, Scene, SceneIndex, build_scene
-from mjswarm.envs.mujoco.world import World
+select_gl_backend(strict=False)  # before mujoco is first imported: it binds its GL backend then
 
-__all__ = [
-    "GROUND", "HIDDEN", "ROCK", "ROVER", "TARGET", "WALL",
-    "MujocoSwarmEnv", "OccupancyRenderer", "Scene", "SceneIndex", "World", "build_scene",
-]
+_EXPORTS = {
+    "MujocoSwarmEnv": "mjswarm.envs.mujoco.env",
+    "OccupancyRenderer": "mjswarm.sensing.mujoco_occupancy",
+    "World": "mjswarm.envs.mujoco.world",
+    **{name: "mjswarm.envs.mujoco.scene"
+       for name in ("GROUND", "HIDDEN", "ROCK", "ROVER", "TARGET", "WALL", "Scene", "SceneIndex", "build_scene")},
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name not in _EXPORTS:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(_EXPORTS[name]), name)
+    globals()[name] = value
+    return value

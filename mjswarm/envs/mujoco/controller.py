@@ -2,7 +2,8 @@
 
 ``setpoint`` (the slide rover): the position actuators are the controller; the command is the
 setpoint itself. ``go_to_goal`` (differential drive): distance and heading P control, driving
-backwards when the goal lies behind, writes wheel speeds, updated every ``control_period``.
+backwards when the goal lies behind, updated every ``control_period``; it sets how fast MuJoCo ramps
+each wheel's speed setpoint (at most ``wheel_accel``), so no Python runs between updates.
 The rover registry (``mjswarm/envs/rovers.py``) names each rover's controller.
 """
 
@@ -34,7 +35,13 @@ class SlideController:
 
 
 class GoToGoalController:
-    """Heading + distance P controller for a differential-drive rover."""
+    """Heading + distance P controller for a differential-drive rover.
+
+    Every control period it turns the pose and the goal into wheel-speed targets. With ramped wheel
+    servos (integrator activations, the packaged asset) it writes each wheel's ramp rate, at most
+    ``wheel_accel``, that reaches its target by the next update, and MuJoCo moves the speed setpoints
+    at every physics step in between; with plain velocity servos (no activation dynamics, e.g. an
+    older ``rover_file``) it writes the target speeds themselves, a step every control period."""
 
     def __init__(self, model: mujoco.MjModel, rovers: RoverJoints, cfg: MujocoConfig) -> None:
         self.rovers = rovers
@@ -47,8 +54,25 @@ class GoToGoalController:
         self.track = float(model.body_pos[left, 1] - model.body_pos[right, 1])
         self.wheel_radius = float(model.geom_size[model.geom(f"rover0/{wheels[0]}").id, 0])
         self.goal = np.zeros((len(rovers.bodies), 2))
+        dyn = model.actuator_dyntype[self.actuators]
+        if (dyn == mujoco.mjtDyn.mjDYN_INTEGRATOR).all():
+            self.ramped = True
+            self.act = model.actuator_actadr[self.actuators]  # [N, 2] where each setpoint lives in data.act
+        elif (dyn == mujoco.mjtDyn.mjDYN_NONE).all():
+            self.ramped = False
+        else:
+            raise ValueError("the go_to_goal controller drives wheel actuators with integrator dynamics (ramped "
+                             "speed setpoints) or none (plain velocity servos), not a mix or other dynamics")
+        # The ramp rate must reach its target within the time the physics runs between two updates.
+        self.period = cfg.control_substeps * float(model.opt.timestep)
+        self.max_rate = cfg.wheel_accel / self.wheel_radius
+        # v^2 = 2 a d braking curves, each motion with half of a wheel's acceleration: a / 2 for driving,
+        # (a / 2) / (track / 2) for turning.
+        self.brake = cfg.wheel_accel
+        self.brake_turn = 2.0 * cfg.wheel_accel / self.track
 
     def set_goal(self, data: mujoco.MjData, setpoints: np.ndarray) -> None:
+        """New goals [N, 2] (world x, y); the commands follow at once."""
         self.goal = setpoints.copy()
         self.update(data)
 
@@ -57,6 +81,7 @@ class GoToGoalController:
         return True
 
     def update(self, data: mujoco.MjData) -> None:
+        """Commands from the current poses: ramp rates (ramped servos) or wheel speeds (plain servos)."""
         cfg = self.cfg
         pos = data.xpos[self.rovers.bodies, :2]
         yaw = self.rovers.headings(data)
@@ -67,15 +92,25 @@ class GoToGoalController:
         # A goal behind the rover is reached driving backwards: turn by at most 90 degrees.
         backwards = np.abs(err) > np.pi / 2
         err = np.where(backwards, (err + 2 * np.pi) % (2 * np.pi) - np.pi, err)
-        sign = np.where(backwards, -1.0, 1.0)
-        speed = sign * np.minimum(cfg.drive_gain * dist, cfg.max_speed) * np.maximum(np.cos(err), 0.0)
-        turn = np.clip(cfg.heading_gain * err, -cfg.max_turn_rate, cfg.max_turn_rate)
+        speed = np.minimum(cfg.drive_gain * dist, cfg.max_speed)
+        turn = np.minimum(cfg.heading_gain * np.abs(err), cfg.max_turn_rate)
+        if self.ramped:
+            # Never faster than the ramp can brake to a stop at the goal (half the wheel acceleration for
+            # each motion): the P law alone overshoots under the ramp, and its commands then chatter.
+            speed = np.minimum(speed, np.sqrt(self.brake * dist))
+            turn = np.minimum(turn, np.sqrt(self.brake_turn * np.abs(err)))
+        speed = speed * np.maximum(np.cos(err), 0.0)
+        speed = np.where(backwards, -speed, speed)
+        turn = np.copysign(turn, err)
         arrived = dist < cfg.goal_tolerance
-        speed = np.where(arrived, 0.0, speed)
-        turn = np.where(arrived, 0.0, turn)
+        speed[arrived] = 0.0
+        turn[arrived] = 0.0
         half = 0.5 * self.track
-        data.ctrl[self.actuators[:, 0]] = (speed - turn * half) / self.wheel_radius
-        data.ctrl[self.actuators[:, 1]] = (speed + turn * half) / self.wheel_radius
+        target = np.stack([speed - turn * half, speed + turn * half], axis=1) / self.wheel_radius  # [N, 2] rad/s
+        if self.ramped:
+            rate = (target - data.act[self.act]) / self.period
+            target = np.clip(rate, -self.max_rate, self.max_rate)
+        data.ctrl[self.actuators] = target
 
 
 Controller = SlideController | GoToGoalController

@@ -5,27 +5,37 @@ same (fixed mode: one compile, then every reset only resets MjData and the marke
 A new layout (rich mode) compiles a new model: ~5 ms for 140 targets and 15 rocks, under 2%
 of a 100-step episode, and it keeps MuJoCo's derived data (bounding volumes, AABBs, extents)
 exact, which editing geoms of a slot model in place would not.
+
+On ``env.mujoco.world=terrain`` each layout also gets its terrain (~15 ms to generate, compiled into
+the model) and, for the ground-relative LIDAR, the flat scene of the same layout to cast in.
 """
 
 from __future__ import annotations
 
-import copy
+import dataclasses
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
 from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.core import GuidanceOutcome, SwarmEnv
-from mjswarm.envs.mujoco.lidar import RayLidar
-from mjswarm.envs.mujoco.render import OccupancyRenderer
 from mjswarm.envs.mujoco.scene import Scene, build_scene
 from mjswarm.envs.mujoco.world import GuidanceReport, World
 from mjswarm.layout import Layout
+from mjswarm.sensing.mujoco_lidar import RayLidar
+from mjswarm.sensing.mujoco_occupancy import OccupancyRenderer
 
 
-def layout_key(layout: Layout) -> tuple:
-    """What the compiled model depends on (rover starts only set the state)."""
-    return (layout.map_size, len(layout.agents), layout.targets.tobytes(), layout.obstacles.tobytes())
+def layout_key(layout: Layout, terrain: bool = False) -> tuple:
+    """What the compiled model depends on: on flat ground rover starts only set the state; a terrain is
+    drawn from the whole layout and levelled around the starts."""
+    key = (layout.map_size, len(layout.agents), layout.targets.tobytes(), layout.obstacles.tobytes())
+    return (*key, layout.agents.tobytes()) if terrain else key
+
+
+def flat_config(cfg: EnvConfig) -> EnvConfig:
+    """``cfg`` on flat ground (the terrain world's LIDAR mirror)."""
+    return dataclasses.replace(cfg, mujoco=dataclasses.replace(cfg.mujoco, world="flat"))
 
 
 class MujocoSwarmEnv(SwarmEnv):
@@ -37,7 +47,11 @@ class MujocoSwarmEnv(SwarmEnv):
         super().__init__(cfg, autoreset)
         self.mj = cfg.mujoco
         self.worlds: list[World | None] = [None] * self.num_envs
-        self.lidar = RayLidar(cfg.lidar_beams, cfg.lidar_range, self.mj.beam_height)
+        self.on_terrain = self.mj.world == "terrain"
+        self.mirrored = self.on_terrain and self.mj.terrain.lidar == "ground_relative"
+        """The LIDAR casts in a flat mirror of each terrain scene."""
+        self.lidar = RayLidar(cfg.lidar_beams, cfg.lidar_range, self.mj.beam_height,
+                              ground_hits=self.on_terrain and not self.mirrored)
         self._scenes: dict[tuple, Scene] = {}
         self._renderer: OccupancyRenderer | None = None
         self._pool = ThreadPoolExecutor(self.mj.workers) if self.mj.workers > 1 and self.num_envs > 1 else None
@@ -46,10 +60,12 @@ class MujocoSwarmEnv(SwarmEnv):
 
     # ----------------------------------------------------------------- worlds
     def _scene_for(self, layout: Layout) -> Scene:
-        key = layout_key(layout)
+        key = layout_key(layout, self.on_terrain)
         scene = self._scenes.get(key)
         if scene is None:
             scene = build_scene(layout, self.cfg)
+            if self.mirrored:
+                scene.mirror = build_scene(layout, flat_config(self.cfg))
             if len(self._scenes) >= 2 * self.num_envs:  # rich layouts never repeat: keep the cache small
                 self._scenes.pop(next(iter(self._scenes)))
             self._scenes[key] = scene
@@ -57,12 +73,11 @@ class MujocoSwarmEnv(SwarmEnv):
 
     def _world_for(self, i: int, layout: Layout) -> World:
         world = self.worlds[i]
-        key = layout_key(layout)
+        key = layout_key(layout, self.on_terrain)
         if world is None or world.key != key:
             scene = self._scene_for(layout)
             # Each world hides its own collected markers: it needs its own copy of the model.
-            world = World(Scene(scene.spec, copy.deepcopy(scene.model), scene.index), self.mj, key,
-                          map_size=self.map_size)
+            world = World(scene.private_copy(), self.mj, key, map_size=self.map_size)
             self.worlds[i] = world
         return world
 
@@ -136,8 +151,11 @@ class MujocoSwarmEnv(SwarmEnv):
     def _scan_lidar(self) -> np.ndarray:
         # Serial on purpose: 21 ray casts of ~20 us per env hand the GIL back and forth too often
         # for threads to win (measured slower with two threads).
-        scan = self.lidar.scan
-        return np.stack([scan(w.model, w.data, w.index, p) for w, p in zip(self.worlds, self.positions, strict=True)])
+        scans = []
+        for w, p in zip(self.worlds, self.positions, strict=True):
+            view = w.lidar_view(p)
+            scans.append(self.lidar.scan(view.model, view.data, view.index, p, view.ground))
+        return np.stack(scans)
 
     def _observe_grid(self) -> np.ndarray:
         if self.cfg.occupancy_mode == "raster":

@@ -5,6 +5,13 @@ step's contact sensors (rover shell against shell, rock or wall). Physics health
 physics step of the guidance step (each rollout returns its states): a non-finite state, a rover
 faster than ``runaway_speed``, outside the map or below the ground; and at its end: new MuJoCo
 warnings and a tipped-over rover. Any of these marks the world unstable.
+
+On terrain "below the ground" means the rover's body frame (the diffdrive axle, the slide rover's
+centre, normally 0.3-0.35 m up) lies under the heightfield's surface at its x, y: fallen through, not
+resting on a slope. "Tipped over" is the chassis' up axis more than 60 degrees from vertical: the
+steepest default hillsides and crater walls (~15-20 degrees) stay far from it, and a rover on its
+side or back cannot right itself, so its environment is reset and counted in ``physics_resets`` like
+diverged physics (the slide rover cannot tip: it has no rotational freedom).
 """
 
 from __future__ import annotations
@@ -16,7 +23,7 @@ import numpy as np
 from mujoco import rollout
 
 from mjswarm.envs.mujoco.controller import make_controller
-from mjswarm.envs.mujoco.scene import HIDDEN, TARGET, Scene
+from mjswarm.envs.mujoco.scene import HIDDEN, TARGET, Scene, SceneIndex
 from mjswarm.envs.mujoco_config import MujocoConfig
 
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -42,6 +49,28 @@ class GuidanceReport:
     reason: str = ""
 
 
+@dataclass
+class LidarView:
+    """What one environment's LIDAR casts in: a model and its posed data, and the ground under each rover
+    that the beams start ``beam_height`` above (None: z = 0)."""
+
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    index: SceneIndex
+    ground: np.ndarray | None = None
+
+
+def _show_targets(model: mujoco.MjModel, index: SceneIndex) -> None:
+    model.geom_group[index.targets] = TARGET
+    model.geom_rgba[index.targets] = index.target_rgba
+
+
+def _hide_targets(model: mujoco.MjModel, index: SceneIndex, which: np.ndarray) -> None:
+    geoms = index.targets[which]
+    model.geom_group[geoms] = HIDDEN
+    model.geom_rgba[geoms, 3] = 0.0
+
+
 class World:
     """A scene plus its simulation state; owns no task logic."""
 
@@ -52,6 +81,11 @@ class World:
         """Rover centres must stay inside [0, w] x [0, h] (None: not checked)."""
         self.model = scene.model
         self.index = scene.index
+        self.terrain = scene.terrain
+        """The heightfield's heights (None: flat ground at z = 0)."""
+        self.mirror = scene.mirror
+        """The flat scene the ground-relative LIDAR casts in (None: cast in this scene)."""
+        self._mirror_data = None if self.mirror is None else mujoco.MjData(self.mirror.model)
         self.key = key
         self.cfg = cfg
         self.data = mujoco.MjData(self.model)
@@ -74,8 +108,9 @@ class World:
         """Rest state with rovers at ``positions`` and every target marker visible."""
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
-        m.geom_group[self.index.targets] = TARGET
-        m.geom_rgba[self.index.targets] = self.index.target_rgba
+        _show_targets(m, self.index)
+        if self.mirror is not None:
+            _show_targets(self.mirror.model, self.mirror.index)
         self.targets_grid = None
         self.index.rovers.place(d, positions, yaw)
         self.controller.set_goal(d, positions)
@@ -83,10 +118,23 @@ class World:
 
     def hide_targets(self, which: np.ndarray) -> None:
         """Collected markers leave the sensed groups (rays, segmentation) and turn invisible."""
-        geoms = self.index.targets[which]
-        self.model.geom_group[geoms] = HIDDEN
-        self.model.geom_rgba[geoms, 3] = 0.0
+        _hide_targets(self.model, self.index, which)
+        if self.mirror is not None:
+            _hide_targets(self.mirror.model, self.mirror.index, which)
         self.targets_grid = None
+
+    def lidar_view(self, positions: np.ndarray) -> LidarView:
+        """Where the LIDAR of rovers at ``positions`` [N, 2] casts (kinematics up to date). Flat ground: this
+        scene. Terrain, ground_relative: the flat mirror with its rovers put at the same x, y and heading,
+        so the heightfield is absent and every rover, marker and rock reads as it would on flat ground.
+        Terrain, mast_plane: this scene, beams from ``beam_height`` above each rover's ground."""
+        if self.mirror is not None:
+            mirror, data = self.mirror, self._mirror_data
+            mirror.index.rovers.place(data, positions, self.index.rovers.headings(self.data))
+            mujoco.mj_kinematics(mirror.model, data)
+            return LidarView(mirror.model, data, mirror.index)
+        ground = None if self.terrain is None else self.terrain.height_at(positions)
+        return LidarView(self.model, self.data, self.index, ground)
 
     def positions(self) -> np.ndarray:
         return self.index.rovers.positions(self.data)
@@ -199,8 +247,13 @@ class World:
             if outside.any():
                 t, i = np.argwhere(outside)[0]
                 return f"rover {i} left the map (at ({xy[t, i, 0]:.1f}, {xy[t, i, 1]:.1f}) m)"
-        if z is not None and z.min() < 0.0:
+        if z is not None and self.terrain is None and z.min() < 0.0:
             return f"a rover fell through the ground (height {z.min():.2f} m)"
+        if z is not None and self.terrain is not None:
+            depth = self.terrain.height_at(xy) - z  # [T, N] how far each body frame is under the surface
+            if depth.max() > 0.0:
+                t, i = np.unravel_index(int(depth.argmax()), depth.shape)
+                return f"rover {i} fell through the terrain ({depth[t, i]:.2f} m under its surface)"
         return ""
 
     def _health(self, warned: np.ndarray) -> tuple[bool, str]:

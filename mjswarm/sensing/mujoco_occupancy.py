@@ -1,4 +1,4 @@
-"""Rendered occupancy: top-down orthographic segmentation renders, max-pooled into cells.
+"""MuJoCo occupancy: top-down orthographic segmentation renders, max-pooled into cells.
 
 The grid format is that of mjswarm/sensing/occupancy.py: [3, H, W] uint8 (agents, targets,
 rocks), row index growing with y, column with x, a cell occupied when a shape overlaps it.
@@ -22,10 +22,14 @@ from __future__ import annotations
 
 import os
 
-import mujoco
-import numpy as np
+from mjswarm.gl import select_gl_backend
 
-from mjswarm.envs.mujoco.scene import ROCK, ROVER, TARGET, SceneIndex
+select_gl_backend(strict=False)  # before mujoco is first imported: it binds its GL backend then
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from mjswarm.envs.mujoco.scene import ROCK, ROVER, TARGET, SceneIndex  # noqa: E402
 
 _SLICES = 32
 """Cylinder segments in the occupancy render: the caps' flats stay under 5 mm for 1 m discs."""

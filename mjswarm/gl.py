@@ -1,8 +1,12 @@
-"""Choosing an off-screen OpenGL backend for MuJoCo, and failing with a message that says what to do.
+"""The one owner of MuJoCo's OpenGL backend (``MUJOCO_GL``, ``PYOPENGL_PLATFORM``).
 
 MuJoCo reads ``MUJOCO_GL`` (and PyOpenGL reads ``PYOPENGL_PLATFORM``) once, when first imported,
-so :func:`select_gl_backend` must run before anything imports ``mujoco``. It keeps a value the
-user set, else picks EGL when ``libEGL`` is present and OSMesa when only ``libOSMesa`` is.
+so :func:`select_gl_backend` must run before anything imports ``mujoco``: the MuJoCo backend calls
+it on import (``strict=False``), the video recorders before they render (``strict=True``).
+
+The rule: a ``MUJOCO_GL`` the user set wins; otherwise, on Linux without a display, a headless
+backend (EGL when ``libEGL`` is present, OSMesa when only ``libOSMesa`` is); otherwise MuJoCo's own
+default (a display's GLFW). Importing this module imports neither mujoco nor OpenGL.
 """
 
 from __future__ import annotations
@@ -28,26 +32,41 @@ def _library(name: str) -> bool:
     return ctypes.util.find_library(name) is not None
 
 
-def select_gl_backend() -> str:
-    """Set ``MUJOCO_GL`` / ``PYOPENGL_PLATFORM`` for headless rendering and return the backend name.
+def _headless() -> bool:
+    """Linux with no X11 or Wayland display."""
+    return sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
-    Raises GLUnavailableError when the requested (or every headless) backend is missing.
+
+def select_gl_backend(strict: bool = True) -> str:
+    """Set ``MUJOCO_GL`` / ``PYOPENGL_PLATFORM`` by the rule above and return the backend name
+    (``"default"`` where MuJoCo's own choice is kept).
+
+    ``strict``: raise GLUnavailableError when the requested backend is unknown, when no headless
+    library is installed, or when mujoco was imported before the variable was set. Without it
+    (importing the MuJoCo backend, which renders only for ``env.occupancy=rendered``) nothing is
+    raised and nothing is changed once mujoco is imported; the renderer reports a failure itself.
     """
     requested = os.environ.get("MUJOCO_GL", "").strip().lower()
+    if not strict and "mujoco" in sys.modules:
+        return requested or "default"
     if requested:
-        if requested not in INSTALL_HINT:
+        if strict and requested not in INSTALL_HINT:
             raise GLUnavailableError(
                 f"MUJOCO_GL={requested!r} is not a backend mjswarm can render with; set MUJOCO_GL=egl "
                 "(apt-get install libegl1 libgl1-mesa-dri) or MUJOCO_GL=osmesa (apt-get install libosmesa6)"
             )
         backend = requested
+    elif not _headless():
+        return "default"
     elif _library("EGL"):
         backend = "egl"
     elif _library("OSMesa"):
         backend = "osmesa"
-    else:
+    elif strict:
         raise GLUnavailableError(f"EGL unavailable: {INSTALL_HINT['egl']}")
-    if "mujoco" in sys.modules and os.environ.get("MUJOCO_GL", "").lower() != backend:
+    else:
+        backend = "egl"  # the occupancy renderer explains the failure, if it is ever used
+    if strict and "mujoco" in sys.modules and os.environ.get("MUJOCO_GL", "").lower() != backend:
         # Too late to switch: mujoco already bound its GL backend at import.
         raise GLUnavailableError(
             f"mujoco was imported before MUJOCO_GL was set; set MUJOCO_GL={backend} in the environment"
