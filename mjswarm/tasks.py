@@ -269,11 +269,21 @@ TASKS: dict[str, Task] = {
             "thesis_rich_mujoco_diffdrive",
             "thesis_rich in MuJoCo with the diffdrive rover (two driven wheels, go-to-goal control, 1.5 s guidance)",
             dataclasses.replace(_THESIS_PROTOCOL, episodes=20),
-            {**_MUJOCO, "env.mujoco.rover": "diffdrive", "env.mujoco.guidance_period": 1.5,
-             "env.mujoco.control_period": 0.02},
+            {**_MUJOCO, "env.mujoco.rover": "diffdrive", "env.mujoco.guidance_period": 1.5},
             train_config="mujoco/diffdrive",
-            notes="20 episodes, not 100: a 1.5 s guidance step is 750 physics steps; an episode took ~3.5 s on the "
-                  "loaded 2-core machine (4 batched: 14 s), so 20 episodes cost ~70 s per policy run.",
+            notes="20 episodes, not 100: a 1.5 s guidance step is 150 physics steps of 0.01 s and 15 controller "
+                  "updates, ~3x the slide rover's cost per step.",
+        ),
+        Task(
+            "thesis_rich_mujoco_terrain",
+            "thesis_rich_mujoco_diffdrive on rough terrain: hills, craters and roughness under the rovers and rocks",
+            dataclasses.replace(_THESIS_PROTOCOL, episodes=20),
+            {**_MUJOCO, "env.mujoco.rover": "diffdrive", "env.mujoco.guidance_period": 1.5,
+             "env.mujoco.world": "terrain"},
+            train_config="mujoco/diffdrive_terrain",
+            notes="The terrain of each layout is seeded by the layout; the LIDAR follows the ground (its default "
+                  "rule), so a policy sees the flat map's readings and only the physics differs. 20 episodes: "
+                  "the wheel-heightfield contacts cost ~2x flat ground.",
         ),
         Task(
             "scalability", "7-rover training on rich layouts, 100 targets, 70 steps; deployed with 3 to 20 rovers",

@@ -3,12 +3,16 @@
 guidance_steps_per_s: env steps per wall-clock second of one env (7 rovers, 140 targets, 15 rocks, LIDAR and the
 occupancy grid included) per rover model and occupancy mode, with the process pinned to one core
 (llvmpipe's render threads too); rays_per_s: the mj_multiRay LIDAR alone, on that core;
-workers: total env steps/s of several envs stepped by 1, 2, ... threads on every core.
+workers: total env steps/s of --envs slide envs in 1, 2, ... worker processes (env.workers) on every core;
+workers_diffdrive: the same for the diffdrive rover; threads: the same envs in one process, stepped by
+1, 2, ... physics threads (env.mujoco.workers).
 guidance_steps_per_cpu_s: the same per second of this process's CPU time, the fairer number
 when the machine is shared (see load_average_at_start). Each number is the median of --repeats runs;
 cpu_steal_percent is the time the hypervisor took for other guests meanwhile, and
 reference_bare_rovers_steps_per_s the guidance step of 7 bare slide rovers at 0.005 s (physics
 only), the machine-speed reference DESIGN.md quotes (~1,100) to read the other numbers against.
+terrain_raster / diffdrive_terrain_raster: the slide / diffdrive rover on env.mujoco.world=terrain (the
+layout's heightfield, ground-relative LIDAR), raster occupancy.
 
     .venv/bin/python scripts/bench_mujoco.py [--steps 200] [--envs 4] [--workers 1 2] [--cpu 0] [--repeats 3]
 """
@@ -22,8 +26,9 @@ import os
 import time
 from collections.abc import Iterator
 
-os.environ.setdefault("MUJOCO_GL", "egl")
-os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
+from mjswarm.gl import select_gl_backend  # noqa: E402
+
+select_gl_backend(strict=False)  # before mujoco is first imported
 
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
@@ -34,12 +39,15 @@ from mjswarm.envs.mujoco.rover import load_rover  # noqa: E402
 from mjswarm.envs.mujoco.scene import add_rovers  # noqa: E402
 
 
-def env_config(rover: str, occupancy: str, num_envs: int = 1, workers: int = 1) -> EnvConfig:
+def env_config(rover: str, occupancy: str, num_envs: int = 1, workers: int = 1, world: str = "flat",
+               threads: int = 1) -> EnvConfig:
     cfg = EnvConfig(backend="mujoco", num_envs=num_envs, num_agents=7, occupancy=occupancy)
     cfg.layout.mode = "fixed"  # thesis Table 1: 140 targets, 15 rocks
     cfg.max_steps = 100
     cfg.mujoco.rover = rover
-    cfg.mujoco.workers = workers
+    cfg.workers = workers
+    cfg.mujoco.workers = threads
+    cfg.mujoco.world = world
     return cfg
 
 
@@ -143,7 +151,7 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--steps", type=int, default=200, help="timed env steps per slide measurement")
     p.add_argument("--envs", type=int, default=4, help="environments for the worker scaling runs")
-    p.add_argument("--workers", type=int, nargs="+", default=[1, 2], help="thread counts to compare")
+    p.add_argument("--workers", type=int, nargs="+", default=[1, 2], help="worker-process (and thread) counts")
     p.add_argument("--cpu", type=int, default=0, help="the core the one-env measurements run on")
     p.add_argument("--repeats", type=int, default=3, help="timed runs per measurement; the median is printed")
     args = p.parse_args()
@@ -156,14 +164,25 @@ def main() -> None:
                 wall, cpu = steps_per_s(env_config(rover, occupancy), steps, args.repeats)
                 result["guidance_steps_per_s"][f"{rover}_{occupancy}"] = round(wall, 1)
                 result["guidance_steps_per_cpu_s"][f"{rover}_{occupancy}"] = round(cpu, 1)
+        for rover, key in (("slide", "terrain_raster"), ("diffdrive", "diffdrive_terrain_raster")):
+            steps = args.steps if rover == "slide" else max(20, args.steps // 5)
+            wall, cpu = steps_per_s(env_config(rover, "raster", world="terrain"), steps, args.repeats)
+            result["guidance_steps_per_s"][key] = round(wall, 1)
+            result["guidance_steps_per_cpu_s"][key] = round(cpu, 1)
         result["rays_per_s"] = round(rays_per_s())
         result["reference_bare_rovers_steps_per_s"] = round(bare_rovers_per_s(args.repeats), 1)
-    result["workers"] = {
-        str(w): round(steps_per_s(env_config("slide", "raster", args.envs, w), args.steps // 2, args.repeats)[0], 1)
-        for w in args.workers
-    }
+    def scaling(rover: str, steps: int, **kw: int) -> dict[str, float]:
+        return {str(w): round(steps_per_s(env_config(rover, "raster", args.envs, **{k: w for k in kw}), steps,
+                                          args.repeats)[0], 1) for w in args.workers}
+
+    result["workers"] = scaling("slide", args.steps // 2, workers=1)
+    result["workers_diffdrive"] = scaling("diffdrive", max(10, args.steps // 10), workers=1)
+    result["threads"] = scaling("slide", args.steps // 2, threads=1)
+    most, one = result["workers"][str(args.workers[-1])], result["workers"][str(args.workers[0])]
+    result["workers_ratio"] = round(most / one, 2)
     result["workers_setup"] = (
-        f"slide rover, raster occupancy, {args.envs} envs, total env steps/s on {len(os.sched_getaffinity(0))} cores"
+        f"raster occupancy, {args.envs} envs, total env steps/s on {len(os.sched_getaffinity(0))} cores; workers: "
+        "processes (env.workers), threads: physics threads in one process (env.mujoco.workers)"
     )
     for rover in ("slide", "diffdrive"):
         mj = env_config(rover, "raster").mujoco

@@ -29,9 +29,13 @@ CONFIGS = {
     "mappo_previous": ("configs/previous.yaml", []),
     "ippo_default": ("configs/ippo.yaml", []),
     "mappo_default": ("configs/default.yaml", []),
+    "ippo_default_workers2": ("configs/ippo.yaml", ["env.workers=2"]),
+    "mappo_default_workers2": ("configs/default.yaml", ["env.workers=2"]),
 }
-"""``*_previous``: the defaults before issue #10's studies, timed in the same run for the ratios."""
-DEFAULT_RUN = ["ippo_thesis", "ippo_previous", "mappo_previous", "ippo_default", "mappo_default"]
+"""``*_previous``: the defaults before issue #10's studies, timed in the same run for the ratios; ``*_workers2``:
+the defaults with the environments in two worker processes (env.workers=2, bit-identical results)."""
+DEFAULT_RUN = ["ippo_thesis", "ippo_previous", "mappo_previous", "ippo_default", "mappo_default",
+               "ippo_default_workers2", "mappo_default_workers2"]
 """What a plain run times (mappo_thesis takes minutes per iteration: ask for it with --only)."""
 
 
@@ -59,6 +63,7 @@ def bench_one(name: str, iters: int, threads: int | None = None) -> dict:
         learner.update(buf)
         times.append(time.perf_counter() - t0)
         collect_s.append(t1 - t0)
+    env.close()
     rss_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     return {
         "config": path,
@@ -97,11 +102,10 @@ def main() -> None:
             raise SystemExit(f"{name} failed:\n{child.stderr}")
         out[name] = json.loads(child.stdout.strip().splitlines()[-1])
         print(f"{name}: {out[name]['iter_s']} s/iter", file=sys.stderr)
-    out["ratios"] = {
-        f"{algo}_default/{algo}_previous": round(out[f"{algo}_default"]["samples_per_s"]
-                                                 / out[f"{algo}_previous"]["samples_per_s"], 2)
-        for algo in ("ippo", "mappo") if f"{algo}_default" in out and f"{algo}_previous" in out
-    }
+    pairs = [(f"{a}_default", f"{a}_previous") for a in ("ippo", "mappo")]
+    pairs += [(f"{a}_default_workers2", f"{a}_default") for a in ("ippo", "mappo")]
+    out["ratios"] = {f"{x}/{y}": round(out[x]["samples_per_s"] / out[y]["samples_per_s"], 2)
+                     for x, y in pairs if x in out and y in out}
     print(json.dumps(out, indent=1))
 
 

@@ -254,3 +254,33 @@ def _state(pid: int) -> str:
         return open(f"/proc/{pid}/status").read().split("State:")[1].split("\n")[0].lower()
     except (OSError, IndexError):
         return "zombie"
+
+
+def test_fidelity_ladder_matrix(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Rungs as axis values that set env.backend: cells are labelled with the backend that runs, and the report
+    gets the rung x rung matrix, the transfer gaps and the ranked steps up the ladder."""
+    rungs = {"kinematic": {"env.backend": "kinematic"}, "slide": {"env.backend": "mujoco"}}
+    spec = {
+        "name": "ladder", "overrides": TINY, "train_backends": ["kinematic"], "eval_backends": ["kinematic"],
+        "seeds": [0],
+        "axes": [{"name": "trained", "stage": "train", "values": rungs},
+                 {"name": "on", "stage": "eval", "values": rungs}],
+        "budgets": {"train_samples": 144, "eval_episodes": 2, "eval_num_envs": 2},
+        "report": {"matrix": {"rows": "trained", "cols": "on"}},
+    }
+    grid = tmp_path / "ladder.yaml"
+    grid.write_text(yaml.safe_dump(spec, sort_keys=False))
+    out = tmp_path / "out"
+    assert run_cli(monkeypatch, grid, "--out", out, "--workers", 2) == 0
+    rows = {r["cell"]: r for r in read_rows(out)}
+    assert "train.mujoco.trained=slide.s0" in rows and "train.kinematic.trained=kinematic.s0" in rows
+    assert rows["train.mujoco.trained=slide.s0.on-kinematic.on=kinematic"]["eval_backend"] == "kinematic"
+    report = (out / "report.md").read_text()
+    ladder = report.split("## The fidelity ladder", 1)[1].split("\n## ", 1)[0]
+    assert "trained on slide" in ladder and "on kinematic" in ladder and "kinematic -> slide" in ladder
+    assert "Transfer gap" in ladder and "n/a" not in ladder.split("Transfer gap")[0]
+    assert mpimg.imread(out / "ladder.png").shape[0] > 100
+    # the same rung twice through the backends list is refused before any work
+    spec["train_backends"] = ["kinematic", "mujoco"]
+    grid.write_text(yaml.safe_dump(spec, sort_keys=False))
+    assert run_cli(monkeypatch, grid, "--out", tmp_path / "dup", "--dry-run") == 2

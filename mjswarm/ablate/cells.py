@@ -118,7 +118,10 @@ def expand(grid: GridSpec) -> list[Cell]:
                 except ConfigError as exc:
                     raise ConfigError(f"cell {cid}: {exc}") from exc
                 config = to_dict(cfg)
-                labels = {"train_backend": backend, **picked, "seed": str(seed)}
+                # an axis value may set env.backend itself (the fidelity ladder's rungs): labels say what runs
+                actual = cfg.env.backend
+                cid = ".".join(p for p in ("train", actual, _label(picked), f"s{seed}") if p)
+                labels = {"train_backend": actual, **picked, "seed": str(seed)}
                 digest = _digest(["train", _non_default(config, _config_defaults())])
                 trainings.append(Cell(cid, "train", labels, config, digest=digest))
     cells.extend(trainings)
@@ -130,7 +133,17 @@ def expand(grid: GridSpec) -> list[Cell]:
                     continue
                 cells.append(_eval_cell(grid, train, backend, picked, eval_axes))
     _check_one_scenario(cells)
+    _check_unique(cells)
     return cells
+
+
+def _check_unique(cells: list[Cell]) -> None:
+    seen: set[str] = set()
+    for cell in cells:
+        if cell.id in seen:
+            raise ConfigError(f"axes: two cells are both {cell.id} (an axis value that sets env.backend makes the "
+                              "backends list name the same run twice; list one backend there)")
+        seen.add(cell.id)
 
 
 def _check_one_scenario(cells: list[Cell]) -> None:
@@ -155,7 +168,8 @@ def _eval_cell(grid: GridSpec, train: Cell, backend: str, picked: dict[str, str]
     except ConfigError as exc:
         raise ConfigError(f"cell {cid}: {exc}") from exc
     config = {"env": to_dict(env)}
-    labels = {**train.labels, "eval_backend": backend, **picked}
+    cid = ".".join(p for p in (train.id, f"on-{env.backend}", _label(picked)) if p)
+    labels = {**train.labels, "eval_backend": env.backend, **picked}
     essential = _non_default(config, {"env": _config_defaults()["env"]})
     digest = _digest(["eval", train.digest, essential, episodes, grid.budgets.eval_seed])
     return Cell(cid, "eval", labels, config, train.id, episodes, grid.budgets.eval_seed, digest)

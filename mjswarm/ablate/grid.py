@@ -125,6 +125,9 @@ class ReportSpec:
     """Thesis numbers to put beside the evaluation results."""
     thesis_eval: Any = None
     """Mapping axis-name -> value-name of the evaluations the thesis table uses (None: reference values)."""
+    matrix: Any = None
+    """Mapping {rows: TRAIN_AXIS, cols: EVAL_AXIS}: the fidelity ladder (mjswarm/ablate/matrix.py), rungs as the
+    eval axis's values in ladder order, a train axis with the same value names."""
     notes: str = ""
     """Free text copied into the report (e.g. how the budgets compare with the thesis's)."""
 
@@ -181,6 +184,14 @@ class GridSpec:
         if learner is not None:
             require(learner in train_axes, "report.learner_axis",
                     f"{learner!r} is not a train axis; train axes: {train_axes}")
+        matrix = self.report.matrix
+        if matrix is not None:
+            require(isinstance(matrix, dict) and set(matrix) == {"rows", "cols"}, "report.matrix",
+                    f"must be {{rows: TRAIN_AXIS, cols: EVAL_AXIS}}, got {matrix!r}")
+            require(matrix["rows"] in train_axes, "report.matrix.rows",
+                    f"{matrix['rows']!r} is not a train axis; train axes: {train_axes}")
+            require(matrix["cols"] in eval_axes, "report.matrix.cols",
+                    f"{matrix['cols']!r} is not an eval axis; eval axes: {eval_axes}")
         selectable = {a.name: list(a.values) for a in self.axes}
         selectable["train_backend"] = list(self.train_backends)
         selectable["eval_backend"] = list(self.eval_backends)

@@ -78,6 +78,11 @@ def write_report(grid: GridSpec, grid_file: str, cells: list[Cell], records: Rec
             f"shrinks the absolute gap in {primary}: a knob whose move toward the kinematic model closes the "
             "gap, or whose move away opens it, explains that much of it.\n\n"
             + analyses.knob_ranking(grid, cells, records))
+    if grid.report.matrix:
+        from mjswarm.ablate.matrix import ladder
+
+        parts.append("## The fidelity ladder\n\n" + ladder(grid, cells, records, out / "ladder.png"))
+        images.append("ladder.png")
     if grid.report.learner_axis:
         parts.append(
             f"## Learner settings\n\nEach value of axis `{grid.report.learner_axis}` changes the learner (see the grid "

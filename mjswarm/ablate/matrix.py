@@ -1,0 +1,95 @@
+"""The fidelity ladder: policies trained on every rung (a train axis) evaluated on every rung (an eval axis
+with the same value names, in ladder order), and what each step up the ladder costs.
+
+``report.matrix: {rows: TRAIN_AXIS, cols: EVAL_AXIS}`` adds three tables and ``ladder.png``: the rung x
+rung matrix of the primary metric; each policy's transfer gap (evaluated on another rung minus on its
+own); and each step up the ladder (rung k-1 -> k, the physical effect rung k adds) ranked by what it
+costs the policies, with seed-clustered bootstrap intervals throughout.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from mjswarm.ablate.cells import Cell  # noqa: E402
+from mjswarm.ablate.grid import GridSpec  # noqa: E402
+from mjswarm.ablate.stats import estimate, gap  # noqa: E402
+from mjswarm.ablate.tables import samples, scenario_of, select  # noqa: E402
+
+Records = dict[str, dict[str, Any]]
+
+
+def _md(header: list[str], rows: list[list[str]]) -> str:
+    from mjswarm.ablate.analyses import md_table
+
+    return md_table(header, rows)
+
+
+def ladder(grid: GridSpec, cells: list[Cell], records: Records, png: Path) -> str:
+    """The report section (markdown) of ``grid.report.matrix``; writes the heatmap to ``png``."""
+    spec = grid.report.matrix
+    rows, cols = grid.axis(spec["rows"]), grid.axis(spec["cols"])
+    scenario = scenario_of(cells)
+    metric, label = scenario.primary, scenario.label(scenario.primary)
+
+    def ev(trained: str, on: str) -> Any:
+        return samples(select(cells, "eval", **{rows.name: trained, cols.name: on}), records, metric)
+
+    values = np.full((len(rows.values), len(cols.values)), np.nan)
+    table = []
+    for i, r in enumerate(rows.values):
+        line = [f"trained on {r}"]
+        for j, c in enumerate(cols.values):
+            est = estimate(ev(r, c))
+            values[i, j] = est.mean
+            line.append(est.fmt())
+        table.append(line)
+    parts = [f"{label}, mean [95% CI] over seeds and episodes\n\n"
+             + _md(["", *(f"on {c}" for c in cols.values)], table)]
+
+    shared = [r for r in rows.values if r in cols.values]
+    gaps = [[f"trained on {r}", *(gap(ev(r, c), ev(r, r)).fmt() if c != r else "-" for c in cols.values)]
+            for r in shared]
+    if gaps:
+        parts.append(f"Transfer gap: {label} on the column's rung minus on the policy's own rung\n\n"
+                     + _md(["", *(f"on {c}" for c in cols.values)], gaps))
+
+    steps = []
+    order = list(cols.values)
+    for k in range(1, len(order)):
+        lower, upper = order[k - 1], order[k]
+        per_policy = [gap(ev(r, upper), ev(r, lower)) for r in rows.values]
+        finite = [g.mean for g in per_policy if np.isfinite(g.mean)]
+        own = (gap(ev(upper, upper), ev(lower, lower)).fmt()
+               if upper in rows.values and lower in rows.values else "n/a")
+        steps.append((float(np.mean(finite)) if finite else float("nan"),
+                      [f"{lower} -> {upper}", *(g.fmt() for g in per_policy), own]))
+    if steps:
+        ranked = sorted(steps, key=lambda s: s[0] if np.isfinite(s[0]) else np.inf)
+        parts.append(
+            f"Each step up the ladder, ranked by its mean change in {label} over the policies (most costly first): "
+            "the same policy evaluated on the upper rung minus the lower one; the last column compares the "
+            "policies trained on each of the two rungs, each on its own\n\n"
+            + _md(["step", *(f"trained on {r}" for r in rows.values), "own-rung policies"], [s[1] for s in ranked]))
+    _plot(values, list(rows.values), list(cols.values), label, png)
+    return "\n\n".join(parts)
+
+
+def _plot(values: np.ndarray, rows: list[str], cols: list[str], label: str, path: Path) -> None:
+    fig, ax = plt.subplots(figsize=(1.6 * len(cols) + 2.2, 1.0 * len(rows) + 1.6))
+    ax.imshow(values, cmap="viridis")
+    for (i, j), v in np.ndenumerate(values):
+        ax.text(j, i, "n/a" if np.isnan(v) else f"{v:.1f}", ha="center", va="center", color="w")
+    ax.set_xticks(range(len(cols)), [f"on {c}" for c in cols], rotation=20)
+    ax.set_yticks(range(len(rows)), [f"trained on {r}" for r in rows])
+    ax.set_title(f"{label}: trained on a rung x evaluated on a rung", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
