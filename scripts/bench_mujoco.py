@@ -14,7 +14,7 @@ only), the machine-speed reference DESIGN.md quotes (~1,100) to read the other n
 terrain_raster / diffdrive_terrain_raster: the slide / diffdrive rover on env.mujoco.world=terrain (the
 layout's heightfield, ground-relative LIDAR), raster occupancy.
 
-    .venv/bin/python scripts/bench_mujoco.py [--steps 200] [--envs 4] [--workers 1 2] [--cpu 0] [--repeats 3]
+    .venv/bin/python scripts/bench_mujoco.py [--steps 200] [--envs 16] [--workers 1 2] [--cpu 0] [--repeats 3]
 """
 
 from __future__ import annotations
@@ -150,7 +150,7 @@ def pinned(cpu: int) -> Iterator[None]:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--steps", type=int, default=200, help="timed env steps per slide measurement")
-    p.add_argument("--envs", type=int, default=4, help="environments for the worker scaling runs")
+    p.add_argument("--envs", type=int, default=16, help="environments for the worker scaling runs (a training's 16)")
     p.add_argument("--workers", type=int, nargs="+", default=[1, 2], help="worker-process (and thread) counts")
     p.add_argument("--cpu", type=int, default=0, help="the core the one-env measurements run on")
     p.add_argument("--repeats", type=int, default=3, help="timed runs per measurement; the median is printed")

@@ -128,8 +128,9 @@ def test_worker_errors_reach_the_caller_and_close_frees_everything() -> None:
         with pytest.raises(RuntimeError, match="layout has 1 rovers"):
             env.set_layout(4, make_layout([[50, 50]]))  # env 4 lives in worker 1
         env.step(np.zeros((5, 3, 2)))  # the pool still works after a worker reported an error
-        os.kill(procs[1].pid, signal.SIGKILL)
-        procs[1].join(5)
+        assert len(procs) == 1  # shard 0 is stepped by the parent itself
+        os.kill(procs[0].pid, signal.SIGKILL)
+        procs[0].join(5)
         with pytest.raises(RuntimeError, match="died"):
             env.step(np.zeros((5, 3, 2)))
     finally:

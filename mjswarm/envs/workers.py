@@ -5,8 +5,9 @@ Each shard seeds its environments with their own slots of the serial seed tree
 (``SwarmEnv.seed_slots``), so a pool steps bit for bit as one ``SwarmEnv`` of all E environments
 does, on either backend and either transport. Every array a step moves has a fixed place in one
 block (``block_layout``: actions in; observations, rewards, flags, step info, episode statistics
-and the scene arrays out). Local workers share that block with the parent (shared memory: a step
-is a one-word message to each worker and a one-word reply, nothing pickled); Ray actors, which
+and the scene arrays out). Locally the parent steps the first shard itself and W - 1 worker
+processes the others, all through that block in shared memory: a step is a one-word message to each
+worker and a one-word reply, nothing pickled. Ray actors (one per shard), which
 may sit on other machines, return their shard's part of it through Ray's object store. Local
 workers are spawned (no forked MuJoCo or GL state) and die with their parent.
 """
@@ -15,6 +16,7 @@ from __future__ import annotations
 
 import io
 import multiprocessing
+import os
 import traceback
 from dataclasses import dataclass
 from multiprocessing import shared_memory
@@ -32,6 +34,8 @@ from mjswarm.typedconfig import from_dict, to_dict
 OBS_FIELDS = ("lidar", "positions", "grid", "features")
 INFO_FIELDS = ("found", "collided", "agent_collisions", "obstacle_collisions", "physics_reset")
 STEP_FIELDS = ("rewards", "terminated", "truncated", *INFO_FIELDS)
+_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+"""Thread-count variables a spawned worker starts with set to 1 (read when numpy and torch load)."""
 SCENE_FIELDS = ("state_positions", "targets", "targets_valid", "targets_alive", "obstacles", "obstacles_valid")
 
 
@@ -232,7 +236,9 @@ class WorkerPoolEnv:
         self.keys = episode_keys(scenario_type(cfg.scenario))
         self.last_unstable_reasons: list[str] = [""] * cfg.num_envs
         self._conns: list[Any] = []
+        """Pipes to the worker processes of shards 1, 2, ... (the parent steps shard 0)."""
         self._procs: list[Any] = []
+        self._local: Shard | None = None
         self._actors: list[Any] = []
         self._shm: shared_memory.SharedMemory | None = None
         fields, size = block_layout(cfg)
@@ -253,7 +259,27 @@ class WorkerPoolEnv:
 
     def _start_processes(self, data: dict) -> None:
         ctx = multiprocessing.get_context("spawn")
-        for first, count in self.shards:
+        # A worker is one core's worth of work: math libraries that start a thread per core in every worker
+        # (OpenMP, OpenBLAS) oversubscribe the machine and spin (measured: 2 workers slower than 1 without this).
+        saved = {k: os.environ.get(k) for k in _THREAD_VARS}
+        os.environ.update(dict.fromkeys(_THREAD_VARS, "1"))
+        try:
+            self._spawn(ctx, data)
+        finally:
+            for k, v in saved.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
+        # The parent steps the first shard itself while the workers step theirs: W processes for W shards, so
+        # a pool as large as the machine never has a process more than it has cores.
+        first, count = self.shards[0]
+        self._local = Shard(data, first, count, self.autoreset)
+        self._local.views = {k: a[first : first + count] for k, a in self._views.items()}
+        self._gather(range(1, len(self.shards)))
+
+    def _spawn(self, ctx: Any, data: dict) -> None:
+        for first, count in self.shards[1:]:
             parent, child = ctx.Pipe()
             proc = ctx.Process(target=_process_worker, daemon=True, name=f"mjswarm-env-{first}",
                                args=(data, first, count, self.autoreset, self._shm.name, child))
@@ -261,7 +287,6 @@ class WorkerPoolEnv:
             child.close()
             self._conns.append(parent)
             self._procs.append(proc)
-        self._gather(self._conns)
 
     def _start_actors(self, data: dict, address: str) -> None:
         from mjswarm.processes import connect_ray
@@ -271,13 +296,14 @@ class WorkerPoolEnv:
         self._actors = [actor.remote(data, first, count, self.autoreset) for first, count in self.shards]
 
     # ------------------------------------------------------------------ transport
-    def _gather(self, conns: list[Any]) -> list[Any]:
+    def _gather(self, ids: Any) -> list[Any]:
+        """The replies of the worker processes of shards ``ids`` (>= 1), in order."""
         replies, errors = [], []
-        for k, conn in enumerate(conns):
+        for k in ids:
             try:
-                status, value = conn.recv()
+                status, value = self._conns[k - 1].recv()
             except EOFError:
-                status, value = "error", f"env worker {k} died (exit code {self._procs[k].exitcode})"
+                status, value = "error", f"env worker {k} died (exit code {self._procs[k - 1].exitcode})"
             if status == "error":
                 errors.append(value)
             replies.append(value)
@@ -303,12 +329,22 @@ class WorkerPoolEnv:
                 for name, value in arrays.items():
                     self._views[name][first : first + count] = value
             return [reply for reply, _ in results]
-        for k in ids:
+        remote = [k for k in ids if k != 0]
+        for k in remote:
             try:
-                self._conns[k].send((cmd, arg))
+                self._conns[k - 1].send((cmd, arg))
             except OSError:  # BrokenPipeError: the worker is gone
-                raise RuntimeError(f"env worker {k} died (exit code {self._procs[k].exitcode})") from None
-        return self._gather([self._conns[k] for k in ids])
+                raise RuntimeError(f"env worker {k} died (exit code {self._procs[k - 1].exitcode})") from None
+        local, failure = None, None
+        if 0 in ids:
+            try:  # shard 0 steps here meanwhile
+                local = self._local.serve(cmd, arg)
+            except Exception as exc:  # noqa: BLE001 - raised once the workers have answered
+                failure = exc
+        replies = self._gather(remote)
+        if failure is not None:
+            raise failure
+        return [local, *replies] if 0 in ids else replies
 
     def _obs(self, prefix: str = "") -> Observation:
         get = lambda name: self._views[prefix + name].copy() if prefix + name in self._views else None  # noqa: E731
@@ -386,6 +422,10 @@ class WorkerPoolEnv:
             proc.join(timeout=10)
             if proc.is_alive():
                 proc.kill()
+        if self._local is not None:
+            self._local.close()
+            self._local.views = {}
+            self._local = None
         for actor in self._actors:
             self._ray.kill(actor)
         if self._actors and self._ray_owned:
