@@ -96,7 +96,9 @@ def run_cells(
             finish(_blocked(cell, parent))
 
     try:
-        for cell in sorted(todo, key=lambda c: c.kind != "train"):
+        # evaluations of finished trainings first: they are short, and their results land before the
+        # remaining trainings (a grid stopped early still reports every policy it trained)
+        for cell in sorted(todo, key=lambda c: c.kind == "train"):
             if cell.depends is not None and cell.depends not in by_id:
                 raise ValueError(f"cell {cell.id} depends on unknown cell {cell.depends}")
             launch(cell)
