@@ -2,6 +2,7 @@
 
     from mjswarm.pettingzoo import parallel_env
     env = parallel_env(num_agents=7, backend="mujoco")   # EnvConfig fields, dotted sections as dicts
+    env = parallel_env(task="thesis_rich")               # a named task's environment (mjswarm-tasks)
     obs, infos = env.reset(seed=0)                       # {"rover_0": policy input (3B + F,), ...}
     obs, rewards, terms, truncs, infos = env.step({a: env.action_space(a).sample() for a in env.agents})
 
@@ -96,7 +97,13 @@ class ExplorationParallelEnv(ParallelEnv):
         self.swarm.close()
 
 
-def parallel_env(**overrides: Any) -> ExplorationParallelEnv:
-    """The PettingZoo parallel env over one swarm; keyword arguments are ``EnvConfig`` fields (sections as
-    dicts, e.g. ``layout={"mode": "rich"}``, ``mujoco={"rover": "diffdrive"}``)."""
-    return ExplorationParallelEnv(None, **overrides)
+def parallel_env(task: str | None = None, **overrides: Any) -> ExplorationParallelEnv:
+    """The PettingZoo parallel env over one swarm: a named task's environment (``mjswarm-tasks``; default:
+    the environment defaults), with keyword arguments as ``EnvConfig`` fields over it (sections as dicts,
+    e.g. ``layout={"mode": "rich"}``, ``mujoco={"rover": "diffdrive"}``)."""
+    if task is None:
+        return ExplorationParallelEnv(None, **overrides)
+    from mjswarm.tasks import get_task
+    from mjswarm.typedconfig import merge, to_dict
+
+    return ExplorationParallelEnv(merge(to_dict(get_task(task).env_config()), overrides))

@@ -55,3 +55,18 @@ def test_episode_ends_for_every_rover_at_the_step_limit():
 
 def test_parallel_api_test_passes_on_mujoco():
     parallel_api_test(parallel_env(**SMALL, backend="mujoco", occupancy="raster"), num_cycles=8)
+
+
+@pytest.mark.parametrize("task", ["thesis_rich", "coverage"])
+def test_named_tasks_pass_the_api_and_seed_tests(task):
+    """parallel_env(task=NAME, **overrides): the task's environment, overrides on top (issue #12 item 6)."""
+    env = parallel_env(task=task, max_steps=8)
+    assert env.cfg.max_steps == 8 and env.cfg.layout.mode == "rich" and env.cfg.num_agents == 7
+    assert env.cfg.scenario == ("coverage" if task == "coverage" else "exploration")
+    parallel_api_test(env, num_cycles=10)
+    parallel_seed_test(lambda: parallel_env(task=task, max_steps=8))
+
+
+def test_unknown_task_names_the_tasks():
+    with pytest.raises(Exception, match="thesis_rich"):
+        parallel_env(task="thesis_rcih")
