@@ -42,9 +42,10 @@ from mjswarm.envs import make_env
 from mjswarm.envs.core import Observation
 from mjswarm.learn.checkpoint import CheckpointError, load_checkpoint, save_checkpoint, save_policy
 from mjswarm.learn.evaluate import evaluate
-from mjswarm.learn.metrics import UPDATE_STATS, append_row, metric_columns, read_rows, write_rows
+from mjswarm.learn.metrics import metric_columns, read_rows, write_rows
 from mjswarm.learn.policy import Policy
 from mjswarm.learn.ppo import PPO, NonFiniteLossError, resolve_device
+from mjswarm.learn.runlog import RunLog
 from mjswarm.record.training_video import maybe_record_training_video, prepare_training_video
 from mjswarm.scenarios import scenario_type
 from mjswarm.typedconfig import to_dict
@@ -206,12 +207,6 @@ def _train(cfg: Config, run_dir: Path, resume: bool) -> dict[str, Any]:
     (run_dir / "config.yaml").write_text(text)
     write_rows(metrics_path, rows, columns)  # a resumed run drops rows after its checkpoint
 
-    writer_tb = None
-    if cfg.train.tensorboard:
-        from torch.utils.tensorboard import SummaryWriter
-
-        writer_tb = SummaryWriter(str(run_dir / "tb"), purge_step=counters["iteration"] + 1 if resume else None)
-
     steps = cfg.algo.rollout_steps(cfg.env)
     per_iter = steps * cfg.env.num_envs * cfg.env.num_agents
     total = cfg.train.total_samples
@@ -241,18 +236,7 @@ def _train(cfg: Config, run_dir: Path, resume: bool) -> dict[str, Any]:
             best_pending = None
         save_checkpoint(ckpt_dir / name, text, learner.state_dict(), dict(counters), env_state())
 
-    bar = None
-    if cfg.train.progress:
-        from tqdm import tqdm
-
-        bar = tqdm(
-            total=total,
-            initial=min(counters["samples"], total),
-            unit="sample",
-            unit_scale=True,
-            dynamic_ncols=True,
-            desc=run_dir.name,
-        )
+    log = RunLog(cfg, run_dir, counters, resume)
     try:
         while counters["samples"] < total:
             learner.set_progress(counters["samples"] / total)
@@ -271,31 +255,7 @@ def _train(cfg: Config, run_dir: Path, resume: bool) -> dict[str, Any]:
             counters["episodes"] += len(episodes)
             counters["wall_s"] += dt
 
-            def ep_mean(key: str, episodes: list[dict] = episodes) -> float:
-                return float(np.mean([e[key] for e in episodes])) if episodes else float("nan")
-
-            row = {
-                "iteration": counters["iteration"],
-                "samples": counters["samples"],
-                "env_steps": counters["env_steps"],
-                "episodes": counters["episodes"],
-                "return": ep_mean("return"),
-                primary: ep_mean(primary),
-                "agent_collisions": ep_mean("agent_collisions"),
-                "obstacle_collisions": ep_mean("obstacle_collisions"),
-                "episode_length": ep_mean("length"),
-                "physics_resets": ep_mean("physics_resets"),
-                **{k: stats[k] for k in UPDATE_STATS},
-                "samples_per_s": per_iter / dt,
-                "iter_s": dt,
-                "wall_s": counters["wall_s"],
-            }
-            append_row(metrics_path, row, columns)
-            if writer_tb is not None and counters["iteration"] % cfg.train.log_every == 0:
-                for k, v in row.items():
-                    if k != "iteration" and isinstance(v, float) and math.isfinite(v):
-                        writer_tb.add_scalar(f"train/{k}", v, counters["iteration"])
-                writer_tb.flush()
+            row = log.iteration(counters, episodes, stats, per_iter, dt)
             _check_physics(cfg, env, episodes, counters["iteration"], last)
             if episodes and row[primary] > counters["best"]:
                 counters["best"] = row[primary]
@@ -304,25 +264,12 @@ def _train(cfg: Config, run_dir: Path, resume: bool) -> dict[str, Any]:
                 checkpoint("last.pt")
             maybe_record_training_video(cfg, run_dir, counters["iteration"],
                                         lambda: Policy(copy.deepcopy(learner.actor), cfg, device))
-            if bar is not None:
-                bar.update(min(per_iter, total - bar.n))
-                bar.set_postfix(
-                    it=counters["iteration"],
-                    **{scenario.short: f"{row[primary]:.1f}"},
-                    ret=f"{row['return']:.1f}",
-                    kl=f"{stats['approx_kl']:.4f}",
-                    ev=f"{stats['explained_variance']:.2f}",
-                    sps=f"{row['samples_per_s']:.0f}",
-                )
         # the final checkpoints hold the environment's state, so they are written before it closes
         checkpoint("last.pt")
         save_checkpoint(ckpt_dir / "final.pt", text, learner.state_dict(), dict(counters), env_state())
         save_policy(run_dir / "policy.pt", text, learner.actor.state_dict(), dict(counters))
     finally:
-        if bar is not None:
-            bar.close()
-        if writer_tb is not None:
-            writer_tb.close()
+        log.close()
         env.close()
 
     from mjswarm.record.plots import plot_episode, plot_learning_curve
