@@ -111,3 +111,22 @@ def test_bench_bad_input_fails_before_work(tmp_path: Path, capsys):
     assert "no such checkpoint" in capsys.readouterr().err
     assert main(["--tasks", "thesis_rich", "--episodes", "0", "--out", str(tmp_path / "b")]) == 2
     assert not (tmp_path / "b").exists()
+
+
+def test_read_commit_follows_a_worktree_git_file(tmp_path: Path) -> None:
+    """A git worktree's checkout has a `.git` file naming its own git dir; refs live in the common dir."""
+    from mjswarm.bench.run import read_commit
+
+    common = tmp_path / "repo.git"
+    (common / "refs" / "heads").mkdir(parents=True)
+    (common / "refs" / "heads" / "main").write_text("a" * 40 + "\n")
+    wt_git = common / "worktrees" / "wt"
+    wt_git.mkdir(parents=True)
+    (wt_git / "commondir").write_text("../..\n")
+    checkout = tmp_path / "wt"
+    (checkout / "pkg").mkdir(parents=True)
+    (checkout / ".git").write_text(f"gitdir: {wt_git}\n")
+    (wt_git / "HEAD").write_text("b" * 40 + "\n")  # detached
+    assert read_commit(checkout / "pkg" / "x.py") == "b" * 40
+    (wt_git / "HEAD").write_text("ref: refs/heads/main\n")
+    assert read_commit(checkout / "pkg" / "x.py") == "a" * 40

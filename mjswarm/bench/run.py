@@ -17,20 +17,24 @@ from mjswarm.tasks import Task
 
 
 def read_commit(start: Path | None = None) -> str | None:
-    """The checkout's commit, read from ``.git`` (HEAD, its ref file or packed-refs); None outside a checkout."""
+    """The checkout's commit, read from ``.git`` (HEAD, its ref file or packed-refs; a worktree's ``.git`` file
+    too); None outside a checkout."""
     here = (start or Path(mjswarm.__file__)).resolve()
     for folder in (here, *here.parents):
         git = folder / ".git"
+        if git.is_file() and git.read_text().startswith("gitdir: "):  # a worktree: its own HEAD, shared refs
+            git = (folder / git.read_text()[len("gitdir: "):].strip()).resolve()
         if not git.is_dir():
             continue
+        common = (git / (git / "commondir").read_text().strip()).resolve() if (git / "commondir").is_file() else git
         try:
             head = (git / "HEAD").read_text().strip()
             if not head.startswith("ref: "):
                 return head
             ref = head[5:]
-            if (git / ref).is_file():
-                return (git / ref).read_text().strip()
-            for line in (git / "packed-refs").read_text().splitlines():
+            if (common / ref).is_file():
+                return (common / ref).read_text().strip()
+            for line in (common / "packed-refs").read_text().splitlines():
                 if line.endswith(" " + ref):
                     return line.split()[0]
         except OSError:
