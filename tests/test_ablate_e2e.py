@@ -284,3 +284,17 @@ def test_fidelity_ladder_matrix(tmp_path: Path, monkeypatch: pytest.MonkeyPatch)
     spec["train_backends"] = ["kinematic", "mujoco"]
     grid.write_text(yaml.safe_dump(spec, sort_keys=False))
     assert run_cli(monkeypatch, grid, "--out", tmp_path / "dup", "--dry-run") == 2
+
+
+def test_evaluations_run_as_soon_as_their_training_finishes(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                           capsys: pytest.CaptureFixture[str]) -> None:
+    """One worker, three trainings: each training's evaluations run before the next training starts."""
+    spec = {"name": "order", "overrides": TINY, "train_backends": ["kinematic"], "eval_backends": ["kinematic"],
+            "seeds": [0, 1, 2], "budgets": {"train_samples": 72, "eval_episodes": 1, "eval_num_envs": 1}}
+    grid = tmp_path / "order.yaml"
+    grid.write_text(yaml.safe_dump(spec, sort_keys=False))
+    capsys.readouterr()
+    assert run_cli(monkeypatch, grid, "--out", tmp_path / "out", "--workers", 1) == 0
+    done = [line.split()[2] for line in capsys.readouterr().err.splitlines() if line.startswith("[")]
+    assert done == ["train.kinematic.s0", "train.kinematic.s0.on-kinematic", "train.kinematic.s1",
+                    "train.kinematic.s1.on-kinematic", "train.kinematic.s2", "train.kinematic.s2.on-kinematic"], done

@@ -1,7 +1,9 @@
 """The driver: schedule cells as their dependencies finish, record each, skip finished ones.
 
-Trainings are submitted first; a training's evaluations are submitted when it finishes. A
-failed training blocks its evaluations (status ``blocked``, naming the failure). Every record
+Cells wait in a ready queue and go to the executor as workers free up: trainings in grid order,
+and a training's evaluations, as soon as it finishes, ahead of the trainings still waiting (so a
+grid stopped early has evaluated every policy it trained). A failed training blocks its
+evaluations (status ``blocked``, naming the failure). Every record
 is written by the driver as soon as it arrives, so an interrupted grid resumes where it stopped.
 """
 
@@ -10,6 +12,7 @@ from __future__ import annotations
 import os
 import sys
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -71,6 +74,9 @@ def run_cells(
     executor: Executor = (RayExecutor(opts.out_dir, opts.ray, workers, threads) if opts.ray
                           else LocalExecutor(opts.out_dir, workers, threads))
     waiting: dict[str, list[Cell]] = {}
+    # cells ready to run, fed to the executor one free worker at a time: a training's evaluations go to the
+    # front as it finishes (they are short), so a grid stopped early has evaluated every policy it trained
+    ready: deque[tuple[Cell, str | None]] = deque()
     count, t0 = 0, time.perf_counter()
 
     def finish(rec: dict[str, Any]) -> None:
@@ -85,25 +91,29 @@ def run_cells(
 
     def launch(cell: Cell) -> None:
         if cell.kind == "train":
-            executor.submit(cell, None)
+            ready.append((cell, None))
             return
         parent = records.get(cell.depends)
         if parent is None:
             waiting.setdefault(cell.depends, []).append(cell)
         elif parent["status"] == "ok":
-            executor.submit(cell, parent["result"]["checkpoint"])
+            ready.appendleft((cell, parent["result"]["checkpoint"]))
         else:
             finish(_blocked(cell, parent))
 
+    def feed() -> None:
+        while ready and executor.pending() < workers:
+            executor.submit(*ready.popleft())
+
     try:
-        # evaluations of finished trainings first: they are short, and their results land before the
-        # remaining trainings (a grid stopped early still reports every policy it trained)
-        for cell in sorted(todo, key=lambda c: c.kind == "train"):
+        for cell in todo:
             if cell.depends is not None and cell.depends not in by_id:
                 raise ValueError(f"cell {cell.id} depends on unknown cell {cell.depends}")
             launch(cell)
+        feed()
         while executor.pending():
             finish(executor.next_done())
+            feed()
     finally:
         executor.close()
     left = [c.id for c in todo if c.id not in records]
