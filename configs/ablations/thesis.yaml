@@ -25,9 +25,9 @@ axes:
   - name: reward
     stage: train
     values:
-      local: {env.reward_type: local}
-      mixed: {env.reward_type: mixed}
       global: {env.reward_type: global}
+      mixed: {env.reward_type: mixed}
+      local: {env.reward_type: local}
   - name: layout
     stage: train
     values:
