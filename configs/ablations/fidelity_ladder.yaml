@@ -22,11 +22,12 @@ axes:
   - name: trained
     stage: train
     values:
-      kinematic: {}
-      slide: {env.backend: mujoco, env.mujoco.rover: slide, env.mujoco.guidance_period: 0.5}
-      diffdrive: {env.backend: mujoco, env.mujoco.rover: diffdrive, env.mujoco.guidance_period: 1.5}
+      # longest trainings first, so two workers finish together (ids and digests do not depend on order)
       diffdrive_terrain: {env.backend: mujoco, env.mujoco.rover: diffdrive, env.mujoco.guidance_period: 1.5,
                           env.mujoco.world: terrain}
+      diffdrive: {env.backend: mujoco, env.mujoco.rover: diffdrive, env.mujoco.guidance_period: 1.5}
+      slide: {env.backend: mujoco, env.mujoco.rover: slide, env.mujoco.guidance_period: 0.5}
+      kinematic: {}
   - name: "on"
     stage: eval
     values:
