@@ -47,6 +47,9 @@ axes:
       entropy_001: {algo.entropy_coef: 0.01}
       gae_lambda_099: {algo.gae_lambda: 0.99}
       fixed_std: {algo.learn_log_std: false}
+      # less update per sample (the default is fixed_std): epochs set the update's compute per agent-sample
+      fixed_std_epochs_4: {algo.learn_log_std: false, algo.epochs: 4}
+      fixed_std_epochs_3: {algo.learn_log_std: false, algo.epochs: 3}
 budgets:
   train_samples: 2000000
   eval_episodes: 20

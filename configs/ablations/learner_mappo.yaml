@@ -38,6 +38,7 @@ axes:
       proposed: {}
       full_grid_critic: {algo.shared_critic_pool: 1, algo.shared_critic_stem: 4,
                          algo.shared_critic_channels: [16, 32, 64], algo.shared_critic_hidden: 256}
+      epochs_3: {algo.epochs: 3}  # less update per sample: 3/5 of the update's compute per agent-sample
 budgets:
   train_samples: 1000000
   eval_episodes: 20
