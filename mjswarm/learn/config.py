@@ -82,8 +82,10 @@ class AlgoConfig:
     """Agent-samples collected per iteration (rollout steps = ceil(batch / (num_envs * num_agents)))."""
     full_episodes: bool = False
     """Round the rollout up to whole episodes (multiples of env.max_steps), as the thesis code does."""
-    chunk_size: int = 1024
-    """Agent-samples per forward/backward chunk; gradients are accumulated, so results equal the full batch."""
+    chunk_size: int = 4096
+    """Agent-samples per forward/backward chunk; gradients are accumulated, so results equal the full batch. A
+    memory bound for critics that see a grid per agent-sample (the thesis preset sets 256); a minibatch of the
+    default (1,200) is one chunk, since every chunk costs a full set of kernel calls."""
 
     def validate(self) -> None:
         for name in ("actor_hidden", "lidar_critic_hidden", "shared_critic_channels"):

@@ -187,7 +187,8 @@ class SharedGridCritic(nn.Module):
     def forward(self, own: torch.Tensor, positions: torch.Tensor, grid: torch.Tensor | None) -> torch.Tensor:
         b, n, _ = positions.shape
         x = self._pooled(grid.float()) if grid.dtype == torch.uint8 else grid  # raw, or from prepare_grid
-        fmap = self.trunk(x)  # [B, C, h, w], once per env step
+        # channels-last: oneDNN's layout for these small convolutions (half the time of NCHW, forward and back)
+        fmap = self.trunk(x.contiguous(memory_format=torch.channels_last))  # [B, C, h, w], once per env step
         glob = self.global_fc(fmap)  # [B, hid]
         # grid row index grows with y, column with x; grid_sample wants (x, y) in [-1, 1]
         w, h = self.map_size
@@ -197,8 +198,11 @@ class SharedGridCritic(nn.Module):
         if self.use_lidar:
             feats.append(own)
         agent = self.agent_fc(torch.cat(feats, dim=-1))  # [B, N, hid]
-        joint = torch.cat([glob[:, None].expand(b, n, -1), agent], dim=-1)
-        return self.head(joint).squeeze(-1)
+        # head(cat[glob, agent]): its first layer split by input, so the global half is computed once per env
+        # step instead of once per rover (the same function and parameters, 1/3 less work per rover)
+        first, hid = self.head[0], glob.shape[-1]
+        h = F.linear(agent, first.weight[:, hid:]) + F.linear(glob, first.weight[:, :hid], first.bias)[:, None]
+        return self.head[1:](h).squeeze(-1)
 
 
 def build_critic(

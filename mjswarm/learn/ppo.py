@@ -52,8 +52,9 @@ class PPO:
         self.actor = Actor(env_cfg.policy_dim, cfg).to(self.device)
         map_size = tuple(float(v) for v in env_cfg.layout.map_size)
         self.critic = build_critic(cfg, env_cfg.policy_dim, grid_hw, map_size, env_cfg.rover_radius).to(self.device)
-        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.actor_lr)
-        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.critic_lr)
+        # fused: one kernel per step for all of a network's parameters, not a dozen small ops per tensor
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.actor_lr, fused=True)
+        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.critic_lr, fused=True)
         self.value_norm = ValueNormalizer(cfg.value_norm)
         self.gen = torch.Generator(device="cpu").manual_seed(seed + 1)
         self.np_rng = np.random.default_rng(seed + 2)
@@ -187,14 +188,15 @@ class PPO:
                 self.critic_opt.zero_grad(set_to_none=True)
                 actor_loss = critic_loss = kl = clipped = 0.0
                 for idx in mb.split(chunk):
-                    dist = self.actor.dist(own[idx])
+                    own_mb = own[idx]  # gathered once for the actor and the critic
+                    dist = self.actor.dist(own_mb)
                     logp = dist.log_prob(actions[idx]).sum(-1)
                     log_ratio = logp - old_logp[idx]
                     surrogate, ratio = clipped_surrogate(log_ratio, adv_t[idx], cfg.clip)
                     if cfg.entropy_coef > 0:
                         surrogate = surrogate + cfg.entropy_coef * dist.entropy().sum(-1)
                     a_loss = -surrogate.sum() / count
-                    v = self.critic(own[idx], positions[idx], None if grid is None else grid[idx])
+                    v = self.critic(own_mb, positions[idx], None if grid is None else grid[idx])
                     c_loss = ((v - target[idx]) ** 2).sum() / count
                     (a_loss + c_loss).backward()
                     actor_loss += a_loss.item()
@@ -227,7 +229,8 @@ class PPO:
         if not (math.isfinite(loss) and torch.isfinite(grad_norm)):
             raise NonFiniteLossError(f"{name} loss is {loss}, gradient norm {float(grad_norm)}; update not applied")
         opt.step()
-        if not all(torch.isfinite(p).all() for p in net.parameters()):
+        # a sum is finite only if every element is: one check for the network, not one per tensor
+        if not torch.isfinite(torch.stack([p.sum() for p in net.parameters()])).all():
             raise NonFiniteLossError(f"{name} parameters became non-finite after an Adam step")
 
     # ------------------------------------------------------------------ state

@@ -10,16 +10,21 @@ as MuJoCo's ray casting does (the smallest non-negative root).
 
 from __future__ import annotations
 
+import functools
+
 import numba
 import numpy as np
 
 CHANNELS = ("agents", "targets", "obstacles")
 
 
+@functools.cache
 def beam_directions(num_beams: int) -> np.ndarray:
-    """[B, 2] unit vectors: beam 0 along +x, counter-clockwise."""
+    """[B, 2] unit vectors: beam 0 along +x, counter-clockwise (read-only, made once per beam count)."""
     a = 2 * np.pi * np.arange(num_beams) / num_beams
-    return np.stack([np.cos(a), np.sin(a)], axis=-1)
+    dirs = np.stack([np.cos(a), np.sin(a)], axis=-1)
+    dirs.flags.writeable = False
+    return dirs
 
 
 def _disc_reach(radius: float, max_range: float, num_beams: int) -> tuple[float, float]:
@@ -125,6 +130,11 @@ def _scan(positions, targets, alive, obstacles, obstacles_valid, dirs, inv, rove
                                obstacles[e, k, 3], range2, inv, out[e, i, 2])
 
 
+@functools.cache
+def _inverse_beams(num_beams: int) -> np.ndarray:
+    return _inverse_dirs(beam_directions(num_beams))
+
+
 def _inverse_dirs(dirs: np.ndarray) -> np.ndarray:
     # A zero direction component becomes a tiny one: the slab test stays finite (no 0 * inf).
     return 1.0 / np.where(np.abs(dirs) < 1e-12, 1e-12, dirs)
@@ -210,7 +220,7 @@ def lidar_scan(
     target_reach2, target_far2 = _disc_reach(target_radius, max_range, num_beams)
     _scan(np.ascontiguousarray(positions, dtype=np.float64), np.ascontiguousarray(targets, dtype=np.float64),
           np.ascontiguousarray(targets_alive, dtype=np.bool_), np.ascontiguousarray(obstacles, dtype=np.float64),
-          np.ascontiguousarray(obstacles_valid, dtype=np.bool_), dirs, _inverse_dirs(dirs),
+          np.ascontiguousarray(obstacles_valid, dtype=np.bool_), dirs, _inverse_beams(num_beams),
           rover_radius * rover_radius, rover_reach2, rover_far2, target_radius * target_radius, target_reach2,
           target_far2, max_range * max_range, out)
     walls = ray_walls(positions.reshape(e * n, 2), dirs, map_size).reshape(e, n, num_beams)
