@@ -39,7 +39,7 @@ DEFAULT_RUN = ["ippo_thesis", "ippo_previous", "mappo_previous", "ippo_default",
 """What a plain run times (mappo_thesis takes minutes per iteration: ask for it with --only)."""
 
 
-def bench_one(name: str, iters: int, threads: int | None = None) -> dict:
+def bench_one(name: str, iters: int, threads: int | None = None, extra: list[str] | None = None) -> dict:
     import torch
 
     from mjswarm.config import load_config
@@ -48,7 +48,7 @@ def bench_one(name: str, iters: int, threads: int | None = None) -> dict:
 
     path, overrides = CONFIGS[name]
     threads_set = [f"train.torch_threads={threads}"] if threads else []
-    cfg = load_config(ROOT / path, [*overrides, "train.device=cpu", *threads_set])
+    cfg = load_config(ROOT / path, [*overrides, "train.device=cpu", *threads_set, *(extra or [])])
     torch.set_num_threads(cfg.train.torch_threads)
     env = make_env(cfg.env)
     learner = PPO(cfg.algo, cfg.env, "cpu", seed=0)
@@ -67,7 +67,7 @@ def bench_one(name: str, iters: int, threads: int | None = None) -> dict:
     rss_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     return {
         "config": path,
-        "overrides": overrides,
+        "overrides": [*overrides, *(extra or [])],
         "samples": samples,
         "iters": iters,
         "iter_s": round(float(np.median(times[1:] or times)), 3),
@@ -84,16 +84,17 @@ def main() -> None:
     p.add_argument("--iters", type=int, default=4, help="iterations per config; the median after the first is reported")
     p.add_argument("--only", nargs="+", choices=list(CONFIGS), help="bench these configs only")
     p.add_argument("--threads", type=int, help="torch threads of every config (default: its train.torch_threads)")
+    p.add_argument("--set", nargs="+", default=[], metavar="KEY=VALUE", help="overrides applied to every config")
     p.add_argument("--one", choices=list(CONFIGS), help=argparse.SUPPRESS)  # the child process
     args = p.parse_args()
     if args.one:
-        print(json.dumps(bench_one(args.one, args.iters, args.threads)))
+        print(json.dumps(bench_one(args.one, args.iters, args.threads, args.set)))
         return
     out: dict = {}
     for name in args.only or DEFAULT_RUN:
         child = subprocess.run(
             [sys.executable, __file__, "--one", name, "--iters", str(args.iters),
-             *(["--threads", str(args.threads)] if args.threads else [])],
+             *(["--threads", str(args.threads)] if args.threads else []), *(["--set", *args.set] if args.set else [])],
             capture_output=True,
             text=True,
             cwd=ROOT,

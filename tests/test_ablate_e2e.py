@@ -257,13 +257,14 @@ def _state(pid: int) -> str:
 
 
 def test_fidelity_ladder_matrix(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    """Rungs as axis values that set env.backend: cells are labelled with the backend that runs, and the report
-    gets the rung x rung matrix, the transfer gaps and the ranked steps up the ladder."""
+    """Rungs as axis values that set env.backend: cells are labelled with the backend that runs, the slide rung
+    fine-tunes the kinematic policy (init_from), and the report gets the rung x rung matrix, the transfer gaps
+    and the ranked steps up the ladder."""
     rungs = {"kinematic": {"env.backend": "kinematic"}, "slide": {"env.backend": "mujoco"}}
     spec = {
         "name": "ladder", "overrides": TINY, "train_backends": ["kinematic"], "eval_backends": ["kinematic"],
         "seeds": [0],
-        "axes": [{"name": "trained", "stage": "train", "values": rungs},
+        "axes": [{"name": "trained", "stage": "train", "values": rungs, "init_from": {"slide": "kinematic"}},
                  {"name": "on", "stage": "eval", "values": rungs}],
         "budgets": {"train_samples": 144, "eval_episodes": 2, "eval_num_envs": 2},
         "report": {"matrix": {"rows": "trained", "cols": "on"}},
@@ -275,6 +276,12 @@ def test_fidelity_ladder_matrix(tmp_path: Path, monkeypatch: pytest.MonkeyPatch)
     rows = {r["cell"]: r for r in read_rows(out)}
     assert "train.mujoco.trained=slide.s0" in rows and "train.kinematic.trained=kinematic.s0" in rows
     assert rows["train.mujoco.trained=slide.s0.on-kinematic.on=kinematic"]["eval_backend"] == "kinematic"
+    # the fine-tuning ran after the training it starts from, from that training's final checkpoint
+    tuned = json.loads((out / "cells" / "train.mujoco.trained=slide.s0.json").read_text())
+    assert tuned["depends"] == "train.kinematic.trained=kinematic.s0"
+    run_cfg = yaml.safe_load((out / "runs" / "train.mujoco.trained=slide.s0" / "config.yaml").read_text())
+    parent = out / "runs" / "train.kinematic.trained=kinematic.s0"
+    assert Path(run_cfg["train"]["init_from"]) == parent / "checkpoints" / "final.pt"
     report = (out / "report.md").read_text()
     ladder = report.split("## The fidelity ladder", 1)[1].split("\n## ", 1)[0]
     assert "trained on slide" in ladder and "on kinematic" in ladder and "kinematic -> slide" in ladder

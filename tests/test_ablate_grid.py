@@ -73,6 +73,11 @@ def test_digest_follows_the_config(tmp_path: Path) -> None:
         (("seeds",), [0, 0], "repeats"),
         (("report",), {"knob_axis": "reward"}, "not an eval axis"),
         (("report",), {"thesis": [{"match": {"rewrd": "local"}, "label": "x", "targets": 1}]}, "did you mean 'reward'"),
+        (("axes", 0, "init_from"), {"global": "nope"}, "names a value the axis does not have"),
+        (("axes", 0, "init_from"), {"global": "global"}, "starts from itself"),
+        (("axes", 0, "init_from"), {"global": "local", "local": "global"}, "starts from itself"),
+        (("axes", 1, "init_from"), {"dt": "default"}, "only a train-stage axis"),
+        (("axes", 0, "values", "global"), {"train.init_from": "x.pt"}, "set by the axis's init_from"),
     ],
 )
 def test_invalid_grids_fail_before_any_work(tmp_path: Path, path: tuple, value, message: str) -> None:
@@ -143,6 +148,24 @@ def test_a_train_axis_value_may_set_its_own_budget(tmp_path: Path) -> None:
     budgets = {c.labels["algo"]: c.config["train"]["total_samples"] for c in cells if c.kind == "train"}
     assert budgets == {"ippo": BASE["budgets"]["train_samples"], "long": 12345}
     assert {c.config["train"]["seed"] for c in cells if c.kind == "train"} == set(BASE["seeds"])
+
+
+def test_fine_tunings_depend_on_the_training_they_start_from(tmp_path: Path) -> None:
+    """init_from: global-reward trainings start from the local-reward training of the same seed and backend, and
+    its digest is part of theirs (retraining it retrains them; their evaluations follow)."""
+    tuned = with_change(("axes", 0, "init_from"), {"global": "local"})
+    cells = {c.id: c for c in expand(load_grid(write(tmp_path, tuned)))}
+    child = cells["train.mujoco.reward=global.s1"]
+    assert child.depends == "train.mujoco.reward=local.s1"
+    assert cells["train.kinematic.reward=local.s0"].depends is None
+    plain = {c.id: c.digest for c in expand(load_grid(write(tmp_path, BASE)))}
+    assert child.digest != plain[child.id] and cells["train.mujoco.reward=local.s1"].digest == plain[child.depends]
+    parent_changed = yaml.safe_load(yaml.safe_dump(tuned, sort_keys=False))
+    parent_changed["axes"][0]["values"]["local"] = {"env.reward_type": "local", "algo.epochs": 4}
+    again = {c.id: c.digest for c in expand(load_grid(write(tmp_path, parent_changed)))}
+    assert again[child.id] != child.digest
+    evals = [c.id for c in cells.values() if c.depends == child.id]
+    assert evals and all(again[e] != cells[e].digest for e in evals)
 
 
 def test_scalability_grid_trains_exactly_the_thesis_grids_rich_policies() -> None:

@@ -217,3 +217,34 @@ def test_resume_is_bit_identical(tmp_path, config, extra):
         {k: v for k, v in r.items() if k not in TIME_COLUMNS} for r in rb
     ]
     assert np.isfinite([float(r["return"]) for r in ra if r["return"]]).all()
+
+
+def test_init_from_starts_a_run_from_another_runs_networks(tmp_path, monkeypatch, capsys):
+    """train.init_from (fine-tuning): the first update starts from the source run's actor, critic and value
+    normaliser (a policy file gives the actor alone); networks of another shape are one clear error."""
+    budget = "train.total_samples=240"
+    assert main(fresh(tmp_path / "src", budget)) == 0
+    final = tmp_path / "src" / "checkpoints" / "final.pt"
+    source = torch.load(final, weights_only=True)["learner"]
+    seen: list[dict] = []
+    update = PPO.update
+
+    def first_update(self, buf):
+        if not seen:
+            seen.append({"actor": {k: v.clone() for k, v in self.actor.state_dict().items()},
+                         "critic": {k: v.clone() for k, v in self.critic.state_dict().items()},
+                         "value_norm": {k: v.clone() for k, v in self.value_norm.state_dict().items()}})
+        return update(self, buf)
+
+    monkeypatch.setattr(PPO, "update", first_update)
+    assert main(fresh(tmp_path / "tuned", budget, f"train.init_from={final}")) == 0
+    for part in ("actor", "critic", "value_norm"):
+        for key, value in source[part].items():
+            assert torch.equal(seen[0][part][key], value), (part, key)
+    seen.clear()
+    assert main(fresh(tmp_path / "from_policy", budget, f"train.init_from={tmp_path / 'src' / 'policy.pt'}")) == 0
+    assert all(torch.equal(seen[0]["actor"][k], v) for k, v in source["actor"].items())
+    assert not all(torch.equal(seen[0]["critic"][k], v) for k, v in source["critic"].items())
+    capsys.readouterr()
+    assert main(fresh(tmp_path / "other", budget, f"train.init_from={final}", "algo.actor_hidden=[16]")) != 0
+    assert "train.init_from" in capsys.readouterr().err

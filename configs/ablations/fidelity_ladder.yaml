@@ -1,19 +1,24 @@
-# The fidelity ladder (issue #13, item 5): the default IPPO learner trained on every rung - the kinematic
-# model, MuJoCo with the slide rover, MuJoCo with the diffdrive rover, the diffdrive rover on rough
-# terrain - 3 seeds each, and every policy evaluated on every rung. The report's ladder section gives the
-# rung x rung matrix, each policy's transfer gap and which step up the ladder (which physical effect)
-# costs the most targets.
+# The fidelity ladder (issue #13, item 5): the default IPPO learner trained on the kinematic model (3.0M
+# agent-samples, fresh), then fine-tuned from that policy on each MuJoCo rung - the slide rover, the diffdrive
+# rover, the diffdrive rover on rough terrain - for 500k agent-samples (init_from), 3 seeds each; every policy
+# evaluated on every rung. The report's ladder section gives the rung x rung matrix, each policy's transfer gap
+# and which step up the ladder (which physical effect) costs the most targets.
 #   mjswarm-ablate configs/ablations/fidelity_ladder.yaml --resume --workers 2 --threads 1
+# Why fine-tuning: a guidance step of the diffdrive rover (1.5 s of 0.01 s physics for 7 rovers) costs ~100x a
+# kinematic one, so 3.0M fresh samples there would take ~4 h a seed on one core. Fine-tuning the kinematic
+# policy is what a robotics team does with a cheap simulator: the matrix then shows both what the kinematic
+# policy loses zero-shot on each rung and what training on that rung wins back.
 # Each axis value sets env.backend itself, so the grid lists one backend and the labels follow the config.
 name: fidelity_ladder
 description: >
-  Default IPPO (configs/ippo.yaml: LIDAR + position, last action, time and coverage memory) trained on
-  each rung of the fidelity ladder - kinematic, slide rover, diffdrive rover, diffdrive rover on terrain -
-  and evaluated on every rung, on 7 rovers, 140 targets, rich layouts, mixed reward, 100 guidance steps.
+  Default IPPO (configs/ippo.yaml: LIDAR + position, last action, time and coverage memory) trained on the
+  kinematic rung (3.0M agent-samples) and fine-tuned from it on each MuJoCo rung - slide rover, diffdrive
+  rover, diffdrive rover on terrain - (500k agent-samples), then evaluated on every rung, on 7 rovers, 140
+  targets, rich layouts, mixed reward, 100 guidance steps.
 base: ../ippo.yaml
 overrides:
   train.device: cpu
-  train.checkpoint_every: 20
+  train.checkpoint_every: 10
   env.occupancy: raster  # IPPO's critic needs no grid; no rung renders
 train_backends: [kinematic]
 eval_backends: [kinematic]
@@ -22,12 +27,14 @@ axes:
   - name: trained
     stage: train
     values:
-      # longest trainings first, so two workers finish together (ids and digests do not depend on order)
-      diffdrive_terrain: {env.backend: mujoco, env.mujoco.rover: diffdrive, env.mujoco.guidance_period: 1.5,
-                          env.mujoco.world: terrain}
-      diffdrive: {env.backend: mujoco, env.mujoco.rover: diffdrive, env.mujoco.guidance_period: 1.5}
-      slide: {env.backend: mujoco, env.mujoco.rover: slide, env.mujoco.guidance_period: 0.5}
       kinematic: {}
+      slide: {env.backend: mujoco, env.mujoco.rover: slide, env.mujoco.guidance_period: 0.5,
+              train.total_samples: 500000}
+      diffdrive: {env.backend: mujoco, env.mujoco.rover: diffdrive, env.mujoco.guidance_period: 1.5,
+                  train.total_samples: 500000}
+      diffdrive_terrain: {env.backend: mujoco, env.mujoco.rover: diffdrive, env.mujoco.guidance_period: 1.5,
+                          env.mujoco.world: terrain, train.total_samples: 500000}
+    init_from: {slide: kinematic, diffdrive: kinematic, diffdrive_terrain: kinematic}
   - name: "on"
     stage: eval
     values:
@@ -47,8 +54,9 @@ budgets:
 report:
   matrix: {rows: trained, cols: "on"}
   notes: >
-    Budget: 3.0M agent-samples per training (the thesis grid's IPPO budget), one torch thread, two cells
-    at a time on the 2-core machine; the MuJoCo rungs cost ~5x (slide) to ~40x (diffdrive on terrain) the
-    kinematic rung per sample. Evaluation: 20 deterministic episodes per (policy, rung) on rich layouts from
-    evaluation seed 20261215, never used in training; terrain follows each layout's seed, so every rung
-    plays the same layouts.
+    Budget: the kinematic policies train fresh for 3.0M agent-samples (the thesis grid's IPPO budget); each
+    MuJoCo rung's policies start from the kinematic policy of the same seed and train 500k agent-samples more
+    on that rung (fine-tuning, fresh optimisers), so a rung's row is "kinematic, then this rung". One torch
+    thread, two cells at a time on the 2-core machine. Evaluation: 20 deterministic episodes per (policy, rung)
+    on rich layouts from evaluation seed 20261215, never used in training; terrain follows each layout's seed,
+    so every rung plays the same layouts.

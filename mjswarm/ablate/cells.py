@@ -32,7 +32,7 @@ class Cell:
     config: dict[str, Any]
     """Resolved run config (train) or the evaluation's config (eval), as plain data."""
     depends: str | None = None
-    """Id of the training cell whose checkpoint an evaluation runs."""
+    """Id of the training cell whose checkpoint an evaluation runs, or a fine-tuning training starts from."""
     episodes: int = 0
     """Evaluation episodes (eval only)."""
     eval_seed: int = 0
@@ -124,6 +124,7 @@ def expand(grid: GridSpec) -> list[Cell]:
                 labels = {"train_backend": actual, **picked, "seed": str(seed)}
                 digest = _digest(["train", _non_default(config, _config_defaults())])
                 trainings.append(Cell(cid, "train", labels, config, digest=digest))
+    _link_fine_tunings(trainings, train_axes)
     cells.extend(trainings)
     for train in trainings:
         for backend in grid.eval_backends:
@@ -135,6 +136,35 @@ def expand(grid: GridSpec) -> list[Cell]:
     _check_one_scenario(cells)
     _check_unique(cells)
     return cells
+
+
+def _link_fine_tunings(trainings: list[Cell], train_axes: list[AxisSpec]) -> None:
+    """Trainings of an axis value with ``init_from`` depend on the training they start from (same seed and other
+    labels, whatever backend it runs on); that training's digest joins theirs, so retraining it retrains them."""
+    def key(labels: dict[str, str]) -> tuple:
+        return tuple(sorted((k, v) for k, v in labels.items() if k != "train_backend"))
+
+    by_labels = {key(t.labels): t for t in trainings}
+    done: set[str] = set()
+
+    def link(cell: Cell) -> None:
+        if cell.id in done:
+            return
+        done.add(cell.id)
+        for axis in train_axes:
+            start = axis.init_from.get(cell.labels[axis.name])
+            if start is None:
+                continue
+            parent = by_labels.get(key({**cell.labels, axis.name: start}))
+            if parent is None:
+                raise ConfigError(f"axes.{axis.name}.init_from: {cell.id} starts from {axis.name}={start}, "
+                                  "which has no training with the same seed and labels (excluded?)")
+            link(parent)
+            cell.depends = parent.id
+            cell.digest = _digest(["train", cell.digest, "init_from", parent.digest])
+
+    for cell in trainings:
+        link(cell)
 
 
 def _check_unique(cells: list[Cell]) -> None:

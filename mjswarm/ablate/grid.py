@@ -47,6 +47,10 @@ class AxisSpec:
     backends: list[Literal["kinematic", "mujoco"]] | None = None
     """Backends where the axis varies (train stage: train backends; eval stage: eval backends).
     Elsewhere only the reference value is used. None: everywhere."""
+    init_from: Any = field(default_factory=dict)
+    """train stage: mapping value-name -> value-name of this axis: those trainings start from the one of the
+    other value with the same seed and other labels (``train.init_from``: fine-tuning, e.g. the kinematic
+    policy on each MuJoCo rung), once it has finished. Empty: every training starts fresh."""
 
     def validate(self) -> None:
         require(_is_name(self.name), f"axes.{self.name}", "name must use letters, digits, '_' or '-'")
@@ -57,7 +61,11 @@ class AxisSpec:
             ok = isinstance(key, str) and _is_name(key)
             require(ok, path, f"value name {key!r} must use letters, digits, '_' or '-'")
             check_overrides(sets, f"{path}.{key}")
+            require("train.init_from" not in sets, f"{path}.{key}",
+                    "train.init_from is set by the axis's init_from (a value name), not by a path")
             if self.stage == "eval":
+                require(not self.init_from, f"axes.{self.name}.init_from", "only a train-stage axis starts "
+                        "trainings from others")
                 trained = [k for k in sets if k.startswith(("train.", "algo."))]
                 require(
                     not trained,
@@ -65,6 +73,18 @@ class AxisSpec:
                     f"{trained} would have no effect on an eval-stage axis (it changes only the evaluation env); "
                     "use stage: train",
                 )
+        path = f"axes.{self.name}.init_from"
+        require(isinstance(self.init_from, dict), path, "must be a mapping value-name -> value-name")
+        names = list(self.values)
+        for child, parent in self.init_from.items():
+            require(child in names and parent in names, path,
+                    f"{child!r}: {parent!r} names a value the axis does not have; values: {names}")
+            seen = {child}
+            while parent in self.init_from:  # a chain of fine-tunings must end at a fresh training
+                require(parent not in seen, path, f"{child!r} starts from itself through {sorted(seen)}")
+                seen.add(parent)
+                parent = self.init_from[parent]
+            require(parent not in seen, path, f"{child!r} starts from itself")
 
     @property
     def reference(self) -> str:

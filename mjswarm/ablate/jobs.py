@@ -26,7 +26,8 @@ def train_summary(primary: str) -> tuple[str, ...]:
 
 
 def run_cell(cell_data: dict[str, Any], out_dir: str, threads: int, checkpoint: str | None = None) -> dict[str, Any]:
-    """Run one cell; ``checkpoint`` (relative to ``out_dir``) is the policy an evaluation runs."""
+    """Run one cell; ``checkpoint`` (relative to ``out_dir``) is the policy an evaluation runs, or the training a
+    fine-tuning starts from."""
     cell = Cell.from_dict(cell_data)
     record: dict[str, Any] = {
         "id": cell.id, "kind": cell.kind, "labels": cell.labels, "digest": cell.digest, "depends": cell.depends,
@@ -38,7 +39,7 @@ def run_cell(cell_data: dict[str, Any], out_dir: str, threads: int, checkpoint: 
 
         torch.set_num_threads(threads)
         if cell.kind == "train":
-            record["result"] = _train(cell, Path(out_dir), threads)
+            record["result"] = _train(cell, Path(out_dir), threads, checkpoint)
         else:
             if checkpoint is None:
                 raise ValueError(f"evaluation {cell.id} got no checkpoint from {cell.depends}")
@@ -54,7 +55,7 @@ def run_cell(cell_data: dict[str, Any], out_dir: str, threads: int, checkpoint: 
     return record
 
 
-def _train(cell: Cell, out: Path, threads: int) -> dict[str, Any]:
+def _train(cell: Cell, out: Path, threads: int, init_from: str | None = None) -> dict[str, Any]:
     from mjswarm.config import config_from_dict
     from mjswarm.learn.metrics import read_rows
     from mjswarm.learn.trainer import train
@@ -64,6 +65,8 @@ def _train(cell: Cell, out: Path, threads: int) -> dict[str, Any]:
     cfg.train.progress = False
     cfg.train.tensorboard = False
     cfg.train.final_eval_episodes = 0
+    if init_from is not None:
+        cfg.train.init_from = str(out / init_from)
     rel = Path("runs") / cell.id
     run_dir = out / rel
     stamp = run_dir / "digest.txt"

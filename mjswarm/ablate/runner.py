@@ -90,16 +90,18 @@ def run_cells(
             launch(child)
 
     def launch(cell: Cell) -> None:
-        if cell.kind == "train":
+        if cell.depends is None:
             ready.append((cell, None))
             return
         parent = records.get(cell.depends)
         if parent is None:
             waiting.setdefault(cell.depends, []).append(cell)
-        elif parent["status"] == "ok":
-            ready.appendleft((cell, parent["result"]["checkpoint"]))
-        else:
+        elif parent["status"] != "ok":
             finish(_blocked(cell, parent))
+        elif cell.kind == "eval":
+            ready.appendleft((cell, parent["result"]["checkpoint"]))
+        else:  # a fine-tuning: after the trainings already waiting
+            ready.append((cell, parent["result"]["checkpoint"]))
 
     def feed() -> None:
         while ready and executor.pending() < workers:

@@ -176,6 +176,10 @@ class TrainConfig:
     """Parent folder of run directories (mjswarm-train --out overrides the run directory itself)."""
     run_name: str | None = None
     """Name of the run directory under out_dir (None: <config stem>-<timestamp>)."""
+    init_from: str | None = None
+    """Fine-tuning: a checkpoint of another run (checkpoints/*.pt: actor, critic and value normaliser; or a
+    policy file: the actor) whose networks this run starts from, with fresh optimisers and counters. None:
+    freshly initialised networks. Ignored on --resume (the run's own checkpoint wins)."""
     final_eval_episodes: int = 0
     """After training, evaluate the deterministic policy on this many episodes and draw a trace PNG (0: skip)."""
     video_every: int = 0

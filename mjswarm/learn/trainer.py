@@ -40,7 +40,14 @@ import yaml
 from mjswarm.config import Config, ConfigError, config_from_dict
 from mjswarm.envs import make_env
 from mjswarm.envs.core import Observation
-from mjswarm.learn.checkpoint import CheckpointError, load_checkpoint, save_checkpoint, save_policy
+from mjswarm.learn.checkpoint import (
+    FORMAT,
+    POLICY_FORMAT,
+    CheckpointError,
+    load_checkpoint,
+    save_checkpoint,
+    save_policy,
+)
 from mjswarm.learn.evaluate import evaluate
 from mjswarm.learn.metrics import metric_columns, read_rows, write_rows
 from mjswarm.learn.policy import Policy
@@ -158,6 +165,21 @@ def task_changes(cfg: Config, saved_yaml: str) -> list[str]:
     return changes
 
 
+def start_from(learner: PPO, path: str, device: torch.device | str = "cpu") -> None:
+    """Fine-tuning (``train.init_from``): the networks of another run's checkpoint - actor, critic and value
+    normaliser, or only the actor of a policy file; the optimisers stay fresh."""
+    data = load_checkpoint(path, map_location=device, formats=(FORMAT, POLICY_FORMAT))
+    try:
+        if data["format"] == POLICY_FORMAT:
+            learner.actor.load_state_dict(data["actor"])
+        else:
+            learner.actor.load_state_dict(data["learner"]["actor"])
+            learner.critic.load_state_dict(data["learner"]["critic"])
+            learner.value_norm.load_state_dict(data["learner"]["value_norm"])
+    except (RuntimeError, KeyError, ValueError, TypeError) as exc:
+        raise CheckpointError(f"train.init_from: {path} does not fit this run's networks: {exc}") from None
+
+
 def _train(cfg: Config, run_dir: Path, resume: bool) -> dict[str, Any]:
     ckpt_dir = run_dir / "checkpoints"
     last = ckpt_dir / "last.pt"
@@ -201,9 +223,12 @@ def _train(cfg: Config, run_dir: Path, resume: bool) -> dict[str, Any]:
         counters.update(data["counters"])
         rows = read_rows(metrics_path, counters["iteration"])
         _drop_discarded_best(ckpt_dir / "best.pt", counters)
-    elif metrics_path.exists() or (ckpt_dir / "best.pt").exists():
-        (ckpt_dir / "best.pt").unlink(missing_ok=True)  # it came from iterations that are discarded now
-        print(f"note: {run_dir} was stopped before its first checkpoint; starting it over", file=sys.stderr)
+    else:
+        if metrics_path.exists() or (ckpt_dir / "best.pt").exists():
+            (ckpt_dir / "best.pt").unlink(missing_ok=True)  # it came from iterations that are discarded now
+            print(f"note: {run_dir} was stopped before its first checkpoint; starting it over", file=sys.stderr)
+        if cfg.train.init_from is not None:
+            start_from(learner, cfg.train.init_from, device)
     (run_dir / "config.yaml").write_text(text)
     write_rows(metrics_path, rows, columns)  # a resumed run drops rows after its checkpoint
 
