@@ -9,7 +9,10 @@ description: >
   wall-second. Reference arm `proposed`: the policy input adds own position, last action, time
   and the swarm's coverage memory (env.features), 128-128 actor and critic, constant learning
   rate, 16 environments. Every other arm changes one thing; `previous` is the default before this
-  study (LIDAR only, 64-64, annealed learning rate, 8 environments).
+  study (LIDAR only, 64-64, annealed learning rate, 8 environments). `fixed_std_epochs_4` and
+  `fixed_std_epochs_3` ask whether a cheaper update pays: the update's compute per agent-sample is
+  proportional to the epochs, and the default (fixed_std) runs 5 (their rates come from a machine shared
+  by three processes; bench_train.py times each on a quiet one).
 base: ../previous.yaml
 overrides:
   algo.name: ippo

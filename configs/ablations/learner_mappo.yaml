@@ -9,7 +9,8 @@ description: >
   input with own position, last action, time and coverage memory; 128-128; constant learning
   rate; fixed exploration variance 0.5; 16 environments) and a shared-grid critic on the grid
   average-pooled to 20 x 20 cells of 5 m (stem 2, channels 16-32, width 128). `full_grid_critic` gives the critic the full 100 x 100
-  grid through the previous default's trunk (stem 4, channels 16-32-64, width 256).
+  grid through the previous default's trunk (stem 4, channels 16-32-64, width 256). `epochs_3` runs 3 epochs
+  instead of 5: 3/5 of the update's compute per agent-sample.
 base: ../previous.yaml
 overrides:
   algo.name: mappo
