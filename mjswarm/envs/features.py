@@ -21,6 +21,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+import numba
 import numpy as np
 
 from mjswarm.typedconfig import require
@@ -140,17 +141,10 @@ class FeatureState:
     def _cover(self, env_ids: np.ndarray, positions: np.ndarray) -> None:
         if not self.cfg.coverage or len(env_ids) == 0:
             return
-        # only the cells of a window around each rover can lie within the radius
         gx, gy = self.grid
-        cw, ch = self.map_size[0] / gx, self.map_size[1] / gy
-        col = np.floor(positions[..., 0] / cw).astype(np.int64)[..., None] + self.window[:, 0]  # [e, N, K]
-        row = np.floor(positions[..., 1] / ch).astype(np.int64)[..., None] + self.window[:, 1]
-        inside = (col >= 0) & (col < gx) & (row >= 0) & (row < gy)
-        cell = np.where(inside, row * gx + col, 0)
-        d2 = ((self.centres[cell] - positions[:, :, None]) ** 2).sum(-1)
-        hit = inside & (d2 <= self.cfg.coverage_radius**2)
-        env = np.broadcast_to(np.asarray(env_ids)[:, None, None], cell.shape)
-        self.covered[env[hit], cell[hit]] = True
+        ids = np.asarray(env_ids, dtype=np.int64)
+        _cover_cells(self.covered, ids, np.ascontiguousarray(positions, dtype=np.float64), self.window,
+                     self.centres, gx, gy, self.map_size[0] / gx, self.map_size[1] / gy, self.cfg.coverage_radius**2)
 
     def observe(self, positions: np.ndarray, step_count: np.ndarray) -> np.ndarray | None:
         """Features [E, N, dim] float32 in [-1, 1], or None when every feature is off."""
@@ -189,10 +183,43 @@ class FeatureState:
         e, n = positions.shape[:2]
         tx, ty = self.tiles
         w, h = self.map_size
-        ix = np.clip((positions[..., 0] * (tx / w)).astype(np.int64), 0, tx - 1)
-        iy = np.clip((positions[..., 1] * (ty / h)).astype(np.int64), 0, ty - 1)
-        bins = self.bin_table[iy * tx + ix]  # [E, N, C]
-        rover = (np.arange(e * n) * self.num_bins).reshape(e, n, 1)
-        weights = np.broadcast_to(~self.covered[:, None, :], bins.shape).ravel().astype(np.float64)
-        counts = np.bincount((rover + bins).ravel(), weights=weights, minlength=e * n * self.num_bins)
-        return np.minimum(counts.reshape(e, n, self.num_bins) / self.expected, 1.0)
+        counts = np.zeros((e, n, self.num_bins))
+        _count_uncovered(self.covered, np.ascontiguousarray(positions, dtype=np.float64), self.bin_table, tx, ty,
+                         tx / w, ty / h, counts)
+        return np.minimum(counts / self.expected, 1.0)
+
+
+# The two loops of every step, compiled: per rover only the cells of a window around it can be covered, and
+# its bins are counted in one pass over the map's cells (NumPy needed [E, N, C] temporaries for both).
+@numba.njit(cache=True)
+def _cover_cells(covered, env_ids, positions, window, centres, gx, gy, cw, ch, r2):
+    """covered[env_ids[a], cell] = True for the cells within sqrt(r2) of each rover of positions[a]."""
+    for a in range(env_ids.shape[0]):
+        for i in range(positions.shape[1]):
+            px = positions[a, i, 0]
+            py = positions[a, i, 1]
+            col0 = np.int64(np.floor(px / cw))
+            row0 = np.int64(np.floor(py / ch))
+            for k in range(window.shape[0]):
+                col = col0 + window[k, 0]
+                row = row0 + window[k, 1]
+                if col < 0 or col >= gx or row < 0 or row >= gy:
+                    continue
+                cell = row * gx + col
+                dx = centres[cell, 0] - px
+                dy = centres[cell, 1] - py
+                if dx * dx + dy * dy <= r2:
+                    covered[env_ids[a], cell] = True
+
+
+@numba.njit(cache=True)
+def _count_uncovered(covered, positions, bin_table, tx, ty, sx, sy, counts):
+    """counts[e, i, bin] = uncovered cells in each bin seen from rover i's position tile."""
+    for e in range(positions.shape[0]):
+        for i in range(positions.shape[1]):
+            ix = min(max(np.int64(positions[e, i, 0] * sx), 0), tx - 1)
+            iy = min(max(np.int64(positions[e, i, 1] * sy), 0), ty - 1)
+            bins = bin_table[iy * tx + ix]
+            for c in range(bins.shape[0]):
+                if not covered[e, c]:
+                    counts[e, i, bins[c]] += 1.0
