@@ -284,7 +284,8 @@ def test_fidelity_ladder_matrix(tmp_path: Path, monkeypatch: pytest.MonkeyPatch)
     assert Path(run_cfg["train"]["init_from"]) == parent / "checkpoints" / "final.pt"
     report = (out / "report.md").read_text()
     ladder = report.split("## The fidelity ladder", 1)[1].split("\n## ", 1)[0]
-    assert "trained on slide" in ladder and "on kinematic" in ladder and "kinematic -> slide" in ladder
+    assert "trained on kinematic, fine-tuned on slide" in ladder and "on kinematic" in ladder
+    assert "kinematic -> slide" in ladder and "What fine-tuning on a rung wins back" in ladder
     assert "Transfer gap" in ladder and "n/a" not in ladder.split("Transfer gap")[0]
     assert mpimg.imread(out / "ladder.png").shape[0] > 100
     # the same rung twice through the backends list is refused before any work

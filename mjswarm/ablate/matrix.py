@@ -1,10 +1,11 @@
 """The fidelity ladder: policies trained on every rung (a train axis) evaluated on every rung (an eval axis
 with the same value names, in ladder order), and what each step up the ladder costs.
 
-``report.matrix: {rows: TRAIN_AXIS, cols: EVAL_AXIS}`` adds three tables and ``ladder.png``: the rung x
+``report.matrix: {rows: TRAIN_AXIS, cols: EVAL_AXIS}`` adds these tables and ``ladder.png``: the rung x
 rung matrix of the primary metric; each policy's transfer gap (evaluated on another rung minus on its
-own); and each step up the ladder (rung k-1 -> k, the physical effect rung k adds) ranked by what it
-costs the policies, with seed-clustered bootstrap intervals throughout.
+own); where the train axis fine-tunes (``init_from``), what fine-tuning on a rung wins back over the policy
+it started from; and each step up the ladder (rung k-1 -> k, the physical effect rung k adds) ranked by
+what it costs the policies, with seed-clustered bootstrap intervals throughout.
 """
 
 from __future__ import annotations
@@ -42,10 +43,14 @@ def ladder(grid: GridSpec, cells: list[Cell], records: Records, png: Path) -> st
     def ev(trained: str, on: str) -> Any:
         return samples(select(cells, "eval", **{rows.name: trained, cols.name: on}), records, metric)
 
+    def name(r: str) -> str:  # a fine-tuned rung says where it started
+        start = rows.init_from.get(r)
+        return f"trained on {r}" if start is None else f"{name(start)}, fine-tuned on {r}"
+
     values = np.full((len(rows.values), len(cols.values)), np.nan)
     table = []
     for i, r in enumerate(rows.values):
-        line = [f"trained on {r}"]
+        line = [name(r)]
         for j, c in enumerate(cols.values):
             est = estimate(ev(r, c))
             values[i, j] = est.mean
@@ -55,11 +60,17 @@ def ladder(grid: GridSpec, cells: list[Cell], records: Records, png: Path) -> st
              + _md(["", *(f"on {c}" for c in cols.values)], table)]
 
     shared = [r for r in rows.values if r in cols.values]
-    gaps = [[f"trained on {r}", *(gap(ev(r, c), ev(r, r)).fmt() if c != r else "-" for c in cols.values)]
+    gaps = [[name(r), *(gap(ev(r, c), ev(r, r)).fmt() if c != r else "-" for c in cols.values)]
             for r in shared]
     if gaps:
         parts.append(f"Transfer gap: {label} on the column's rung minus on the policy's own rung\n\n"
                      + _md(["", *(f"on {c}" for c in cols.values)], gaps))
+    tuned = [[f"on {r}", estimate(ev(start, r)).fmt(), estimate(ev(r, r)).fmt(), gap(ev(r, r), ev(start, r)).fmt()]
+             for r, start in rows.init_from.items() if r in cols.values]
+    if tuned:
+        parts.append(f"What fine-tuning on a rung wins back: {label} of the policy it started from and of the "
+                     "fine-tuned one, both on that rung\n\n"
+                     + _md(["rung", "before fine-tuning", "fine-tuned", "fine-tuned - before"], tuned))
 
     steps = []
     order = list(cols.values)
@@ -77,8 +88,8 @@ def ladder(grid: GridSpec, cells: list[Cell], records: Records, png: Path) -> st
             f"Each step up the ladder, ranked by its mean change in {label} over the policies (most costly first): "
             "the same policy evaluated on the upper rung minus the lower one; the last column compares the "
             "policies trained on each of the two rungs, each on its own\n\n"
-            + _md(["step", *(f"trained on {r}" for r in rows.values), "own-rung policies"], [s[1] for s in ranked]))
-    _plot(values, list(rows.values), list(cols.values), label, png)
+            + _md(["step", *(name(r) for r in rows.values), "own-rung policies"], [s[1] for s in ranked]))
+    _plot(values, [name(r) for r in rows.values], list(cols.values), label, png)
     return "\n\n".join(parts)
 
 
@@ -88,7 +99,7 @@ def _plot(values: np.ndarray, rows: list[str], cols: list[str], label: str, path
     for (i, j), v in np.ndenumerate(values):
         ax.text(j, i, "n/a" if np.isnan(v) else f"{v:.1f}", ha="center", va="center", color="w")
     ax.set_xticks(range(len(cols)), [f"on {c}" for c in cols], rotation=20)
-    ax.set_yticks(range(len(rows)), [f"trained on {r}" for r in rows])
+    ax.set_yticks(range(len(rows)), rows)
     ax.set_title(f"{label}: trained on a rung x evaluated on a rung", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
