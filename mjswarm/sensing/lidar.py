@@ -174,7 +174,7 @@ def ray_rects(
 
 def ray_walls(origins: np.ndarray, dirs: np.ndarray, map_size: tuple[float, float]) -> np.ndarray:
     """Distance along each beam to the map boundary, seen from inside: [M, B]."""
-    inv = 1.0 / np.where(np.abs(dirs) < 1e-12, 1e-12, dirs)  # [B, 2]
+    inv = _inverse_dirs(dirs)  # [B, 2]
     t = np.full((origins.shape[0], dirs.shape[0]), np.inf)
     for axis, size in enumerate(map_size):
         o = origins[:, axis, None]
