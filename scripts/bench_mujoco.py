@@ -3,7 +3,13 @@
 guidance_steps_per_s: env steps per wall-clock second of one env (7 rovers, 140 targets, 15 rocks, LIDAR and the
 occupancy grid included) per rover model and occupancy mode, with the process pinned to one core
 (llvmpipe's render threads too); rays_per_s: the mj_multiRay LIDAR alone, on that core;
-workers: total env steps/s of --envs slide envs in 1, 2, ... worker processes (env.workers) on every core;
+workers: total env steps/s of --envs slide envs in 1, 2, ... worker processes (env.workers) on every core,
+over --scaling-steps steps (several episodes: one episode's layouts cost each shard differently), the
+counts' timed runs taken in turn so that their ratio sees one machine speed;
+workers_independent: the same envs split the same way into processes that never talk to each other, timed
+in turn with the pool: what the cores give to perfectly parallel work at that moment (on a VM two cores
+can slow each other down), so workers_ceiling_ratio is the most a pool could scale and
+workers_efficiency the pool's share of it;
 workers_diffdrive: the same for the diffdrive rover; threads: the same envs in one process, stepped by
 1, 2, ... physics threads (env.mujoco.workers).
 guidance_steps_per_cpu_s: the same per second of this process's CPU time, the fairer number
@@ -14,17 +20,21 @@ only), the machine-speed reference DESIGN.md quotes (~1,100) to read the other n
 terrain_raster / diffdrive_terrain_raster: the slide / diffdrive rover on env.mujoco.world=terrain (the
 layout's heightfield, ground-relative LIDAR), raster occupancy.
 
-    .venv/bin/python scripts/bench_mujoco.py [--steps 200] [--envs 16] [--workers 1 2] [--cpu 0] [--repeats 3]
+    .venv/bin/python scripts/bench_mujoco.py [--steps 200] [--envs 16] [--workers 1 2] [--scaling-steps 300]
+                                             [--cpu 0] [--repeats 3]
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import json
+import multiprocessing
 import os
 import time
 from collections.abc import Iterator
+from typing import Any
 
 from mjswarm.gl import select_gl_backend  # noqa: E402
 
@@ -33,10 +43,12 @@ select_gl_backend(strict=False)  # before mujoco is first imported
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from mjswarm.envs import make_env  # noqa: E402
+from mjswarm.envs import SwarmEnv, make_env  # noqa: E402
 from mjswarm.envs.config import EnvConfig  # noqa: E402
 from mjswarm.envs.mujoco.rover import load_rover  # noqa: E402
 from mjswarm.envs.mujoco.scene import add_rovers  # noqa: E402
+from mjswarm.envs.workers import THREAD_VARS, shards  # noqa: E402
+from mjswarm.typedconfig import from_dict, to_dict  # noqa: E402
 
 
 def env_config(rover: str, occupancy: str, num_envs: int = 1, workers: int = 1, world: str = "flat",
@@ -54,24 +66,85 @@ def env_config(rover: str, occupancy: str, num_envs: int = 1, workers: int = 1, 
 def steps_per_s(cfg: EnvConfig, steps: int, repeats: int = 1, seed: int = 0) -> tuple[float, float]:
     """(env steps per wall-clock second, per second of this process's CPU time), each the median
     over ``repeats`` timed runs of ``steps`` steps: the shared machine's speed drifts."""
+    return interleaved_steps_per_s([cfg], steps, repeats, seed)[0]
+
+
+def interleaved_steps_per_s(cfgs: list[EnvConfig], steps: int, repeats: int = 1,
+                            seed: int = 0) -> list[tuple[float, float]]:
+    """``steps_per_s`` of each config, their environments open together and their timed runs taken in
+    turn (config 1, 2, ..., 1, 2, ...): a ratio between configs then sees the same drift of the machine."""
+    envs = [make_env(cfg) for cfg in cfgs]
+    try:
+        rngs = [warm_up(env, cfg, seed) for env, cfg in zip(envs, cfgs, strict=True)]
+        rates: list[list[tuple[float, float]]] = [[] for _ in cfgs]
+        for _ in range(repeats):
+            for i, (env, cfg, rng) in enumerate(zip(envs, cfgs, rngs, strict=True)):
+                rates[i].append(timed_run(env, cfg, rng, steps))
+        return [(float(np.median([w for w, _ in r])), float(np.median([c for _, c in r]))) for r in rates]
+    finally:
+        for env in envs:
+            env.close()
+
+
+def warm_up(env: SwarmEnv, cfg: EnvConfig, seed: int) -> np.random.Generator:
+    """Reset ``env`` and step it a few times (renderer, caches); the generator of its actions."""
+    env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    for _ in range(5):
+        env.step(rng.uniform(-2, 2, (cfg.num_envs, cfg.num_agents, 2)))
+    return rng
+
+
+def timed_run(env: SwarmEnv, cfg: EnvConfig, rng: np.random.Generator, steps: int) -> tuple[float, float]:
+    """(env steps per wall-clock second, per CPU second of this process) over ``steps`` random steps."""
+    actions = rng.uniform(-2, 2, (steps, cfg.num_envs, cfg.num_agents, 2))
+    start, cpu_start = time.perf_counter(), time.process_time()
+    for a in actions:
+        env.step(a)
+    n = cfg.num_envs * steps
+    return n / (time.perf_counter() - start), n / (time.process_time() - cpu_start)
+
+
+def _independent_shard(cfg_data: dict, steps: int, seed: int, barrier: Any, queue: Any) -> None:
+    """One process of ``independent_steps_per_s``: its envs stepped ``steps`` times after the barrier."""
+    cfg = from_dict(EnvConfig, cfg_data, "env")
     env = make_env(cfg)
     try:
-        env.reset(seed=seed)
-        rng = np.random.default_rng(seed)
-        for _ in range(5):  # warm-up: renderer, caches
-            env.step(rng.uniform(-2, 2, (cfg.num_envs, cfg.num_agents, 2)))
-        wall, cpu = [], []
-        n = cfg.num_envs * steps
-        for _ in range(repeats):
-            actions = rng.uniform(-2, 2, (steps, cfg.num_envs, cfg.num_agents, 2))
-            start, cpu_start = time.perf_counter(), time.process_time()
-            for k in range(steps):
-                env.step(actions[k])
-            wall.append(n / (time.perf_counter() - start))
-            cpu.append(n / (time.process_time() - cpu_start))
-        return float(np.median(wall)), float(np.median(cpu))
+        rng = warm_up(env, cfg, seed)
+        actions = rng.uniform(-2, 2, (steps, cfg.num_envs, cfg.num_agents, 2))
+        barrier.wait()
+        start = time.perf_counter()  # CLOCK_MONOTONIC: one clock for every process of the machine
+        for a in actions:
+            env.step(a)
+        queue.put((start, time.perf_counter()))
     finally:
         env.close()
+
+
+def independent_steps_per_s(cfg: EnvConfig, procs: int, steps: int, seed: int = 0) -> float:
+    """Env steps/s of ``cfg``'s envs split as a pool of ``procs`` workers splits them, but each part in a
+    process of its own that never talks to the others: what the machine's cores give to perfectly parallel
+    work right now, the ceiling a pool's scaling is read against (a VM's cores can slow each other down)."""
+    ctx = multiprocessing.get_context("spawn")
+    barrier, queue = ctx.Barrier(procs), ctx.Queue()
+    parts = [to_dict(dataclasses.replace(cfg, num_envs=count, workers=1)) for _, count in shards(cfg.num_envs, procs)]
+    saved = {k: os.environ.get(k) for k in THREAD_VARS}
+    os.environ.update(dict.fromkeys(THREAD_VARS, "1"))  # as the pool's workers run
+    try:
+        children = [ctx.Process(target=_independent_shard, args=(part, steps, seed + k, barrier, queue))
+                    for k, part in enumerate(parts)]
+        for child in children:
+            child.start()
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+    spans = [queue.get(timeout=600) for _ in children]
+    for child in children:
+        child.join()
+    return cfg.num_envs * steps / (max(end for _, end in spans) - min(start for start, _ in spans))
 
 
 def rays_per_s(repeats: int = 200) -> float:
@@ -152,6 +225,9 @@ def main() -> None:
     p.add_argument("--steps", type=int, default=200, help="timed env steps per slide measurement")
     p.add_argument("--envs", type=int, default=16, help="environments for the worker scaling runs (a training's 16)")
     p.add_argument("--workers", type=int, nargs="+", default=[1, 2], help="worker-process (and thread) counts")
+    p.add_argument("--scaling-steps", type=int, default=300,
+                   help="timed env steps per worker-scaling run (the slide rover's; diffdrive a tenth): several "
+                        "100-step episodes, so the shards' layouts average out")
     p.add_argument("--cpu", type=int, default=0, help="the core the one-env measurements run on")
     p.add_argument("--repeats", type=int, default=3, help="timed runs per measurement; the median is printed")
     args = p.parse_args()
@@ -172,14 +248,39 @@ def main() -> None:
         result["rays_per_s"] = round(rays_per_s())
         result["reference_bare_rovers_steps_per_s"] = round(bare_rovers_per_s(args.repeats), 1)
     def scaling(rover: str, steps: int, **kw: int) -> dict[str, float]:
-        return {str(w): round(steps_per_s(env_config(rover, "raster", args.envs, **{k: w for k in kw}), steps,
-                                          args.repeats)[0], 1) for w in args.workers}
+        cfgs = [env_config(rover, "raster", args.envs, **{k: w for k in kw}) for w in args.workers]
+        rates = interleaved_steps_per_s(cfgs, steps, args.repeats)
+        return {str(w): round(wall, 1) for w, (wall, _) in zip(args.workers, rates, strict=True)}
 
-    result["workers"] = scaling("slide", args.steps // 2, workers=1)
-    result["workers_diffdrive"] = scaling("diffdrive", max(10, args.steps // 10), workers=1)
-    result["threads"] = scaling("slide", args.steps // 2, threads=1)
-    most, one = result["workers"][str(args.workers[-1])], result["workers"][str(args.workers[0])]
-    result["workers_ratio"] = round(most / one, 2)
+    def pool_scaling(rover: str, steps: int) -> tuple[dict[str, float], dict[str, float]]:
+        """The pool's env steps/s per worker count and, taken in turn with them, the same envs in as many
+        independent processes (the ceiling): medians over the repeats."""
+        cfgs = [env_config(rover, "raster", args.envs, workers=w) for w in args.workers]
+        pool: dict[str, list[float]] = {str(w): [] for w in args.workers}
+        ceiling: dict[str, list[float]] = {str(w): [] for w in args.workers if w > 1}
+        envs = [make_env(cfg) for cfg in cfgs]
+        try:
+            rngs = [warm_up(env, cfg, 0) for env, cfg in zip(envs, cfgs, strict=True)]
+            for repeat in range(args.repeats):
+                for w, env, cfg, rng in zip(args.workers, envs, cfgs, rngs, strict=True):
+                    pool[str(w)].append(timed_run(env, cfg, rng, steps)[0])
+                    if w > 1:
+                        ceiling[str(w)].append(independent_steps_per_s(cfg, w, steps, seed=100 * repeat))
+        finally:
+            for env in envs:
+                env.close()
+        median = lambda runs: {k: round(float(np.median(v)), 1) for k, v in runs.items()}  # noqa: E731
+        return median(pool), median(ceiling)
+
+    result["workers"], result["workers_independent"] = pool_scaling("slide", args.scaling_steps)
+    result["workers_diffdrive"], result["workers_diffdrive_independent"] = pool_scaling(
+        "diffdrive", max(10, args.scaling_steps // 10))
+    result["threads"] = scaling("slide", args.scaling_steps, threads=1)
+    one, most = str(args.workers[0]), str(args.workers[-1])
+    result["workers_ratio"] = round(result["workers"][most] / result["workers"][one], 2)
+    if most in result["workers_independent"]:
+        result["workers_ceiling_ratio"] = round(result["workers_independent"][most] / result["workers"][one], 2)
+        result["workers_efficiency"] = round(result["workers"][most] / result["workers_independent"][most], 2)
     result["workers_setup"] = (
         f"raster occupancy, {args.envs} envs, total env steps/s on {len(os.sched_getaffinity(0))} cores; workers: "
         "processes (env.workers), threads: physics threads in one process (env.mujoco.workers)"

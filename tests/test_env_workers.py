@@ -210,3 +210,17 @@ def test_resume_with_other_workers_names_the_shards(tmp_path: Path, monkeypatch:
         sys.argv = old
     err = capsys.readouterr().err
     assert "env.workers=2 worker shards" in err and "changed" not in err
+
+
+def test_bench_ceiling_runs_independent_processes(monkeypatch):
+    """scripts/bench_mujoco.py reads a pool's scaling against the same envs in processes that never talk:
+    its helper really steps each part in a process of its own, times the whole span, and leaves this
+    process's thread settings as they were."""
+    import importlib
+
+    monkeypatch.syspath_prepend(str(ROOT / "scripts"))  # spawned children import the helper from there
+    bench = importlib.import_module("bench_mujoco")
+    before = {k: os.environ.get(k) for k in bench.THREAD_VARS}
+    rate = bench.independent_steps_per_s(config(num_envs=3, workers=2), procs=2, steps=4)
+    assert np.isfinite(rate) and rate > 0
+    assert {k: os.environ.get(k) for k in bench.THREAD_VARS} == before

@@ -34,7 +34,7 @@ from mjswarm.typedconfig import from_dict, to_dict
 OBS_FIELDS = ("lidar", "positions", "grid", "features")
 INFO_FIELDS = ("found", "collided", "agent_collisions", "obstacle_collisions", "physics_reset")
 STEP_FIELDS = ("rewards", "terminated", "truncated", *INFO_FIELDS)
-_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 """Thread-count variables a spawned worker starts with set to 1 (read when numpy and torch load)."""
 SCENE_FIELDS = ("state_positions", "targets", "targets_valid", "targets_alive", "obstacles", "obstacles_valid")
 
@@ -261,8 +261,8 @@ class WorkerPoolEnv:
         ctx = multiprocessing.get_context("spawn")
         # A worker is one core's worth of work: math libraries that start a thread per core in every worker
         # (OpenMP, OpenBLAS) oversubscribe the machine and spin (measured: 2 workers slower than 1 without this).
-        saved = {k: os.environ.get(k) for k in _THREAD_VARS}
-        os.environ.update(dict.fromkeys(_THREAD_VARS, "1"))
+        saved = {k: os.environ.get(k) for k in THREAD_VARS}
+        os.environ.update(dict.fromkeys(THREAD_VARS, "1"))
         try:
             self._spawn(ctx, data)
         finally:
