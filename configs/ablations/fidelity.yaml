@@ -1,51 +1,62 @@
-# Sim-to-sim transfer and fidelity knobs (issue #6, items 2-3).
-# IPPO, mixed reward, rich layouts, 7 rovers, trained on each backend; every policy evaluated on
-# both backends. On the mujoco side one knob at a time is moved away from the default slide rover:
-# toward the kinematic model (stiffer gains / more force, longer guidance period: the rover
-# reaches its setpoint as the kinematic model assumes), finer timesteps than the slide rover's
-# 0.01 s (0.005, 0.002), or away from it (soft gains, low force limit, short guidance period,
-# differential drive, differential drive on a slippery ground (wheel friction 0.3), LIDAR noise,
-# one step of action latency).
-# The report ranks the knobs by how much each shrinks the sim-to-sim gap in targets explored.
+# The fidelity ladder (issue #13, item 5; results/fidelity): the default IPPO learner trained on the kinematic
+# model (3.0M agent-samples, fresh), then fine-tuned from that policy on each MuJoCo rung - the slide rover, the diffdrive
+# rover, the diffdrive rover on rough terrain - for 500k agent-samples (init_from), 3 seeds each; every policy
+# evaluated on every rung. The report's ladder section gives the rung x rung matrix, each policy's transfer gap
+# and which step up the ladder (which physical effect) costs the most targets.
+#   mjswarm-ablate configs/ablations/fidelity.yaml --resume --workers 2 --threads 1
+# Why fine-tuning: a guidance step of the diffdrive rover (1.5 s of 0.01 s physics for 7 rovers) costs ~100x a
+# kinematic one, so 3.0M fresh samples there would take ~4 h a seed on one core. Fine-tuning the kinematic
+# policy is what a robotics team does with a cheap simulator: the matrix then shows both what the kinematic
+# policy loses zero-shot on each rung and what training on that rung wins back.
+# Each axis value sets env.backend itself, so the grid lists one backend and the labels follow the config.
 name: fidelity
 description: >
-  Transfer matrix kinematic <-> mujoco for IPPO (mixed reward, rich layouts, 7 rovers), and one
-  fidelity knob at a time on the mujoco evaluation side.
-base: ../default.yaml
+  Default IPPO (configs/ippo.yaml: LIDAR + position, last action, time and coverage memory) trained on the
+  kinematic rung (3.0M agent-samples) and fine-tuned from it on each MuJoCo rung - slide rover, diffdrive
+  rover, diffdrive rover on terrain - (500k agent-samples), then evaluated on every rung, on 7 rovers, 140
+  targets, rich layouts, mixed reward, 100 guidance steps.
+base: ../ippo.yaml
 overrides:
-  algo.name: ippo
-  env.occupancy_grid: false
-  env.reward_type: mixed
-  env.layout.mode: rich
   train.device: cpu
-  train.checkpoint_every: 1000
-train_backends: [kinematic, mujoco]
-eval_backends: [kinematic, mujoco]
+  train.checkpoint_every: 10
+  env.occupancy: raster  # IPPO's critic needs no grid; no rung renders
+train_backends: [kinematic]
+eval_backends: [kinematic]
 seeds: [0, 1, 2]
 axes:
-  - name: knob
-    stage: eval
-    backends: [mujoco]
+  - name: trained
+    stage: train
     values:
-      default: {}
-      stiff_gains: {env.mujoco.kp: 11520.0, env.mujoco.kv: 960.0, env.mujoco.force_limit: 6000.0}
-      long_guidance: {env.mujoco.guidance_period: 1.0}
-      fine_timestep: {env.mujoco.timestep: 0.002}
-      timestep_5ms: {env.mujoco.timestep: 0.005}
-      soft_gains: {env.mujoco.kp: 720.0, env.mujoco.kv: 240.0}
-      low_force: {env.mujoco.force_limit: 200.0}
-      short_guidance: {env.mujoco.guidance_period: 0.25}
-      diffdrive: {env.mujoco.rover: diffdrive}
-      lidar_noise: {env.lidar_noise: 0.05}
-      latency1: {env.action_latency: 1}
-      diffdrive_slippery: {env.mujoco.rover: diffdrive, env.mujoco.ground_friction: 0.3}
+      kinematic: {}
+      slide: {env.backend: mujoco, env.mujoco.rover: slide, env.mujoco.guidance_period: 0.5,
+              train.total_samples: 500000}
+      diffdrive: {env.backend: mujoco, env.mujoco.rover: diffdrive, env.mujoco.guidance_period: 1.5,
+                  train.total_samples: 500000}
+      diffdrive_terrain: {env.backend: mujoco, env.mujoco.rover: diffdrive, env.mujoco.guidance_period: 1.5,
+                          env.mujoco.world: terrain, train.total_samples: 500000}
+    init_from: {slide: kinematic, diffdrive: kinematic, diffdrive_terrain: kinematic}
+  - name: "on"
+    stage: eval
+    values:
+      kinematic: {env.backend: kinematic}
+      slide: {env.backend: mujoco, env.mujoco.rover: slide, env.mujoco.guidance_period: 0.5,
+              env.mujoco.world: flat}
+      diffdrive: {env.backend: mujoco, env.mujoco.rover: diffdrive, env.mujoco.guidance_period: 1.5,
+                  env.mujoco.world: flat}
+      diffdrive_terrain: {env.backend: mujoco, env.mujoco.rover: diffdrive, env.mujoco.guidance_period: 1.5,
+                          env.mujoco.world: terrain}
 budgets:
-  train_samples: 96000
-  eval_episodes: 10
+  train_samples: 3000000
+  eval_episodes: 20
   eval_num_envs: 10
+  eval_seed: 20261215
+  torch_threads: 1
 report:
-  knob_axis: knob
+  matrix: {rows: trained, cols: "on"}
   notes: >
-    Budgets are tiny next to the thesis (~1.2-2 x 10^5 episodes of 700 agent-samples): 96,000
-    agent-samples per training is ~140 episodes, so the policies are early-training policies; the
-    gaps measure how the same weights behave under each physics, not converged performance.
+    Budget: the kinematic policies train fresh for 3.0M agent-samples (the thesis grid's IPPO budget); each
+    MuJoCo rung's policies start from the kinematic policy of the same seed and train 500k agent-samples more
+    on that rung (fine-tuning, fresh optimisers), so a rung's row is "kinematic, then this rung". One torch
+    thread, two cells at a time on the 2-core machine. Evaluation: 20 deterministic episodes per (policy, rung)
+    on rich layouts from evaluation seed 20261215, never used in training; terrain follows each layout's seed,
+    so every rung plays the same layouts.

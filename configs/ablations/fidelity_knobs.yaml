@@ -1,0 +1,56 @@
+# Which physical knob opens the kinematic-to-MuJoCo gap (results/fidelity_knobs): the fidelity ladder's
+# kinematic IPPO policies (configs/ablations/fidelity.yaml: 3.0M agent-samples, 3 seeds, reused from
+# results/fidelity) evaluated on the kinematic model and on the slide rover with one knob at a time moved:
+# toward the kinematic model (stiffer gains and more force, a longer guidance period: the rover reaches its
+# setpoint as the kinematic model assumes; finer timesteps than the slide rover's 0.01 s), or away from it
+# (soft gains, a low force limit, a short guidance period, the diffdrive rover, the diffdrive rover on slippery
+# ground, LIDAR noise, one step of action latency). The report ranks the knobs by how much each shrinks the gap.
+#   mjswarm-ablate configs/ablations/fidelity_knobs.yaml --resume --workers 2 --threads 1 --reuse results/fidelity
+# The training settings are the ladder's kinematic rung's exactly, so --reuse finds its policies by digest.
+name: fidelity_knobs
+description: >
+  The fidelity ladder's kinematic IPPO policies (3.0M agent-samples; LIDAR + position, last action, time and
+  coverage memory; mixed reward, rich layouts, 7 rovers) evaluated on the kinematic model and on the MuJoCo
+  slide rover with one fidelity knob at a time moved away from its defaults.
+base: ../ippo.yaml
+overrides:
+  train.device: cpu
+  train.checkpoint_every: 10
+  env.occupancy: raster  # IPPO's critic needs no grid; no evaluation renders
+train_backends: [kinematic]
+eval_backends: [kinematic, mujoco]
+seeds: [0, 1, 2]
+axes:
+  - name: knob
+    stage: eval
+    backends: [mujoco]
+    values:
+      default: {env.mujoco.rover: slide, env.mujoco.guidance_period: 0.5}
+      stiff_gains: {env.mujoco.rover: slide, env.mujoco.guidance_period: 0.5, env.mujoco.kp: 11520.0,
+                    env.mujoco.kv: 960.0, env.mujoco.force_limit: 6000.0}
+      long_guidance: {env.mujoco.rover: slide, env.mujoco.guidance_period: 1.0}
+      fine_timestep: {env.mujoco.rover: slide, env.mujoco.guidance_period: 0.5, env.mujoco.timestep: 0.002}
+      timestep_5ms: {env.mujoco.rover: slide, env.mujoco.guidance_period: 0.5, env.mujoco.timestep: 0.005}
+      soft_gains: {env.mujoco.rover: slide, env.mujoco.guidance_period: 0.5, env.mujoco.kp: 720.0,
+                   env.mujoco.kv: 240.0}
+      low_force: {env.mujoco.rover: slide, env.mujoco.guidance_period: 0.5, env.mujoco.force_limit: 200.0}
+      short_guidance: {env.mujoco.rover: slide, env.mujoco.guidance_period: 0.25}
+      diffdrive: {env.mujoco.rover: diffdrive, env.mujoco.guidance_period: 1.5}
+      diffdrive_slippery: {env.mujoco.rover: diffdrive, env.mujoco.guidance_period: 1.5,
+                           env.mujoco.ground_friction: 0.3}
+      lidar_noise: {env.mujoco.rover: slide, env.mujoco.guidance_period: 0.5, env.lidar_noise: 0.05}
+      latency1: {env.mujoco.rover: slide, env.mujoco.guidance_period: 0.5, env.action_latency: 1}
+budgets:
+  train_samples: 3000000
+  eval_episodes: 20
+  eval_num_envs: 10
+  eval_seed: 20261215
+  torch_threads: 1
+report:
+  knob_axis: knob
+  notes: >
+    The policies are the fidelity ladder's kinematic rung (results/fidelity): 3.0M agent-samples each, their
+    curves flat over the last tenth (see that report). Evaluation: 20 deterministic episodes per (policy, knob)
+    on rich layouts from evaluation seed 20261215, never used in training; every knob plays the same layouts.
+    The slide rover's defaults: kp 2880 N/m, kv 480 N s/m, force limit 1500 N, 0.01 s timestep, 0.5 s guidance
+    period; stiff_gains quadruples kp and doubles kv, soft_gains quarters kp and halves kv.
