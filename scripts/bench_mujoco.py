@@ -47,7 +47,7 @@ from mjswarm.envs import SwarmEnv, make_env  # noqa: E402
 from mjswarm.envs.config import EnvConfig  # noqa: E402
 from mjswarm.envs.mujoco.rover import load_rover  # noqa: E402
 from mjswarm.envs.mujoco.scene import add_rovers  # noqa: E402
-from mjswarm.envs.workers import THREAD_VARS, shards  # noqa: E402
+from mjswarm.envs.workers import shards, single_threaded_children  # noqa: E402
 from mjswarm.typedconfig import from_dict, to_dict  # noqa: E402
 
 
@@ -128,19 +128,11 @@ def independent_steps_per_s(cfg: EnvConfig, procs: int, steps: int, seed: int = 
     ctx = multiprocessing.get_context("spawn")
     barrier, queue = ctx.Barrier(procs), ctx.Queue()
     parts = [to_dict(dataclasses.replace(cfg, num_envs=count, workers=1)) for _, count in shards(cfg.num_envs, procs)]
-    saved = {k: os.environ.get(k) for k in THREAD_VARS}
-    os.environ.update(dict.fromkeys(THREAD_VARS, "1"))  # as the pool's workers run
-    try:
-        children = [ctx.Process(target=_independent_shard, args=(part, steps, seed + k, barrier, queue))
-                    for k, part in enumerate(parts)]
+    children = [ctx.Process(target=_independent_shard, args=(part, steps, seed + k, barrier, queue))
+                for k, part in enumerate(parts)]
+    with single_threaded_children():  # as the pool's workers run
         for child in children:
             child.start()
-    finally:
-        for k, v in saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
     spans = [queue.get(timeout=600) for _ in children]
     for child in children:
         child.join()

@@ -16,7 +16,7 @@ from helpers import TINY_RUN
 
 from mjswarm.envs import make_env
 from mjswarm.envs.config import EnvConfig
-from mjswarm.envs.workers import WorkerPoolEnv, shards
+from mjswarm.envs.workers import THREAD_VARS, WorkerPoolEnv, shards
 from mjswarm.typedconfig import ConfigError, from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -220,7 +220,7 @@ def test_bench_ceiling_runs_independent_processes(monkeypatch):
 
     monkeypatch.syspath_prepend(str(ROOT / "scripts"))  # spawned children import the helper from there
     bench = importlib.import_module("bench_mujoco")
-    before = {k: os.environ.get(k) for k in bench.THREAD_VARS}
+    before = {k: os.environ.get(k) for k in THREAD_VARS}
     rate = bench.independent_steps_per_s(config(num_envs=3, workers=2), procs=2, steps=4)
     assert np.isfinite(rate) and rate > 0
-    assert {k: os.environ.get(k) for k in bench.THREAD_VARS} == before
+    assert {k: os.environ.get(k) for k in THREAD_VARS} == before

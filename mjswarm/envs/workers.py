@@ -14,10 +14,12 @@ workers are spawned (no forked MuJoCo or GL state) and die with their parent.
 
 from __future__ import annotations
 
+import contextlib
 import io
 import multiprocessing
 import os
 import traceback
+from collections.abc import Iterator
 from dataclasses import dataclass
 from multiprocessing import shared_memory
 from typing import Any
@@ -36,6 +38,23 @@ INFO_FIELDS = ("found", "collided", "agent_collisions", "obstacle_collisions", "
 STEP_FIELDS = ("rewards", "terminated", "truncated", *INFO_FIELDS)
 THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 """Thread-count variables a spawned worker starts with set to 1 (read when numpy and torch load)."""
+
+
+@contextlib.contextmanager
+def single_threaded_children() -> Iterator[None]:
+    """Processes started inside the block start with ``THREAD_VARS`` set to 1; this process's are restored.
+    A worker is one core's worth of work: math libraries that start a thread per core in every worker
+    (OpenMP, OpenBLAS) oversubscribe the machine and spin (measured: 2 workers slower than 1 without this)."""
+    saved = {k: os.environ.get(k) for k in THREAD_VARS}
+    os.environ.update(dict.fromkeys(THREAD_VARS, "1"))
+    try:
+        yield
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
 SCENE_FIELDS = ("state_positions", "targets", "targets_valid", "targets_alive", "obstacles", "obstacles_valid")
 
 
@@ -258,19 +277,8 @@ class WorkerPoolEnv:
         self.grid_shape = self._views["grid"].shape[1:] if "grid" in self._views else None
 
     def _start_processes(self, data: dict) -> None:
-        ctx = multiprocessing.get_context("spawn")
-        # A worker is one core's worth of work: math libraries that start a thread per core in every worker
-        # (OpenMP, OpenBLAS) oversubscribe the machine and spin (measured: 2 workers slower than 1 without this).
-        saved = {k: os.environ.get(k) for k in THREAD_VARS}
-        os.environ.update(dict.fromkeys(THREAD_VARS, "1"))
-        try:
-            self._spawn(ctx, data)
-        finally:
-            for k, v in saved.items():
-                if v is None:
-                    os.environ.pop(k, None)
-                else:
-                    os.environ[k] = v
+        with single_threaded_children():
+            self._spawn(multiprocessing.get_context("spawn"), data)
         # The parent steps the first shard itself while the workers step theirs: W processes for W shards, so
         # a pool as large as the machine never has a process more than it has cores.
         first, count = self.shards[0]
