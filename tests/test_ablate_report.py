@@ -122,3 +122,32 @@ def test_learner_table_against_the_reference(tmp_path: Path) -> None:
         bad = {**grid_data, "report": {"learner_axis": "nope"}}
         path.write_text(yaml.safe_dump(bad, sort_keys=False))
         load_grid(path)
+
+
+def test_training_table_says_whether_the_curves_flattened(tmp_path: Path) -> None:
+    """The change over the last tenth is last-tenth mean minus the tenth before, per seed, then over seeds."""
+    from mjswarm.ablate.analyses import last_tenth_change
+
+    rising = [{"targets_explored": str(float(i))} for i in range(40)]  # +4 per tenth (4 iterations a tenth)
+    flat = [{"targets_explored": "7"}] * 40
+    assert last_tenth_change(rising, "targets_explored") == pytest.approx(4.0)
+    assert last_tenth_change(flat, "targets_explored") == pytest.approx(0.0)
+    assert last_tenth_change(rising[:19], "targets_explored") is None  # too short to say
+
+    path = tmp_path / "grid.yaml"
+    path.write_text(yaml.safe_dump(GRID, sort_keys=False))
+    grid = load_grid(path)
+    cells = expand(grid)
+    records = fake_records(cells)
+    trainings = [c for c in cells if c.kind == "train" and c.labels["train_backend"] == "kinematic"
+                 and c.labels["reward"] == "local"]
+    assert len(trainings) == 2  # seeds 0 and 1
+    for c, curve in zip(trainings, (rising, flat), strict=True):
+        records[c.id]["result"]["curve"] = curve
+    from mjswarm.ablate.analyses import training_table
+
+    table = training_table(grid, cells, records)
+    row = next(line for line in table.splitlines() if line.startswith("| kinematic | local"))
+    assert "| +2.0 (+0.0 to +4.0) |" in row
+    # the synthetic records' one-iteration curves are too short to say
+    assert "| n/a |" in next(line for line in table.splitlines() if line.startswith("| mujoco | local"))

@@ -40,6 +40,17 @@ def evaluation_table(grid: GridSpec, cells: list[Cell], records: Records) -> str
     return md_table(header, rows)
 
 
+def last_tenth_change(curve: list[dict[str, Any]], metric: str) -> float | None:
+    """How much ``metric`` moved at the end of a training: its mean over the last tenth of the iterations minus
+    its mean over the tenth before (None for a curve under 20 iterations). Near zero: the curve had flattened."""
+    vals = [float(r[metric]) for r in curve if r.get(metric) not in (None, "")]
+    vals = [v for v in vals if np.isfinite(v)]
+    n = len(vals) // 10
+    if n < 2:
+        return None
+    return float(np.mean(vals[-n:]) - np.mean(vals[-2 * n : -n]))
+
+
 def training_table(grid: GridSpec, cells: list[Cell], records: Records) -> str:
     names = train_key_names(grid)
     scenario = scenario_of(cells)
@@ -54,13 +65,19 @@ def training_table(grid: GridSpec, cells: list[Cell], records: Records) -> str:
                 return "n/a"
             return f"{np.mean(vals):.1f}" + (f" +- {np.std(vals, ddof=1):.1f}" if len(vals) > 1 else "")
 
+        changes = [last_tenth_change(r["result"].get("curve", []), scenario.primary) for r in ok]
+        changes = [c for c in changes if c is not None]
+        change = "n/a" if not changes else f"{np.mean(changes):+.1f}" + (
+            f" ({min(changes):+.1f} to {max(changes):+.1f})" if len(changes) > 1 else "")
         samples_ = sorted({r["result"]["samples"] for r in ok})
         wall = [r["wall_s"] for r in ok]
         rows.append([*key, f"{len(ok)}/{len(members)}", ",".join(str(s) for s in samples_) or "n/a",
-                     col("return"), col(scenario.primary), f"{np.mean(wall):.0f}" if wall else "n/a"])
+                     col("return"), col(scenario.primary), change, f"{np.mean(wall):.0f}" if wall else "n/a"])
     header = [*names, "seeds ok", "samples", "train return (last 10%)", f"train {scenario.short} (last 10%)",
-              "wall s / seed"]
-    return md_table(header, rows)
+              "change over the last 10% (seeds)", "wall s / seed"]
+    return (f"`change over the last 10%`: the training {scenario.short} averaged over the last tenth of the "
+            "iterations minus the tenth before, the mean over seeds (their range): near zero, the learning curve "
+            "had flattened at this budget.\n\n" + md_table(header, rows))
 
 
 def _trained(cells: list[Cell], backend: str, fam: dict[str, str]) -> bool:
