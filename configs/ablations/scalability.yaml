@@ -20,9 +20,9 @@ axes:
     stage: train
     values:
       ippo_local: {algo.name: ippo, env.occupancy_grid: false, env.reward_type: local, env.layout.mode: rich,
-                   train.total_samples: 3000000}
-      mappo_mixed: {env.reward_type: mixed, env.layout.mode: rich, train.total_samples: 2000000}
-      mappo_global: {env.reward_type: global, env.layout.mode: rich, train.total_samples: 2000000}
+                   train.total_samples: 5000000}
+      mappo_mixed: {env.reward_type: mixed, env.layout.mode: rich, train.total_samples: 4000000}
+      mappo_global: {env.reward_type: global, env.layout.mode: rich, train.total_samples: 4000000}
   - name: rovers
     stage: eval
     values:
@@ -40,7 +40,7 @@ eval_overrides:
   env.layout.num_targets: 100
   env.layout.mode: rich
 budgets:
-  train_samples: 3000000
+  train_samples: 5000000
   eval_episodes: 10
   eval_num_envs: 10
   eval_seed: 20261215
@@ -48,7 +48,7 @@ budgets:
 report:
   scalability_axis: rovers
   notes: >
-    Training: the default learner (configs/default.yaml), 3.0M agent-samples for IPPO and 2.0M for MAPPO,
+    Training: the default learner (configs/default.yaml), 5.0M agent-samples for IPPO and 4.0M for MAPPO,
     taken from results/thesis (`--reuse`; the trainings' configs and digests are identical). Evaluation:
     deterministic actions on 10 rich layouts per size from evaluation seed 20261215 (never used in
     training), the same layouts for every policy at one size.

@@ -2,7 +2,7 @@
 # local, mixed, global reward x fixed, rich training layouts, plus the 3-rover global runs, 3 seeds per
 # cell. Each policy is evaluated deterministically in the fixed map (layout seed 0, as the thesis's
 # table) and on 100 rich layouts never used in training.
-#   mjswarm-ablate configs/ablations/thesis.yaml --resume --workers 2 --threads 1 --reuse results/baselines
+#   mjswarm-ablate configs/ablations/thesis.yaml --resume --workers 2 --threads 1
 # Algorithm 1 itself at the budget it affords: configs/ablations/thesis_algorithm1.yaml.
 name: thesis
 description: >
@@ -20,8 +20,8 @@ axes:
   - name: algo
     stage: train
     values:
-      ippo: {algo.name: ippo, env.occupancy_grid: false, train.total_samples: 3000000}
-      mappo: {train.total_samples: 2000000}  # MAPPO costs ~1.5x IPPO per sample on this machine
+      ippo: {algo.name: ippo, env.occupancy_grid: false, train.total_samples: 5000000}
+      mappo: {train.total_samples: 4000000}  # MAPPO's curves flatten later than IPPO's
   - name: reward
     stage: train
     values:
@@ -45,7 +45,7 @@ exclude:
 eval_overrides:
   env.max_steps: 100
 budgets:
-  train_samples: 3000000
+  train_samples: 5000000
   eval_episodes: 100
   eval_num_envs: 16
   eval_seed: 20261215
@@ -62,10 +62,9 @@ report:
     - {match: {algo: ippo, reward: global, layout: fixed_3rovers}, label: "IPPO global, 3 rovers", targets: 107}
     - {match: {algo: mappo, reward: global, layout: fixed_3rovers}, label: "MAPPO global, 3 rovers", targets: 91}
   notes: >
-    Budget: 3.0M agent-samples per IPPO training and 2.0M per MAPPO training (~4,300 and ~2,900
-    episodes of 7 rovers; the thesis trained ~1.2-2 x 10^5 episodes with Algorithm 1), one torch thread
-    per training, two at a time on the 2-core machine. The MAPPO mixed-reward rich-layout cells are the
-    committed baselines' MAPPO trainings (identical config; `--reuse results/baselines`). Algorithm 1 costs ~200 s per iteration with the
+    Budget: 5.0M agent-samples per IPPO training and 4.0M per MAPPO training (~7,100 and ~5,700
+    episodes of 7 rovers, where the baselines' curves had flattened; the thesis trained ~1.2-2 x 10^5 episodes with Algorithm 1), one torch thread
+    per training, two at a time on the 2-core machine. Algorithm 1 costs ~200 s per iteration with the
     thesis CNN critic, so this grid runs the project's default learner instead; Algorithm 1 at the 49k
     samples it affords is results/thesis_algorithm1. The fixed map is layout seed 0 with 140 targets (the
     thesis's figures show 141); the thesis table uses it, as the thesis did. A deterministic policy in
