@@ -20,7 +20,7 @@ axes:
     stage: train
     values:
       ippo: {algo.name: ippo, env.occupancy_grid: false}
-      mappo: {train.total_samples: 2000000}  # MAPPO costs ~3x IPPO per sample on this machine
+      mappo: {train.total_samples: 4000000}  # where its curve flattens (results/thesis); ~2x IPPO per sample
   # Deployment scalability (thesis Figs. 17-19): the 7-rover policies with 3 to 20 rovers for 70 steps
   # among 100 targets; the reference value `task` is the thesis task itself (7 rovers, 100 steps, 140).
   - name: rovers
