@@ -78,6 +78,10 @@ def test_digest_follows_the_config(tmp_path: Path) -> None:
         (("axes", 0, "init_from"), {"global": "local", "local": "global"}, "starts from itself"),
         (("axes", 1, "init_from"), {"dt": "default"}, "only a train-stage axis"),
         (("axes", 0, "values", "global"), {"train.init_from": "x.pt"}, "set by the axis's init_from"),
+        (("amend",), [{"match": {"knob": "dt"}, "overrides": {"train.total_samples": 1}}], "amend[0].match: unknown"),
+        (("amend",), [{"match": {"reward": "globl"}, "overrides": {}}], "not one of"),
+        (("amend",), [{"match": {"reward": "global"}, "overrides": {"trian.seed": 1}}], "did you mean 'train'"),
+        (("amend",), [{"match": {"reward": "global"}}], "must be {match"),
     ],
 )
 def test_invalid_grids_fail_before_any_work(tmp_path: Path, path: tuple, value, message: str) -> None:
@@ -148,6 +152,22 @@ def test_a_train_axis_value_may_set_its_own_budget(tmp_path: Path) -> None:
     budgets = {c.labels["algo"]: c.config["train"]["total_samples"] for c in cells if c.kind == "train"}
     assert budgets == {"ippo": BASE["budgets"]["train_samples"], "long": 12345}
     assert {c.config["train"]["seed"] for c in cells if c.kind == "train"} == set(BASE["seeds"])
+
+
+def test_amend_changes_only_the_trainings_it_matches(tmp_path: Path) -> None:
+    """A longer budget for global reward on mujoco only: those trainings (and their evaluations) change, every
+    other cell keeps its config and digest, so --resume and --reuse keep their results."""
+    plain = expand(load_grid(write(tmp_path, BASE)))
+    amended = {**BASE, "amend": [{"match": {"reward": "global", "train_backend": "mujoco"},
+                                  "overrides": {"train.total_samples": 9600}}]}
+    cells = expand(load_grid(write(tmp_path, amended)))
+    assert [c.id for c in cells] == [c.id for c in plain]
+    before = {c.id: c for c in plain}
+    for c in cells:
+        hit = c.labels["reward"] == "global" and c.labels["train_backend"] == "mujoco"
+        if c.kind == "train":
+            assert c.config["train"]["total_samples"] == (9600 if hit else 4800)
+        assert (c.digest != before[c.id].digest) == hit, c.id
 
 
 def test_fine_tunings_depend_on_the_training_they_start_from(tmp_path: Path) -> None:

@@ -82,10 +82,15 @@ def _choices(axis: AxisSpec, backend: str) -> list[str]:
     return list(axis.values)
 
 
+def _matches(match: dict[str, str], labels: dict[str, str]) -> bool:
+    """Every axis ``match`` names is in ``labels`` with that value."""
+    return all(k in labels and labels[k] == v for k, v in match.items())
+
+
 def _excluded(grid: GridSpec, labels: dict[str, str]) -> bool:
     """True when some ``exclude`` entry matches: every axis it names is in ``labels`` with that value
     (an entry naming an eval axis leaves trainings alone and drops only the matching evaluations)."""
-    return any(all(k in labels and labels[k] == v for k, v in match.items()) for match in grid.exclude)
+    return any(_matches(match, labels) for match in grid.exclude)
 
 
 def _label(parts: dict[str, str]) -> str:
@@ -111,6 +116,9 @@ def expand(grid: GridSpec) -> list[Cell]:
                 data = merge(base, {"env": {"backend": backend}, "train": budget})
                 for axis in train_axes:
                     data = merge(data, nest(axis.values[picked[axis.name]]))
+                for entry in grid.amend:
+                    if _matches(entry["match"], {"train_backend": backend, **picked}):
+                        data = merge(data, nest(entry["overrides"]))
                 data = merge(data, {"train": {"seed": seed}})
                 cid = ".".join(p for p in ("train", backend, _label(picked), f"s{seed}") if p)
                 try:

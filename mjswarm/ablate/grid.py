@@ -14,6 +14,8 @@
         stage: eval
         backends: [mujoco]              # varied only where the eval backend is mujoco
         values: {default: {}, latency2: {env.action_latency: 2}}
+    amend:                              # overrides for the trainings of some combinations
+      - {match: {reward: global}, overrides: {train.total_samples: 96000}}
     eval_overrides: {env.max_steps: 70}  # evaluation environments only
     budgets: {train_samples: 48000, eval_episodes: 10}
 
@@ -174,6 +176,10 @@ class GridSpec:
     """Training seeds (train.seed); every training cell is run once per seed."""
     exclude: list[Any] = field(default_factory=list)
     """Combinations left out: mappings axis-name -> value-name; a cell matching every entry of one is not made."""
+    amend: list[Any] = field(default_factory=list)
+    """Overrides for some combinations of train-axis values: each ``{match: {AXIS: VALUE, ...}, overrides: {dotted:
+    value}}`` applies, after the axes, to the trainings that match every entry of ``match`` (train axes and
+    ``train_backend``), e.g. a longer budget for one reward with one layout."""
     eval_overrides: Any = field(default_factory=dict)
     """Dotted overrides applied to evaluation environments only (e.g. env.max_steps, env.layout.num_targets)."""
     budgets: BudgetSpec = field(default_factory=BudgetSpec)
@@ -219,6 +225,12 @@ class GridSpec:
             _check_match(row.match, selectable, f"report.thesis[{i}].match")
         for i, match in enumerate(self.exclude):
             _check_match(match, selectable, f"exclude[{i}]")
+        trainable = {k: v for k, v in selectable.items() if k == "train_backend" or k in train_axes}
+        for i, entry in enumerate(self.amend):
+            require(isinstance(entry, dict) and set(entry) == {"match", "overrides"}, f"amend[{i}]",
+                    f"must be {{match: {{TRAIN_AXIS: VALUE}}, overrides: {{dotted.key: value}}}}, got {entry!r}")
+            _check_match(entry["match"], trainable, f"amend[{i}].match")
+            check_overrides(entry["overrides"], f"amend[{i}].overrides")
         if self.report.thesis_eval is not None:
             _check_match(self.report.thesis_eval, selectable, "report.thesis_eval")
 
