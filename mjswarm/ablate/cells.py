@@ -111,7 +111,7 @@ def expand(grid: GridSpec) -> list[Cell]:
             if _excluded(grid, {"train_backend": backend, **picked}):
                 continue
             for seed in grid.seeds:
-                # the grid's budget, unless a train-axis value gives its cells their own train.total_samples
+                # the grid's budget, unless a train-axis value or an amend entry gives its cells their own
                 budget = {"total_samples": grid.budgets.train_samples}
                 data = merge(base, {"env": {"backend": backend}, "train": budget})
                 for axis in train_axes:
