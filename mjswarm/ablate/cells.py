@@ -111,7 +111,7 @@ def expand(grid: GridSpec) -> list[Cell]:
             if _excluded(grid, {"train_backend": backend, **picked}):
                 continue
             for seed in grid.seeds:
-                # the grid's budget, unless a train-axis value or an amend entry gives its cells their own
+                # the grid's budget, unless a train-axis value or an amend entry sets train.total_samples
                 budget = {"total_samples": grid.budgets.train_samples}
                 data = merge(base, {"env": {"backend": backend}, "train": budget})
                 for axis in train_axes:
