@@ -151,3 +151,26 @@ def test_training_table_says_whether_the_curves_flattened(tmp_path: Path) -> Non
     assert "| +2.0 (+0.0 to +4.0) |" in row
     # the synthetic records' one-iteration curves are too short to say
     assert "| n/a |" in next(line for line in table.splitlines() if line.startswith("| mujoco | local"))
+
+
+def test_a_fine_tunings_curve_continues_its_parents(tmp_path: Path) -> None:
+    """A fine-tuning (init_from) is plotted from where its parent's curve ended, in samples and wall seconds."""
+    from mjswarm.ablate.plots import continued_curve, lineage_offset
+
+    data = {**GRID, "report": {}}
+    data["axes"] = [{**GRID["axes"][0], "init_from": {"global": "local"}}, GRID["axes"][1]]
+    path = tmp_path / "grid.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    cells = expand(load_grid(path))
+    records = fake_records(cells)
+    by_id = {c.id: c for c in cells}
+    child = by_id["train.kinematic.reward=global.s1"]
+    parent = by_id[child.depends]
+    records[parent.id]["result"]["curve"] = [{"samples": str(4800 * i), "wall_s": str(2.5 * i), "targets_explored": "5"}
+                                             for i in (1, 2)]
+    assert lineage_offset(parent, by_id, records) == (0.0, 0.0)
+    assert lineage_offset(child, by_id, records) == (9600.0, 5.0)  # where the parent's curve ended
+    records[child.id]["result"]["curve"][0]["wall_s"] = "3.0"
+    curve, _ = continued_curve(child, by_id, records)
+    assert float(curve[0]["samples"]) == 9600 + 4800 and float(curve[0]["wall_s"]) == 5.0 + 3.0
+    assert [r["samples"] for r in continued_curve(parent, by_id, records)[0]] == ["4800", "9600"]  # fresh: as logged

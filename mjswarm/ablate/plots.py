@@ -126,19 +126,43 @@ def _with_wall(result: dict[str, Any]) -> tuple[list[dict[str, Any]], bool]:
     return [{**r, "wall_s": float(r["samples"]) * rate} for r in curve], True
 
 
+def lineage_offset(cell: Cell, by_id: dict[str, Cell], records: Records) -> tuple[float, float]:
+    """(agent-samples, wall seconds) where a fine-tuning's curve starts: where its parent's curve, itself
+    continued (``continued_curve``), ended; (0, 0) for a fresh training."""
+    parent = by_id.get(cell.depends) if cell.depends else None
+    if parent is None or records.get(parent.id, {}).get("status") != "ok":
+        return 0.0, 0.0
+    curve, _ = continued_curve(parent, by_id, records)
+    result = records[parent.id]["result"]
+    if not curve:
+        return float(result.get("samples", 0.0)), float(result.get("train_wall_s", 0.0))
+    return float(curve[-1]["samples"]), float(curve[-1]["wall_s"])
+
+
+def continued_curve(cell: Cell, by_id: dict[str, Cell], records: Records) -> tuple[list[dict[str, Any]], bool]:
+    """A training's curve (``_with_wall``) with its samples and wall seconds counted from the start of its
+    chain of fine-tunings (``lineage_offset``)."""
+    curve, guessed = _with_wall(records[cell.id]["result"])
+    shift = dict(zip(("samples", "wall_s"), lineage_offset(cell, by_id, records), strict=True))
+    if any(shift.values()):
+        curve = [{**r, **{k: float(r[k]) + v for k, v in shift.items() if r.get(k) not in ("", None)}} for r in curve]
+    return curve, guessed
+
+
 def plot_curves(grid: GridSpec, cells: list[Cell], records: Records, path: Path) -> bool:
     """Training curves of the primary metric against agent-samples and against training wall seconds:
-    per training family the mean over seeds (each smoothed over 10 iterations), with a band of +- 1 std."""
+    per training family the mean over seeds (each smoothed over 10 iterations), with a band of +- 1 std. A
+    fine-tuning's curve starts where its parent's ended (``lineage_offset``), so a continued run reads as one."""
     scenario = scenario_of(cells)
+    by_id = {c.id: c for c in cells}
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.2))
     drawn = interpolated = False
     families = groups([c for c in cells if c.kind == "train"], train_key_names(grid))
     colors = plt.get_cmap("tab20" if len(families) > 10 else "tab10")
     for n, (key, members) in enumerate(families.items()):
-        results = [records[c.id]["result"] for c in members if records.get(c.id, {}).get("status") == "ok"]
         curves = []
-        for result in results:
-            curve, guessed = _with_wall(result)
+        for cell in (c for c in members if records.get(c.id, {}).get("status") == "ok"):
+            curve, guessed = continued_curve(cell, by_id, records)
             interpolated |= guessed
             if curve:
                 curves.append(curve)
