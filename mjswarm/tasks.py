@@ -283,7 +283,7 @@ TASKS: dict[str, Task] = {
             train_config="mujoco/diffdrive_terrain",
             notes="The terrain of each layout is seeded by the layout; the LIDAR follows the ground (its default "
                   "rule), so a policy sees the flat map's readings and only the physics differs. 20 episodes: "
-                  "the wheel-heightfield contacts cost ~2x flat ground.",
+                  "the wheel-heightfield contacts cost ~1.5x flat ground.",
         ),
         Task(
             "scalability", "7-rover training on rich layouts, 100 targets, 70 steps; deployed with 3 to 20 rovers",

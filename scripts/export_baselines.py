@@ -3,7 +3,7 @@
     .venv/bin/mjswarm-ablate configs/ablations/baselines.yaml --resume --workers 2
     .venv/bin/python scripts/export_baselines.py [--grid configs/ablations/baselines.yaml] [--out results/baselines]
 
-For every finished training cell, copies its actor-only policy file (``RUN/policy.pt``, ~100 KB)
+For every finished training cell, copies its actor-only policy file (``RUN/policy.pt``, ~140 KB)
 to ``OUT/policies/<task>_<algo>_s<seed>.pt`` and writes ``OUT/manifest.json``::
 
     {"runs": [{"task", "algo", "seed", "checkpoint", "agent_samples", "wall_s", "command",

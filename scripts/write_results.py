@@ -57,6 +57,11 @@ def random_floor(episodes: int, seed: int) -> tuple[float, float]:
     return mean_ci95([r["targets_explored"] for r in result.records])
 
 
+def ran(grid: str) -> str:
+    """The command that last ran the grid ``grid`` (its output directory's command.txt, as the report quotes it)."""
+    return (ROOT / "results" / grid / "command.txt").read_text().strip()
+
+
 def main() -> None:
     manifest = json.loads((ROOT / "results" / "baselines" / "manifest.json").read_text())
     runs = manifest["runs"]
@@ -70,12 +75,11 @@ def main() -> None:
         "this page is assembled by `.venv/bin/python scripts/write_results.py`.",
         "## Baselines on the thesis task",
         "Task: 7 rovers, 140 targets, rich layouts (new targets and rocks every episode), mixed reward, 100 steps "
-        "(THESIS.md, Table 1). Learners: `configs/default.yaml` (MAPPO) and `configs/ippo.yaml` (IPPO), 3 seeds "
+        "(the thesis's Table 1). Learners: `configs/default.yaml` (MAPPO) and `configs/ippo.yaml` (IPPO), 3 seeds "
         f"each; agent-samples per run: {budgets}. Evaluation: deterministic actions on "
         f"{grid.budgets.eval_episodes} rich layouts of evaluation seed {grid.budgets.eval_seed}, never used in "
         f"training. Random actions on the same layouts: {floor:.1f} ± {floor_ci:.1f} targets.",
-        "```\nmjswarm-ablate configs/ablations/baselines.yaml --resume --workers 2\n"
-        ".venv/bin/python scripts/export_baselines.py\n```",
+        f"```\n{ran('baselines')}\n.venv/bin/python scripts/export_baselines.py\n```",
         "\n".join(line for line in (ROOT / "results" / "baselines" / "baselines.md").read_text().splitlines()[2:]
                   if not line.startswith("Written by")).strip()
         .replace("](training_curves.png)", "](results/baselines/training_curves.png)")
@@ -103,7 +107,7 @@ def main() -> None:
             f"{grid.budgets.eval_seed}. Full report: [results/{study}/report.md](results/{study}/report.md). "
             "Rates and wall seconds are per training process, with two (at times three or four) sharing the "
             "2-core machine: compare them within a table, and see the README's benchmarks for quiet-machine rates.",
-            f"```\nmjswarm-ablate configs/ablations/{study}.yaml --resume --workers 2\n```",
+            f"```\n{ran(study)}\n```",
             section(report, "Learner settings").split("\n\n", 1)[1],
             "Each row alone (seed 0; `--set train.seed=1`, `2` for the others):\n\n"
             + "\n".join(f"- `{arm}`: `{cmd}`" for arm, cmd in commands.items()),

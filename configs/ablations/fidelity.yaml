@@ -4,8 +4,9 @@
 # evaluated on every rung. The report's ladder section gives the rung x rung matrix, each policy's transfer gap
 # and which step up the ladder (which physical effect) costs the most targets.
 #   mjswarm-ablate configs/ablations/fidelity.yaml --resume --workers 2 --threads 1
-# Why fine-tuning: a guidance step of the diffdrive rover (1.5 s of 0.01 s physics for 7 rovers) costs ~100x a
-# kinematic one, so 3.0M fresh samples there would take ~4 h a seed on one core. Fine-tuning the kinematic
+# Why fine-tuning: training on the diffdrive rover (a guidance step is 1.5 s of 0.01 s physics for 7 rovers) costs
+# ~20x the kinematic model per agent-sample (this grid's report: 500k in ~15 min flat, ~22 min on terrain), so
+# 3.0M fresh samples there would take ~1.5-2.2 h a seed on one core. Fine-tuning the kinematic
 # policy is what a robotics team does with a cheap simulator: the matrix then shows both what the kinematic
 # policy loses zero-shot on each rung and what training on that rung wins back.
 # Each axis value sets env.backend itself, so the grid lists one backend and the labels follow the config.
@@ -54,7 +55,8 @@ budgets:
 report:
   matrix: {rows: trained, cols: "on"}
   notes: >
-    Budget: the kinematic policies train fresh for 3.0M agent-samples (the thesis grid's IPPO budget); each
+    Budget: the kinematic policies train fresh for 3.0M agent-samples (the thesis grid's IPPO budget when this
+    grid ran; it is 5.0M now); each
     MuJoCo rung's policies start from the kinematic policy of the same seed and train 500k agent-samples more
     on that rung (fine-tuning, fresh optimisers), so a rung's row is "kinematic, then this rung". One torch
     thread, two cells at a time on the 2-core machine. Evaluation: 20 deterministic episodes per (policy, rung)
