@@ -127,7 +127,7 @@ def main() -> None:
             "task": TASK, "algo": algo, "seed": seed, "checkpoint": str(target.relative_to(ROOT)),
             "agent_samples": int(rec["result"]["samples"]), "wall_s": round(float(rec["result"]["train_wall_s"]), 1),
             "command": train_command(algo, cell.config), "eval": evals,
-            "curve_flat": {k: round(v, 2) for k, v in flatness(rec["result"]["curve"]).items()},
+            "curve_flat": {k: round(v, 4) for k, v in flatness(rec["result"]["curve"]).items()},
         })
     (out / "manifest.json").write_text(json.dumps({"runs": runs}, indent=1) + "\n")
     write_table(out / "baselines.md", runs, grid)
