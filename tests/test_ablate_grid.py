@@ -196,3 +196,16 @@ def test_scalability_grid_trains_exactly_the_thesis_grids_rich_policies() -> Non
     thesis = {f"{c.labels['algo']}_{c.labels['reward']}{c.labels['seed']}": c.digest
               for c in expand(load_grid(root / "thesis.yaml")) if c.kind == "train" and c.labels["layout"] == "rich"}
     assert scalability and all(thesis.get(k) == v for k, v in scalability.items()), (scalability, thesis)
+
+
+def test_occupancy_grid_starts_from_the_thesis_grids_mappo_baselines() -> None:
+    """results/occupancy fine-tunes results/thesis's MAPPO mixed/rich policies (``--reuse``): digests must agree."""
+    root = Path(__file__).resolve().parents[1] / "configs" / "ablations"
+    cells = expand(load_grid(root / "occupancy.yaml"))
+    fresh = {c.labels["seed"]: c.digest for c in cells if c.kind == "train" and c.depends is None}
+    thesis = {c.labels["seed"]: c.digest for c in expand(load_grid(root / "thesis.yaml")) if c.kind == "train"
+              and (c.labels["algo"], c.labels["reward"], c.labels["layout"]) == ("mappo", "mixed", "rich")}
+    assert fresh and fresh == thesis
+    tuned = [c for c in cells if c.kind == "train" and c.depends is not None]
+    assert {c.config["env"]["occupancy"] for c in tuned} == {"raster", "rendered"}
+    assert all(c.config["env"]["backend"] == "mujoco" for c in tuned)
