@@ -42,6 +42,13 @@ axes:
 exclude:
   - {layout: fixed_3rovers, reward: local}
   - {layout: fixed_3rovers, reward: mixed}
+# Global reward with 7 rovers still rose 1.5-3 targets per last tenth at 5.0M / 4.0M: those trainings get twice
+# the budget (the 3-rover global runs had flattened and keep theirs).
+amend:
+  - {match: {algo: ippo, reward: global, layout: rich}, overrides: {train.total_samples: 10000000}}
+  - {match: {algo: ippo, reward: global, layout: fixed}, overrides: {train.total_samples: 10000000}}
+  - {match: {algo: mappo, reward: global, layout: rich}, overrides: {train.total_samples: 8000000}}
+  - {match: {algo: mappo, reward: global, layout: fixed}, overrides: {train.total_samples: 8000000}}
 eval_overrides:
   env.max_steps: 100
 budgets:
