@@ -12,8 +12,9 @@ to ``OUT/policies/<task>_<algo>_s<seed>.pt`` and writes ``OUT/manifest.json``::
 
 ``command`` is the ``mjswarm-train`` call that trains the same run outside the grid; each eval's
 ``command`` the ``mjswarm-eval`` call that reproduces its number. ``curve_flat`` compares the
-training curve's last tenth of samples with the tenth before it, so a reader sees whether it had
-flattened. Also writes ``OUT/baselines.md``, the table of those numbers.
+training curve's last tenth with the tenth before it, as every grid report's "change over the last
+10%" column does, so a reader sees whether it had flattened. Also writes ``OUT/baselines.md``, the table of
+those numbers.
 """
 
 from __future__ import annotations
@@ -30,9 +31,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from mjswarm.ablate.analyses import last_two_tenths  # noqa: E402
 from mjswarm.ablate.cells import expand  # noqa: E402
 from mjswarm.ablate.grid import load_grid  # noqa: E402
-from mjswarm.ablate.plots import seed_curve  # noqa: E402
 from mjswarm.ablate.store import CellStore  # noqa: E402
 from mjswarm.config import load_config  # noqa: E402
 from mjswarm.stats import mean_ci95  # noqa: E402
@@ -75,13 +76,13 @@ def train_command(algo: str, config: dict[str, Any]) -> str:
 
 
 def flatness(curve: list[dict[str, Any]]) -> dict[str, float]:
-    """Mean training targets over the last tenth of samples and over the tenth before it."""
-    x, y = seed_curve(curve, "samples", window=1)
-    total = x[-1]
-    last = y[x > 0.9 * total]
-    before = y[(x > 0.8 * total) & (x <= 0.9 * total)]
-    return {"last_tenth": float(np.mean(last)), "previous_tenth": float(np.mean(before)),
-            "change": float(np.mean(last) - np.mean(before))}
+    """Mean training targets over the last tenth of the training and over the tenth before it, as every grid
+    report's "change over the last 10%" column measures it."""
+    tenths = last_two_tenths(curve, "targets_explored")
+    if tenths is None:
+        raise ValueError("a baseline's curve needs >= 20 iterations with targets_explored to say if it flattened")
+    last, before = tenths
+    return {"last_tenth": last, "previous_tenth": before, "change": last - before}
 
 
 def main() -> None:
@@ -141,7 +142,7 @@ def write_table(path: Path, runs: list[dict[str, Any]], grid: Any) -> None:
         " (`mjswarm-ablate configs/ablations/baselines.yaml --resume --workers 2`).",
         f"Evaluation: {grid.budgets.eval_episodes} deterministic episodes per policy on rich layouts of evaluation "
         f"seed {grid.budgets.eval_seed}, never used in training. `flat`: mean training targets (stochastic policy) "
-        "over the last tenth of the samples minus the tenth before it.",
+        "over the last tenth of the training minus the tenth before it.",
         "",
         "| algo | seed | agent-samples | train wall s | targets (kinematic) | targets (mujoco) | flat |",
         "| --- | --- | --- | --- | --- | --- | --- |",

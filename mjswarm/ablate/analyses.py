@@ -40,15 +40,23 @@ def evaluation_table(grid: GridSpec, cells: list[Cell], records: Records) -> str
     return md_table(header, rows)
 
 
-def last_tenth_change(curve: list[dict[str, Any]], metric: str) -> float | None:
-    """How much ``metric`` moved at the end of a training: its mean over the last tenth of the iterations minus
-    its mean over the tenth before (None for a curve under 20 iterations). Near zero: the curve had flattened."""
+def last_two_tenths(curve: list[dict[str, Any]], metric: str) -> tuple[float, float] | None:
+    """``metric``'s mean over the last tenth of a training's iterations and over the tenth before it (None for a
+    curve under 20 iterations with the metric). Iterations hold equal numbers of samples, so these are also
+    tenths of the samples."""
     vals = [float(r[metric]) for r in curve if r.get(metric) not in (None, "")]
     vals = [v for v in vals if np.isfinite(v)]
     n = len(vals) // 10
     if n < 2:
         return None
-    return float(np.mean(vals[-n:]) - np.mean(vals[-2 * n : -n]))
+    return float(np.mean(vals[-n:])), float(np.mean(vals[-2 * n : -n]))
+
+
+def last_tenth_change(curve: list[dict[str, Any]], metric: str) -> float | None:
+    """How much ``metric`` moved at the end of a training: the last tenth's mean minus the tenth before
+    (``last_two_tenths``). Near zero: the curve had flattened."""
+    tenths = last_two_tenths(curve, metric)
+    return None if tenths is None else tenths[0] - tenths[1]
 
 
 def training_table(grid: GridSpec, cells: list[Cell], records: Records) -> str:
