@@ -209,3 +209,19 @@ def test_occupancy_grid_starts_from_the_thesis_grids_mappo_baselines() -> None:
     tuned = [c for c in cells if c.kind == "train" and c.depends is not None]
     assert {c.config["env"]["occupancy"] for c in tuned} == {"raster", "rendered"}
     assert all(c.config["env"]["backend"] == "mujoco" for c in tuned)
+
+
+def test_global_long_grid_continues_the_thesis_grids_global_trainings() -> None:
+    """results/thesis_global_long starts from results/thesis's 7-rover global-reward trainings (``--reuse``) and
+    continues each for as many samples again."""
+    root = Path(__file__).resolve().parents[1] / "configs" / "ablations"
+    cells = [c for c in expand(load_grid(root / "thesis_global_long.yaml")) if c.kind == "train"]
+    key = ("algo", "layout", "seed")
+    base = {tuple(c.labels[k] for k in key): c for c in cells if c.labels["budget"] == "base"}
+    thesis = {tuple(c.labels[k] for k in key): c.digest for c in expand(load_grid(root / "thesis.yaml"))
+              if c.kind == "train" and c.labels["reward"] == "global" and c.labels["layout"] in ("rich", "fixed")}
+    assert base and all(thesis[k] == c.digest for k, c in base.items())
+    for c in (c for c in cells if c.labels["budget"] == "twice"):
+        parent = base[tuple(c.labels[k] for k in key)]
+        assert c.depends == parent.id
+        assert c.config["train"]["total_samples"] == parent.config["train"]["total_samples"]

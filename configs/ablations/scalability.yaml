@@ -22,7 +22,7 @@ axes:
       ippo_local: {algo.name: ippo, env.occupancy_grid: false, env.reward_type: local, env.layout.mode: rich,
                    train.total_samples: 5000000}
       mappo_mixed: {env.reward_type: mixed, env.layout.mode: rich, train.total_samples: 4000000}
-      mappo_global: {env.reward_type: global, env.layout.mode: rich, train.total_samples: 4000000}
+      mappo_global: {env.reward_type: global, env.layout.mode: rich, train.total_samples: 8000000}
   - name: rovers
     stage: eval
     values:
@@ -48,7 +48,7 @@ budgets:
 report:
   scalability_axis: rovers
   notes: >
-    Training: the default learner (configs/default.yaml), 5.0M agent-samples for IPPO and 4.0M for MAPPO,
-    taken from results/thesis (`--reuse`; the trainings' configs and digests are identical). Evaluation:
-    deterministic actions on 10 rich layouts per size from evaluation seed 20261215 (never used in
-    training), the same layouts for every policy at one size.
+    Training: the default learner (configs/default.yaml), 5.0M agent-samples for IPPO, 4.0M for MAPPO mixed
+    and 8.0M for MAPPO global (its curves rose longer), taken from results/thesis (`--reuse`; the trainings'
+    configs and digests are identical). Evaluation: deterministic actions on 10 rich layouts per size from
+    evaluation seed 20261215 (never used in training), the same layouts for every policy at one size.

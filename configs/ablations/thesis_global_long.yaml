@@ -42,9 +42,6 @@ axes:
       fresh_rich: {env.layout.mode: rich}
 eval_overrides:
   env.max_steps: 100
-# MAPPO's 8M base trainings are still running in the thesis grid: until they finish, they would train here again
-exclude:
-  - {algo: mappo}
 budgets:
   train_samples: 10000000
   eval_episodes: 100
