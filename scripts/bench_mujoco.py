@@ -16,7 +16,7 @@ guidance_steps_per_cpu_s: the same per second of this process's CPU time, the fa
 when the machine is shared (see load_average_at_start). Each number is the median of --repeats runs;
 cpu_steal_percent is the time the hypervisor took for other guests meanwhile, and
 reference_bare_rovers_steps_per_s the guidance step of 7 bare slide rovers at 0.005 s (physics
-only), the machine-speed reference DESIGN.md quotes (~1,100) to read the other numbers against.
+only), the machine-speed reference the project's design notes quote (~1,100) to read the other numbers against.
 terrain_raster / diffdrive_terrain_raster: the slide / diffdrive rover on env.mujoco.world=terrain (the
 layout's heightfield, ground-relative LIDAR), raster occupancy.
 
@@ -155,12 +155,12 @@ def rays_per_s(repeats: int = 200) -> float:
 
 
 REFERENCE_TIMESTEP = 0.005
-"""DESIGN.md measured ~1,100 bare guidance steps/s at this timestep on this machine class."""
+"""The project's design notes measured ~1,100 bare guidance steps/s at this timestep on this machine class."""
 
 
 def bare_rovers_per_s(repeats: int = 3, steps: int = 200) -> float:
     """Guidance steps/s of 7 slide rovers alone on a plane at 0.005 s (no rocks, markers, sensors,
-    LIDAR or task logic): the machine-speed reference DESIGN.md quotes (~1,100 on this machine
+    LIDAR or task logic): the machine-speed reference the design notes quote (~1,100 on this machine
     class), to read the other numbers against on a host whose speed drifts."""
     cfg = env_config("slide", "raster")
     spec = mujoco.MjSpec()

@@ -40,7 +40,7 @@ from mjswarm.stats import mean_ci95  # noqa: E402
 from mjswarm.typedconfig import to_dict  # noqa: E402
 
 TASK = "thesis_rich"
-"""7 rovers, 140 targets, rich layouts, 100 steps, mixed reward (THESIS.md, Table 1)."""
+"""7 rovers, 140 targets, rich layouts, 100 steps, mixed reward (the thesis's Table 1)."""
 CONFIGS = {"mappo": "configs/default.yaml", "ippo": "configs/ippo.yaml"}
 RUN_ONLY = {"train.torch_threads", "train.progress", "train.tensorboard", "train.final_eval_episodes",
             "train.checkpoint_every", "train.device", "train.out_dir", "train.run_name", "train.log_every"}

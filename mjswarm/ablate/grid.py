@@ -118,7 +118,7 @@ class BudgetSpec:
 
 @dataclass
 class ThesisRow:
-    """One number of the thesis to print beside ours (THESIS.md, 'Results to reproduce')."""
+    """One number of the thesis to print beside ours (the thesis's results table)."""
 
     match: Any
     """Mapping axis-name -> value-name that selects the cells of this row (train backend: 'train_backend')."""

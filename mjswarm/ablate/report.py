@@ -63,7 +63,7 @@ def write_report(grid: GridSpec, grid_file: str, cells: list[Cell], records: Rec
             ["cell", "status", "error"],
             [[c.id, r["status"], r.get("error", "").replace("|", "/").replace("\n", " ")[:300]] for c, r in failed]))
     if grid.report.thesis:
-        parts.append("## Beside the thesis\n\nThesis numbers are single runs (THESIS.md, 'Results to reproduce'); "
+        parts.append("## Beside the thesis\n\nThesis numbers are single runs (the thesis's results table); "
                      "ours pool seeds x episodes (95% seed-clustered bootstrap CI).\n\n"
                      + analyses.thesis_table(grid, cells, records))
     if len(grid.train_backends) > 1 or len(grid.eval_backends) > 1:
