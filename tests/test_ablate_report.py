@@ -174,3 +174,16 @@ def test_a_fine_tunings_curve_continues_its_parents(tmp_path: Path) -> None:
     curve, _ = continued_curve(child, by_id, records)
     assert float(curve[0]["samples"]) == 9600 + 4800 and float(curve[0]["wall_s"]) == 5.0 + 3.0
     assert [r["samples"] for r in continued_curve(parent, by_id, records)[0]] == ["4800", "9600"]  # fresh: as logged
+
+
+def test_report_gives_the_range_of_training_budgets(tmp_path: Path) -> None:
+    """One budget is printed as is; an amend entry that sets another makes the header give the range."""
+    path = tmp_path / "grid.yaml"
+    for amend, expected in (([], "**4,800 agent-samples per training cell**"),
+                            ([{"match": {"reward": "global"}, "overrides": {"train.total_samples": 9600}}],
+                             "**4,800 to 9,600 agent-samples (the Trainings table gives each) per training cell**")):
+        path.write_text(yaml.safe_dump({**GRID, "amend": amend}, sort_keys=False))
+        grid = load_grid(path)
+        cells = expand(grid)
+        report = write_report(grid, str(path), cells, fake_records(cells), tmp_path / "out", "x").read_text()
+        assert expected in report

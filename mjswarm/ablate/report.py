@@ -17,6 +17,14 @@ from mjswarm.ablate.tables import cell_rows, episode_rows, scenario_of, write_cs
 Records = dict[str, dict[str, Any]]
 
 
+def _train_budget(cells: list[Cell]) -> str:
+    """The trainings' agent-sample budget: one number, or the range when axis values or ``amend`` set some."""
+    budgets = sorted({c.config["train"]["total_samples"] for c in cells if c.kind == "train"})
+    if len(budgets) == 1:
+        return f"{budgets[0]:,} agent-samples"
+    return f"{budgets[0]:,} to {budgets[-1]:,} agent-samples (the Trainings table gives each)"
+
+
 def write_report(grid: GridSpec, grid_file: str, cells: list[Cell], records: Records, out: Path, command: str) -> Path:
     """Write every output; returns the report path."""
     out.mkdir(parents=True, exist_ok=True)
@@ -45,7 +53,7 @@ def write_report(grid: GridSpec, grid_file: str, cells: list[Cell], records: Rec
         f"```\n{command}\n```",
         f"Grid file: `{grid_file}`; base config: `{grid.base or '(defaults)'}`. "
         f"Written {time.strftime('%Y-%m-%d %H:%M')} on `{platform.node()}` ({platform.machine()}).",
-        f"Budgets: **{b.train_samples:,} agent-samples per training cell**, {b.eval_episodes} deterministic evaluation "
+        f"Budgets: **{_train_budget(cells)} per training cell**, {b.eval_episodes} deterministic evaluation "
         f"episodes per evaluation cell (evaluation seed {b.eval_seed}), training seeds {grid.seeds}. "
         f"Cell compute summed over cells: {wall / 60:.1f} min.",
         grid.report.notes.strip(),
