@@ -1,6 +1,6 @@
 """Export the trained baselines of an ablation grid as committed policies and a manifest.
 
-    .venv/bin/mjswarm-ablate configs/ablations/baselines.yaml --resume --workers 2
+    .venv/bin/mjswarm-ablate configs/ablations/baselines.yaml --resume --workers 1 --threads 1 --reuse results/thesis
     .venv/bin/python scripts/export_baselines.py [--grid configs/ablations/baselines.yaml] [--out results/baselines]
 
 For every finished training cell, copies its actor-only policy file (``RUN/policy.pt``, ~140 KB)
@@ -139,7 +139,7 @@ def write_table(path: Path, runs: list[dict[str, Any]], grid: Any) -> None:
         "# Baselines: default MAPPO and default IPPO on the thesis task",
         "",
         "Written by `scripts/export_baselines.py` from the grid `configs/ablations/baselines.yaml`"
-        " (`mjswarm-ablate configs/ablations/baselines.yaml --resume --workers 2`).",
+        f" (`{(ROOT / 'results' / 'baselines' / 'command.txt').read_text().strip()}`).",
         f"Evaluation: {grid.budgets.eval_episodes} deterministic episodes per policy on rich layouts of evaluation "
         f"seed {grid.budgets.eval_seed}, never used in training. `flat`: mean training targets (stochastic policy) "
         "over the last tenth of the training minus the tenth before it.",

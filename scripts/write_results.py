@@ -78,7 +78,7 @@ def main() -> None:
         "(the thesis's Table 1). Learners: `configs/default.yaml` (MAPPO) and `configs/ippo.yaml` (IPPO), 3 seeds "
         f"each; agent-samples per run: {budgets}. Evaluation: deterministic actions on "
         f"{grid.budgets.eval_episodes} rich layouts of evaluation seed {grid.budgets.eval_seed}, never used in "
-        f"training. Random actions on the same layouts: {floor:.1f} ± {floor_ci:.1f} targets.",
+        f"training. Random actions (one seed) on the same layouts: {floor:.1f} ± {floor_ci:.1f} targets.",
         f"```\n{ran('baselines')}\n.venv/bin/python scripts/export_baselines.py\n```",
         "\n".join(line for line in (ROOT / "results" / "baselines" / "baselines.md").read_text().splitlines()[2:]
                   if not line.startswith("Written by")).strip()

@@ -1,7 +1,7 @@
 # The committed baselines (issue #10, items 3-4): default MAPPO (configs/default.yaml) and default
 # IPPO (configs/ippo.yaml) on the thesis task - 7 rovers, 140 targets, rich layouts, mixed reward,
 # 100 steps - 3 seeds each, evaluated deterministically on 100 fresh rich layouts on both backends.
-#   mjswarm-ablate configs/ablations/baselines.yaml --resume --workers 2
+#   mjswarm-ablate configs/ablations/baselines.yaml --resume --workers 1 --threads 1 --reuse results/thesis
 #   .venv/bin/python scripts/export_baselines.py      # policies, manifest.json, curves
 name: baselines
 description: >

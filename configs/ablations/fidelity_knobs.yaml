@@ -5,7 +5,7 @@
 # setpoint as the kinematic model assumes; finer timesteps than the slide rover's 0.01 s), or away from it
 # (soft gains, a low force limit, a short guidance period, the diffdrive rover, the diffdrive rover on slippery
 # ground, LIDAR noise, one step of action latency). The report ranks the knobs by how much each shrinks the gap.
-#   mjswarm-ablate configs/ablations/fidelity_knobs.yaml --resume --workers 2 --threads 1 --reuse results/fidelity
+#   mjswarm-ablate configs/ablations/fidelity_knobs.yaml --resume --workers 1 --threads 1 --reuse results/fidelity
 # The training settings are the ladder's kinematic rung's exactly, so --reuse finds its policies by digest.
 name: fidelity_knobs
 description: >

@@ -1,7 +1,7 @@
 # Sample-efficiency study of the MAPPO learner (issue #10, item 2): the proposed default against
 # yesterday's default and one change at a time, 3 seeds each, on the thesis task (7 rovers,
 # 140 targets, rich layouts, mixed reward, 100 steps). Every arm spells out what it changes.
-#   mjswarm-ablate configs/ablations/learner_mappo.yaml --resume --workers 2
+#   mjswarm-ablate configs/ablations/learner_mappo.yaml --resume --workers 1
 name: learner_mappo
 description: >
   MAPPO on the thesis task: what the critic's view of the occupancy grid and the actor's policy

@@ -2,7 +2,7 @@
 # MAPPO mixed, MAPPO global, trained on rich layouts with the default learner) run with 3 to 20 rovers,
 # 70 steps, 100 targets, 10 runs per size, on both backends. The trainings are exactly those of
 # configs/ablations/thesis.yaml (same resolved configs and budgets), so the grid evaluates its policies:
-#   mjswarm-ablate configs/ablations/scalability.yaml --resume --workers 2 --threads 1 --reuse results/thesis
+#   mjswarm-ablate configs/ablations/scalability.yaml --resume --workers 1 --threads 1 --reuse results/thesis
 name: scalability
 description: >
   7-rover policies (IPPO local rich, MAPPO mixed rich, MAPPO global rich; the default learner, trained on

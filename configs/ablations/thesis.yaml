@@ -74,7 +74,7 @@ report:
     global-reward trainings: IPPO 10M and MAPPO 8M (amend), since at 5.0M / 4.0M they still rose. The
     Trainings table gives each cell's change over its last tenth; results/thesis_global_long continues the
     global-reward trainings for as many samples again. One torch thread per training, two at a time on the
-    2-core machine. Algorithm 1 costs 200-350 s per iteration with the
+    2-core machine. Algorithm 1 costs 200-354 s per iteration with the
     thesis CNN critic, so this grid runs the project's default learner instead; Algorithm 1 at the 49k
     samples it affords is results/thesis_algorithm1. The fixed map is layout seed 0 with 140 targets (the
     thesis's figures show 141); the thesis table uses it, as the thesis did. A deterministic policy in

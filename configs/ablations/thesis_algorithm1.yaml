@@ -57,7 +57,7 @@ report:
     Honest budget: 49,000 agent-samples per training (10 iterations of 4,900 = 70 episodes of 7
     rovers), against ~1.2-2 x 10^5 episodes in the thesis - well under 0.1% of its training. MAPPO uses
     the project's shared-grid critic (algo.critic=shared) instead of the thesis CNN per agent-sample
-    (200-350 s per iteration on this 2-core machine), everything else is Algorithm 1. The fixed map is
+    (200-354 s per iteration on this 2-core machine), everything else is Algorithm 1. The fixed map is
     layout seed 0 with 140 targets (the thesis's figures show 141). Rich-trained policies are
     evaluated in the same fixed map. A deterministic policy in a fixed map gives identical episodes,
     so the intervals come from the seeds.

@@ -4,7 +4,7 @@
 # optimisers; the learning rate is constant, so the continuation sees the schedule an uninterrupted run would),
 # and both are evaluated as the thesis grid evaluates. The `base` trainings are the thesis grid's own, reused by
 # digest:
-#   mjswarm-ablate configs/ablations/thesis_global_long.yaml --resume --workers 1 --threads 1 --reuse results/thesis
+#   mjswarm-ablate configs/ablations/thesis_global_long.yaml --resume --workers 2 --threads 1 --reuse results/thesis
 name: thesis_global_long
 description: >
   The thesis grid's 7-rover global-reward trainings (default learner; IPPO 10M, MAPPO 8M agent-samples) continued
