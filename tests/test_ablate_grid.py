@@ -191,11 +191,17 @@ def test_fine_tunings_depend_on_the_training_they_start_from(tmp_path: Path) -> 
 def test_scalability_grid_trains_exactly_the_thesis_grids_rich_policies() -> None:
     """results/scalability evaluates results/thesis's policies (``--reuse``): their digests must agree."""
     root = Path(__file__).resolve().parents[1] / "configs" / "ablations"
-    scalability = {c.labels["policy"] + c.labels["seed"]: c.digest
-                   for c in expand(load_grid(root / "scalability.yaml")) if c.kind == "train"}
+    trainings = [c for c in expand(load_grid(root / "scalability.yaml")) if c.kind == "train"]
+    scalability = {c.labels["policy"] + c.labels["seed"]: c.digest for c in trainings if c.depends is None}
     thesis = {f"{c.labels['algo']}_{c.labels['reward']}{c.labels['seed']}": c.digest
               for c in expand(load_grid(root / "thesis.yaml")) if c.kind == "train" and c.labels["layout"] == "rich"}
     assert scalability and all(thesis.get(k) == v for k, v in scalability.items()), (scalability, thesis)
+    # the continued MAPPO-global policies are results/thesis_global_long's (--reuse results/thesis_global_long)
+    continued = {c.labels["seed"]: c.digest for c in trainings if c.depends is not None}
+    wanted = ("mappo", "twice", "rich")
+    longer = {c.labels["seed"]: c.digest for c in expand(load_grid(root / "thesis_global_long.yaml"))
+              if c.kind == "train" and (c.labels["algo"], c.labels["budget"], c.labels["layout"]) == wanted}
+    assert continued and continued == longer
 
 
 def test_occupancy_grid_starts_from_the_thesis_grids_mappo_baselines() -> None:

@@ -2,7 +2,8 @@
 # MAPPO mixed, MAPPO global, trained on rich layouts with the default learner) run with 3 to 20 rovers,
 # 70 steps, 100 targets, 10 runs per size, on both backends. The trainings are exactly those of
 # configs/ablations/thesis.yaml (same resolved configs and budgets), so the grid evaluates its policies:
-#   mjswarm-ablate configs/ablations/scalability.yaml --resume --workers 1 --threads 1 --reuse results/thesis
+#   mjswarm-ablate configs/ablations/scalability.yaml --resume --workers 1 --threads 1 --reuse results/thesis \
+#     --reuse results/thesis_global_long
 name: scalability
 description: >
   7-rover policies (IPPO local rich, MAPPO mixed rich, MAPPO global rich; the default learner, trained on
@@ -23,6 +24,9 @@ axes:
                    train.total_samples: 5000000}
       mappo_mixed: {env.reward_type: mixed, env.layout.mode: rich, train.total_samples: 4000000}
       mappo_global: {env.reward_type: global, env.layout.mode: rich, train.total_samples: 8000000}
+      # the same trainings continued for 8M more (results/thesis_global_long, reused by digest)
+      mappo_global_16M: {env.reward_type: global, env.layout.mode: rich, train.total_samples: 8000000}
+    init_from: {mappo_global_16M: mappo_global}
   - name: rovers
     stage: eval
     values:
@@ -50,5 +54,5 @@ report:
   notes: >
     Training: the default learner (configs/default.yaml), 5.0M agent-samples for IPPO, 4.0M for MAPPO mixed
     and 8.0M for MAPPO global (its curves rose longer), taken from results/thesis (`--reuse`; the trainings'
-    configs and digests are identical). Evaluation: deterministic actions on 10 rich layouts per size from
+    configs and digests are identical), and MAPPO global continued to 16M (results/thesis_global_long). Evaluation: deterministic actions on 10 rich layouts per size from
     evaluation seed 20261215 (never used in training), the same layouts for every policy at one size.
