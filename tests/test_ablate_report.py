@@ -187,3 +187,21 @@ def test_report_gives_the_range_of_training_budgets(tmp_path: Path) -> None:
         cells = expand(grid)
         report = write_report(grid, str(path), cells, fake_records(cells), tmp_path / "out", "x").read_text()
         assert expected in report
+
+
+def test_transfer_matrix_has_a_row_for_a_backend_an_axis_value_sets(tmp_path: Path) -> None:
+    """A grid listing only kinematic whose axis value trains on mujoco (a fine-tuning) still gets that row."""
+    from mjswarm.ablate.analyses import transfer
+
+    data = {**GRID, "train_backends": ["kinematic"], "exclude": [], "report": {},
+            "axes": [{"name": "reward", "stage": "train", "values": {
+                "local": {"env.reward_type": "local"},
+                "global": {"env.reward_type": "global", "env.backend": "mujoco"}}}, GRID["axes"][1]]}
+    path = tmp_path / "grid.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    grid = load_grid(path)
+    cells = expand(grid)
+    records = {c.id: r for c, r in zip(cells, fake_records(cells).values(), strict=True)}
+    text, rows = transfer(grid, cells, {k: {**v, "status": "ok"} for k, v in records.items()})
+    assert "| trained on mujoco |" in text.split("**reward=global**")[1]
+    assert {r["train"] for r in rows if r["family"] == "reward=global"} == {"mujoco"}

@@ -108,6 +108,12 @@ def _reference(grid: GridSpec, backend: str, chosen: dict[str, str] | None = Non
     return out
 
 
+def train_backends_of(grid: GridSpec, cells: list[Cell]) -> list[str]:
+    """The backends the trainings ran on: the grid's ``train_backends`` and any an axis value set itself (a
+    fine-tuning on MuJoCo in a grid that lists only kinematic)."""
+    return list(dict.fromkeys([*grid.train_backends, *(c.labels["train_backend"] for c in cells if c.kind == "train")]))
+
+
 def transfer(grid: GridSpec, cells: list[Cell], records: Records) -> tuple[str, list[dict[str, Any]]]:
     """Train backend x eval backend at the reference eval settings, and the gap to same-backend evaluation."""
     names = train_key_names(grid)[1:]
@@ -119,7 +125,7 @@ def transfer(grid: GridSpec, cells: list[Cell], records: Records) -> tuple[str, 
         fam = dict(zip(names, key, strict=True))
         title = ", ".join(f"{k}={v}" for k, v in fam.items()) or "all"
         rows = []
-        for a in grid.train_backends:
+        for a in train_backends_of(grid, cells):
             if not _trained(cells, a, fam):
                 continue
             row = [f"trained on {a}"]
@@ -132,7 +138,7 @@ def transfer(grid: GridSpec, cells: list[Cell], records: Records) -> tuple[str, 
         parts.append(f"**{title}** - {scenario.label(primary)}, mean [95% CI]\n\n"
                      + md_table(["", *(f"eval on {b}" for b in grid.eval_backends)], rows))
         gap_rows = []
-        for a in grid.train_backends:
+        for a in train_backends_of(grid, cells):
             same = _eval_cells(cells, {"train_backend": a, **fam}, a, _reference(grid, a))
             for b in grid.eval_backends:
                 if b == a or a not in grid.eval_backends or not _trained(cells, a, fam):
@@ -155,7 +161,7 @@ def knob_ranking(grid: GridSpec, cells: list[Cell], records: Records) -> str:
     rows = []
     for key in groups([c for c in cells if c.kind == "train"], names):
         fam = dict(zip(names, key, strict=True))
-        for a in grid.train_backends:
+        for a in train_backends_of(grid, cells):
             for b in grid.eval_backends:
                 if b == a or a not in grid.eval_backends or not _trained(cells, a, fam):
                     continue

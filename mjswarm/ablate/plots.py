@@ -56,17 +56,18 @@ def plot_targets(grid: GridSpec, cells: list[Cell], records: Records, path: Path
 def plot_transfer(grid: GridSpec, data: list[dict[str, Any]], path: Path, label: str = "targets explored") -> None:
     """Train backend x eval backend of ``transfer``'s data (the primary metric, called ``label``)."""
     families = list(dict.fromkeys(d["family"] for d in data))
+    trained = list(dict.fromkeys([*grid.train_backends, *(d["train"] for d in data)]))  # axis values may set one
     fig, axes = plt.subplots(1, len(families), figsize=(3.6 * len(families) + 0.5, 3.4), squeeze=False)
     for ax, fam in zip(axes[0], families, strict=True):
-        m = np.full((len(grid.train_backends), len(grid.eval_backends)), np.nan)
+        m = np.full((len(trained), len(grid.eval_backends)), np.nan)
         for d in data:
             if d["family"] == fam:
-                m[grid.train_backends.index(d["train"]), grid.eval_backends.index(d["eval"])] = d["value"]
+                m[trained.index(d["train"]), grid.eval_backends.index(d["eval"])] = d["value"]
         ax.imshow(m, cmap="viridis")
         for (i, j), v in np.ndenumerate(m):
             ax.text(j, i, "n/a" if np.isnan(v) else f"{v:.1f}", ha="center", va="center", color="w")
         ax.set_xticks(range(len(grid.eval_backends)), [f"eval {b}" for b in grid.eval_backends])
-        ax.set_yticks(range(len(grid.train_backends)), [f"train {b}" for b in grid.train_backends])
+        ax.set_yticks(range(len(trained)), [f"train {b}" for b in trained])
         ax.set_title(fam, fontsize=8)
     fig.suptitle(f"{label}: train backend x eval backend")
     fig.tight_layout()
