@@ -53,10 +53,11 @@ def plot_targets(grid: GridSpec, cells: list[Cell], records: Records, path: Path
     plt.close(fig)
 
 
-def plot_transfer(grid: GridSpec, data: list[dict[str, Any]], path: Path, label: str = "targets explored") -> None:
-    """Train backend x eval backend of ``transfer``'s data (the primary metric, called ``label``)."""
+def plot_transfer(grid: GridSpec, data: list[dict[str, Any]], trained: list[str], path: Path,
+                  label: str = "targets explored") -> None:
+    """Train backend x eval backend of ``transfer``'s data (the primary metric, called ``label``); ``trained``:
+    the rows, ``analyses.train_backends_of``."""
     families = list(dict.fromkeys(d["family"] for d in data))
-    trained = list(dict.fromkeys([*grid.train_backends, *(d["train"] for d in data)]))  # axis values may set one
     fig, axes = plt.subplots(1, len(families), figsize=(3.6 * len(families) + 0.5, 3.4), squeeze=False)
     for ax, fam in zip(axes[0], families, strict=True):
         m = np.full((len(trained), len(grid.eval_backends)), np.nan)

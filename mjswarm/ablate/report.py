@@ -76,7 +76,7 @@ def write_report(grid: GridSpec, grid_file: str, cells: list[Cell], records: Rec
                      + analyses.thesis_table(grid, cells, records))
     if len(grid.train_backends) > 1 or len(grid.eval_backends) > 1:
         text, data = analyses.transfer(grid, cells, records)
-        plots.plot_transfer(grid, data, out / "transfer.png", primary)
+        plots.plot_transfer(grid, data, analyses.train_backends_of(grid, cells), out / "transfer.png", primary)
         images.append("transfer.png")
         parts.append("## Transfer matrix\n\n" + text)
     if grid.report.knob_axis:
