@@ -188,11 +188,44 @@ def test_reuse_takes_another_grids_trainings(local_run: tuple[Path, Path, int], 
     assert run_cli(monkeypatch, grid, "--out", tmp_path / "out2", "--reuse", source, "--dry-run") == 0
     from mjswarm.ablate.cells import expand
     from mjswarm.ablate.grid import load_grid
-    from mjswarm.ablate.runner import reused_trainings
+    from mjswarm.ablate.runner import reused_cells
 
-    assert reused_trainings(expand(load_grid(grid)), str(tmp_path / "out2"), (str(source),)) == []
+    assert reused_cells(expand(load_grid(grid)), str(tmp_path / "out2"), (str(source),)) == []
     with pytest.raises(ValueError, match="not a grid's output directory"):
-        reused_trainings([], str(out), (str(tmp_path),))
+        reused_cells([], str(out), (str(tmp_path),))
+
+
+def test_reuse_takes_committed_records_without_checkpoints(local_run: tuple[Path, Path, int], tmp_path: Path,
+                                                           monkeypatch: pytest.MonkeyPatch,
+                                                           capsys: pytest.CaptureFixture[str]) -> None:
+    """A grid committed as records only (runs/ is not in git) still gives its evaluations and trainings to a grid
+    with the same cells; a training is retrained only where a cell still to run needs its checkpoint."""
+    import shutil
+
+    from mjswarm.ablate.cells import expand
+    from mjswarm.ablate.grid import load_grid
+    from mjswarm.ablate.runner import reused_cells
+
+    grid, source, _ = local_run
+    committed = tmp_path / "committed"
+    shutil.copytree(source / "cells", committed / "cells")  # records, no checkpoints
+    cells = [c for c in expand(load_grid(grid)) if ".setup=ok." in c.id]
+    reused = reused_cells(cells, str(tmp_path / "out"), (str(committed),))
+    assert sorted(r["id"] for r in reused) == sorted(c.id for c in cells)
+    by_id = {r["id"]: r for r in reused}
+    for cell in cells:
+        original = json.loads((committed / "cells" / f"{cell.id}.json").read_text())
+        assert by_id[cell.id]["digest"] == cell.digest and by_id[cell.id]["reused_from"].endswith(f"{cell.id}.json")
+        if cell.kind == "eval":
+            assert by_id[cell.id]["result"] == original["result"]
+    # one evaluation missing: the checkpoint-less training it needs runs again, the other evaluations are reused
+    missing = next(c for c in cells if c.kind == "eval" and c.labels["train_backend"] == "kinematic")
+    (committed / "cells" / f"{missing.id}.json").unlink()
+    reused = {r["id"] for r in reused_cells(cells, str(tmp_path / "out"), (str(committed),))}
+    assert missing.id not in reused and missing.depends not in reused
+    assert len(reused) == len(cells) - 2
+    capsys.readouterr()
+    assert run_cli(monkeypatch, grid, "--out", tmp_path / "out", "--reuse", committed, "--dry-run") == 0
 
 
 def test_refuses_to_overwrite_without_resume(local_run: tuple[Path, Path, int],

@@ -38,8 +38,8 @@ class RunOptions:
     torch_threads: int | None = None
     """Threads per cell; None: cores // workers (at least 1)."""
     reuse: tuple[str, ...] = ()
-    """Other grids' output directories: a training whose digest matches a finished training there is not
-    run again; its record is copied here (``reused_from`` names the source) and its evaluations run."""
+    """Other grids' output directories: a cell whose digest matches a finished cell there is not run again;
+    its record is copied here (``reused_from`` names the source); see ``reused_cells``."""
 
 
 def default_workers() -> int:
@@ -63,7 +63,7 @@ def run_cells(
             rec = store.read(cell.id)
             if rec is not None and rec.get("status") == "ok" and rec.get("digest") == cell.digest:
                 records[cell.id] = rec
-    for rec in reused_trainings([c for c in cells if c.id not in records], opts.out_dir, opts.reuse):
+    for rec in reused_cells([c for c in cells if c.id not in records], opts.out_dir, opts.reuse):
         store.write(rec)
         records[rec["id"]] = rec
     todo = [c for c in cells if c.id not in records]
@@ -125,10 +125,14 @@ def run_cells(
     return records
 
 
-def reused_trainings(cells: list[Cell], out_dir: str, sources: tuple[str, ...]) -> list[dict[str, Any]]:
-    """Records for the trainings among ``cells`` that another grid in ``sources`` already finished with the
-    same digest (the same resolved config and budget) and whose checkpoint is still on disk, rewritten for
-    this grid: its cell id and labels, the checkpoint path relative to ``out_dir``."""
+def reused_cells(cells: list[Cell], out_dir: str, sources: tuple[str, ...]) -> list[dict[str, Any]]:
+    """Records for the cells among ``cells`` that another grid in ``sources`` already finished with the same
+    digest (the same resolved config, budget and, for an evaluation, the same training), rewritten for this
+    grid: its cell id and labels, a training's checkpoint path relative to ``out_dir``.
+
+    An evaluation's record is its result, so it is reused as it is. A training is reused when its checkpoint is
+    still on disk, or, without it (grids commit records, not checkpoints), when every cell here that needs the
+    checkpoint (its evaluations, the fine-tunings that start from it) is reused too."""
     found: dict[str, tuple[Path, dict[str, Any]]] = {}
     for source in sources:
         src = Path(source)
@@ -136,19 +140,36 @@ def reused_trainings(cells: list[Cell], out_dir: str, sources: tuple[str, ...]) 
             raise ValueError(f"--reuse {source}: no cells/ directory there (not a grid's output directory)")
         for path in sorted((src / "cells").glob("*.json")):
             rec = CellStore(src).read(path.stem)
-            if rec and rec.get("kind") == "train" and rec.get("status") == "ok" and rec.get("digest"):
+            if rec and rec.get("status") == "ok" and rec.get("digest"):
                 found.setdefault(rec["digest"], (src, rec))
+    hits = {c.id: c for c in cells if c.digest in found and found[c.digest][1].get("kind") == c.kind}
+
+    def on_disk(cell: Cell) -> bool:
+        src, rec = found[cell.digest]
+        return (src / rec["result"]["checkpoint"]).is_file()
+
+    needs: dict[str, list[str]] = {}
+    for cell in cells:
+        if cell.depends is not None:
+            needs.setdefault(cell.depends, []).append(cell.id)
+    changed = True
+    while changed:  # drop checkpoint-less trainings that a cell still to run needs, until none is left
+        changed = False
+        for cid in [c for c, cell in hits.items() if cell.kind == "train" and not on_disk(cell)]:
+            if any(child not in hits for child in needs.get(cid, [])):
+                del hits[cid]
+                changed = True
     out = []
     for cell in cells:
-        if cell.kind != "train" or cell.digest not in found:
+        if cell.id not in hits:
             continue
         src, rec = found[cell.digest]
-        checkpoint = src / rec["result"]["checkpoint"]
-        if not checkpoint.is_file():
-            continue
-        result = {**rec["result"], "checkpoint": os.path.relpath(checkpoint, out_dir)}
-        out.append({**rec, "id": cell.id, "labels": cell.labels, "result": result,
-                    "reused_from": str(src / "cells" / f"{rec['id']}.json")})
+        new = {**rec, "id": cell.id, "labels": cell.labels, "depends": cell.depends,
+               "reused_from": str(src / "cells" / f"{rec['id']}.json")}
+        if cell.kind == "train":
+            new["result"] = {**rec["result"],
+                             "checkpoint": os.path.relpath(src / rec["result"]["checkpoint"], out_dir)}
+        out.append(new)
     return out
 
 

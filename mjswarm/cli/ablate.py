@@ -5,8 +5,9 @@
 Cells run in a local process pool (spawn, ``--workers`` at a time, default: the machine's
 cores) or, with ``--ray ADDRESS``, as Ray tasks on an existing cluster (``--ray local`` starts
 a private instance). Each finished cell is stored in ``OUT/cells/<id>.json``; ``--resume``
-skips those; ``--reuse DIR`` takes trainings another grid already finished with the same
-resolved config (its evaluations still run here). On a multi-node Ray cluster ``OUT`` must be
+skips those; ``--reuse DIR`` takes the cells another grid already finished with the same
+digest: its evaluations as recorded, its trainings where their checkpoints are on disk (or where
+nothing left to run here needs them). On a multi-node Ray cluster ``OUT`` must be
 a path every node sees (a shared filesystem): trainings write checkpoints there and evaluations
 read them. ``OUT`` defaults to ``results/<grid name>``. Exit status: 0 when every cell is ok, 1
 when some failed (the report lists them), 2 for an invalid grid.
@@ -36,8 +37,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, help="output directory (default: results/<grid name>)")
     p.add_argument("--threads", type=int, help="torch threads per cell (default: cores // workers)")
     p.add_argument("--reuse", type=Path, action="append", default=[], metavar="DIR",
-                   help="another grid's output directory whose finished trainings with the same config are "
-                        "reused instead of trained again (repeatable)")
+                   help="another grid's output directory whose finished cells with the same digest are "
+                        "reused instead of run again (repeatable)")
     p.add_argument("--report-only", action="store_true", help="only rewrite the report from OUT/cells")
     p.add_argument("--dry-run", action="store_true", help="validate the grid and list its cells")
     return p
