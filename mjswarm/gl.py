@@ -24,6 +24,23 @@ INSTALL_HINT = {
 }
 
 
+_LIVE_CONTEXTS = [0]
+
+
+def context_opened() -> None:
+    """Count a GL context this process created (the occupancy renderer's), so a soak can see a leak."""
+    _LIVE_CONTEXTS[0] += 1
+
+
+def context_closed() -> None:
+    _LIVE_CONTEXTS[0] -= 1
+
+
+def live_contexts() -> int:
+    """GL contexts of mjswarm's occupancy renderers open in this process now."""
+    return _LIVE_CONTEXTS[0]
+
+
 class GLUnavailableError(RuntimeError):
     """No usable OpenGL backend for off-screen rendering."""
 

@@ -2,7 +2,8 @@
 # The speed benchmarks the README quotes, each one's JSON kept with how it ran, so every number there can be
 # traced to a committed file: results/benchmarks/<name>.json = {"command", "commit", "started", "host",
 # "cores", "load_average_at_start", "result": <the script's JSON>}. Run it on an otherwise idle machine.
-#   bash scripts/bench_all.sh [OUT_DIR] [NAME ...]      (names: env train mujoco render; default all)
+#   bash scripts/bench_all.sh [OUT_DIR] [NAME ...]      (names: env train mujoco render soak; default all but soak,
+#                                                        which trains for an hour)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 out=${1:-results/benchmarks}
@@ -14,6 +15,7 @@ declare -A commands=(
   [train]=".venv/bin/python scripts/bench_train.py --iters 8"
   [mujoco]=".venv/bin/python scripts/bench_mujoco.py --repeats 5"
   [render]=".venv/bin/python scripts/bench_render.py"
+  [soak]=".venv/bin/python scripts/soak.py --minutes 60"
 )
 WRITE='
 import json, os, sys

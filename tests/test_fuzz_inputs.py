@@ -86,6 +86,8 @@ BAD = [
     ("train", ["--config", "{env_scalar}", "--set", "env.num_agents=3"], "env: expected a mapping"),
     ("train", ["--config", "configs/default.yaml", "--out", "{a_file}/run", *T], "cannot write"),
     ("train", ["--config", "configs/default.yaml", *T, "env.max_action=1.0e+308"], "env.max_action"),
+    ("inspect", ["--set", "env.collision_radius=1.0e-9", "--steps", "1", "--json", "{dir}/c.json"],
+     "env.collision_radius: must be >= 2 * env.rover_radius = 2.1"),
     ("train", ["--config", "configs/default.yaml", *T, "env.mujoco.guidance_period=.inf"], "guidance_period"),
     ("train", ["--config", "configs/default.yaml", *T, "env.layout.num_targets=2000000"], "env.layout.num_targets"),
     ("train", ["--config", "configs/default.yaml", *T, "env.grid_cells=[100000,100000]"], "env.grid_cells"),
@@ -153,7 +155,7 @@ def test_bad_input_is_one_clear_line(tool, args, says, files, monkeypatch, capsy
 
 
 GOOD = [
-    ("inspect", ["--set", "env.collision_radius=1.0e-9", "--steps", "1", "--json", "{dir}/hang.json"]),
+    ("inspect", ["--set", "env.collision_radius=2.1000001", "--steps", "1", "--json", "{dir}/hang.json"]),
     ("inspect", ["--set", "env.lidar_range=1e2", "env.mujoco.timestep=1e-3", "--steps", "1",
                  "--json", "{dir}/sci.json"]),
     ("inspect", ["--set", "env.num_agents=1", "--set", "env.layout.num_targets=0", "--steps", "2",

@@ -114,3 +114,30 @@ def test_bad_input_fails_before_training(tmp_path: Path, capsys):
         assert "corrupt" in capsys.readouterr().err
     finally:
         os.chdir(cwd)
+
+
+def test_progress_bar_shows_the_last_finished_episodes_not_nan(tmp_path):
+    """30-step episodes over 20-step iterations: every other iteration finishes none; the bar keeps the values
+    of the last one that did (metrics.csv keeps its empty cells)."""
+    from mjswarm.config import load_config
+    from mjswarm.learn.runlog import RunLog
+
+    cfg = load_config("configs/default.yaml", ["train.progress=true", "train.tensorboard=false"])
+    counters = {"iteration": 0, "samples": 0, "env_steps": 0, "episodes": 0, "wall_s": 0.0}
+    stats = {"actor_loss": 0.0, "critic_loss": 0.0, "approx_kl": 0.01, "clip_frac": 0.0, "explained_variance": 0.5,
+             "action_std": 1.0, "actor_lr": 1e-3}
+    log = RunLog(cfg, tmp_path, counters, resume=False)
+    try:
+        counters["iteration"] = 1
+        log.iteration(counters, [], stats, 100, 1.0)
+        assert "nan" not in log.bar.postfix and "ret=" not in log.bar.postfix
+        episode = {"return": 3.5, "targets_explored": 42.0, "agent_collisions": 0.0, "obstacle_collisions": 0.0,
+                   "length": 100.0, "physics_resets": 0.0}
+        counters["iteration"] = 2
+        log.iteration(counters, [episode], stats, 100, 1.0)
+        counters["iteration"] = 3
+        row = log.iteration(counters, [], stats, 100, 1.0)
+        assert "ret=3.5" in log.bar.postfix and "42.0" in log.bar.postfix and "nan" not in log.bar.postfix
+        assert row["return"] != row["return"]  # metrics.csv: NaN, written as an empty cell
+    finally:
+        log.close()

@@ -1,13 +1,18 @@
 """Where cells run: a local process pool (spawn) or Ray tasks on an existing cluster.
 
 Both take ``submit(cell, checkpoint)`` and hand back finished records one at a time with
-``next_done()``, in the order they finish.
+``next_done()``, in the order they finish. A record whose worker died before reporting has ``lost``
+set (the driver may run the cell again). ``interrupt(signum)`` asks the cells in flight to stop: local
+trainings get a signal and stop at an iteration boundary with their checkpoint written; Ray tasks are
+cancelled (a training keeps its last periodic checkpoint).
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
 import multiprocessing
+import os
+import signal
 import time
 from typing import Any, Protocol
 
@@ -18,9 +23,25 @@ from mjswarm.processes import connect_ray, die_with_parent
 
 class Executor(Protocol):
     def submit(self, cell: Cell, checkpoint: str | None) -> None: ...
-    def next_done(self) -> dict[str, Any]: ...
+    def next_done(self, timeout: float | None = None) -> dict[str, Any] | None: ...
     def pending(self) -> int: ...
+    def interrupt(self, signum: int) -> None: ...
     def close(self) -> None: ...
+
+
+def _pool_worker() -> None:
+    """A cell process dies with the driver and ignores the signals a scheduler sends the whole job: the driver
+    passes them on (``interrupt``), and a training handles them itself while it runs (stop_on_signals)."""
+    die_with_parent()
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGUSR1):
+        signal.signal(sig, signal.SIG_IGN)
+
+
+def forwarded(signum: int) -> int:
+    """The signal a driver sends its cells on ``signum``: one of another kind, so that a cell that got ``signum``
+    itself too (the whole process group, a Slurm job step) counts one request, not two (a second of the same
+    kind stops a training at once)."""
+    return signal.SIGTERM if signum == signal.SIGUSR1 else signal.SIGUSR1
 
 
 def _lost(cell: Cell, error: BaseException) -> dict[str, Any]:
@@ -31,6 +52,7 @@ def _lost(cell: Cell, error: BaseException) -> dict[str, Any]:
         "id": cell.id, "kind": cell.kind, "labels": cell.labels, "digest": cell.digest, "depends": cell.depends,
         "status": "failed", "error": f"worker lost: {type(error).__name__}: {error}",
         "traceback": "".join(traceback.format_exception(error)), "started": time.time(), "wall_s": 0.0,
+        "lost": True,
     }
 
 
@@ -44,7 +66,7 @@ class LocalExecutor:
 
     def _pool(self) -> cf.ProcessPoolExecutor:
         return cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"),
-                                      initializer=die_with_parent)
+                                      initializer=_pool_worker)
 
     def submit(self, cell: Cell, checkpoint: str | None) -> None:
         fut = self.pool.submit(run_cell, cell.to_dict(), self.out_dir, self.threads, checkpoint)
@@ -53,8 +75,10 @@ class LocalExecutor:
     def pending(self) -> int:
         return len(self.futures)
 
-    def next_done(self) -> dict[str, Any]:
-        done, _ = cf.wait(list(self.futures), return_when=cf.FIRST_COMPLETED)
+    def next_done(self, timeout: float | None = None) -> dict[str, Any] | None:
+        done, _ = cf.wait(list(self.futures), timeout=timeout, return_when=cf.FIRST_COMPLETED)
+        if not done:
+            return None
         fut = next(iter(done))
         cell, _ = self.futures.pop(fut)
         try:
@@ -75,6 +99,15 @@ class LocalExecutor:
                 self.futures[fut] = (cell, checkpoint)
             else:
                 self.submit(cell, checkpoint)
+
+    def interrupt(self, signum: int) -> None:
+        for proc in list(getattr(self.pool, "_processes", {}).values()):
+            try:
+                os.kill(proc.pid, forwarded(signum))
+            except (ProcessLookupError, AttributeError):
+                pass
+        for fut in self.futures:
+            fut.cancel()  # cells not started yet
 
     def close(self) -> None:
         self.pool.shutdown(wait=True, cancel_futures=True)
@@ -98,14 +131,20 @@ class RayExecutor:
     def pending(self) -> int:
         return len(self.refs)
 
-    def next_done(self) -> dict[str, Any]:
-        ready, _ = self.ray.wait(list(self.refs), num_returns=1)
+    def next_done(self, timeout: float | None = None) -> dict[str, Any] | None:
+        ready, _ = self.ray.wait(list(self.refs), num_returns=1, timeout=timeout)
+        if not ready:
+            return None
         ref = ready[0]
         cell = self.refs.pop(ref)
         try:
             return self.ray.get(ref)
         except Exception as exc:  # the task's worker died (RayTaskError / WorkerCrashedError)
             return _lost(cell, exc)
+
+    def interrupt(self, signum: int) -> None:
+        for ref in self.refs:
+            self.ray.cancel(ref)
 
     def close(self) -> None:
         if self.owned:

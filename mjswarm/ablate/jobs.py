@@ -48,6 +48,13 @@ def run_cell(cell_data: dict[str, Any], out_dir: str, threads: int, checkpoint: 
     except BaseException as exc:  # noqa: BLE001 - a cell's failure is data, the grid goes on
         if isinstance(exc, KeyboardInterrupt):
             raise
+        from mjswarm.learn.preemption import Preempted
+
+        if isinstance(exc, Preempted):  # the grid is stopping: the training's checkpoint is written
+            record["status"] = "preempted"
+            record["error"] = str(exc)
+            record["wall_s"] = time.perf_counter() - t0
+            return record
         record["status"] = "failed"
         record["error"] = f"{type(exc).__name__}: {exc}"
         record["traceback"] = traceback.format_exc()

@@ -5,6 +5,11 @@ and a training's evaluations, as soon as it finishes, ahead of the trainings sti
 grid stopped early has evaluated every policy it trained). A failed training blocks its
 evaluations (status ``blocked``, naming the failure). Every record
 is written by the driver as soon as it arrives, so an interrupted grid resumes where it stopped.
+
+A cell whose process or Ray task dies before reporting (the OOM killer, a lost node) runs again, up to
+``retries`` times; a training picks up from its last checkpoint. SIGTERM, SIGINT or SIGUSR1 stop the grid:
+nothing new starts, the cells in flight are told to stop (trainings write their checkpoint), every cell
+that finished is recorded, and ``GridPreempted`` is raised; ``--resume`` goes on from there.
 """
 
 from __future__ import annotations
@@ -21,6 +26,18 @@ from typing import Any
 from mjswarm.ablate.cells import Cell
 from mjswarm.ablate.executors import Executor, LocalExecutor, RayExecutor
 from mjswarm.ablate.store import CellStore
+from mjswarm.learn.preemption import stop_on_signals
+
+
+class GridPreempted(Exception):
+    """A signal stopped the grid; every cell that finished is recorded."""
+
+    def __init__(self, signum: int, finished: int, left: int) -> None:
+        import signal
+
+        self.signum = signum
+        super().__init__(f"{signal.Signals(signum).name}: grid stopped with {finished} cells finished and recorded, "
+                         f"{left} left; go on with --resume")
 
 
 @dataclass
@@ -37,6 +54,8 @@ class RunOptions:
     """Skip cells whose record is ok and whose digest matches; rerun the rest."""
     torch_threads: int | None = None
     """Threads per cell; None: cores // workers (at least 1)."""
+    retries: int = 2
+    """Times a cell whose worker died before reporting is run again (a training resumes from its checkpoint)."""
     reuse: tuple[str, ...] = ()
     """Other grids' output directories: a cell whose digest matches a finished cell there is not run again;
     its record is copied here (``reused_from`` names the source); see ``reused_cells``."""
@@ -78,9 +97,20 @@ def run_cells(
     # front as it finishes (they are short), so a grid stopped early has evaluated every policy it trained
     ready: deque[tuple[Cell, str | None]] = deque()
     count, t0 = 0, time.perf_counter()
+    attempts: dict[str, int] = {}
+    given: dict[str, str | None] = {}
+    stopping: int | None = None
 
     def finish(rec: dict[str, Any]) -> None:
         nonlocal count
+        if stopping is not None and rec["status"] != "ok" and (rec.get("lost") or rec["status"] == "preempted"):
+            return  # stopped by the signal, not failed: it runs on --resume
+        if rec.get("lost") and attempts.get(rec["id"], 0) < opts.retries:
+            attempts[rec["id"]] = attempts.get(rec["id"], 0) + 1
+            log(f"warning: {rec['id']}: {rec['error']}; running it again (retry {attempts[rec['id']]} of "
+                f"{opts.retries}{', from its last checkpoint' if rec['kind'] == 'train' else ''})")
+            executor.submit(by_id[rec["id"]], given[rec["id"]])
+            return
         store.write(rec)
         records[rec["id"]] = rec
         count += 1
@@ -104,21 +134,33 @@ def run_cells(
             ready.append((cell, parent["result"]["checkpoint"]))
 
     def feed() -> None:
-        while ready and executor.pending() < workers:
-            executor.submit(*ready.popleft())
+        while ready and stopping is None and executor.pending() < workers:
+            cell, checkpoint = ready.popleft()
+            given[cell.id] = checkpoint
+            executor.submit(cell, checkpoint)
 
     try:
-        for cell in todo:
-            if cell.depends is not None and cell.depends not in by_id:
-                raise ValueError(f"cell {cell.id} depends on unknown cell {cell.depends}")
-            launch(cell)
-        feed()
-        while executor.pending():
-            finish(executor.next_done())
+        with stop_on_signals() as stop:
+            for cell in todo:
+                if cell.depends is not None and cell.depends not in by_id:
+                    raise ValueError(f"cell {cell.id} depends on unknown cell {cell.depends}")
+                launch(cell)
             feed()
+            while executor.pending():
+                if stop and stopping is None:
+                    stopping = stop.signum
+                    log(f"stopping: {executor.pending()} cell(s) in flight are told to stop (trainings write their "
+                        "checkpoint); nothing new starts")
+                    executor.interrupt(stopping)
+                rec = executor.next_done(timeout=0.5)
+                if rec is not None:
+                    finish(rec)
+                    feed()
     finally:
         executor.close()
     left = [c.id for c in todo if c.id not in records]
+    if stopping is not None:
+        raise GridPreempted(stopping, count, len(left))
     if left:
         raise RuntimeError(f"cells never ran (their dependencies never reported): {left}")
     log(f"grid done in {time.perf_counter() - t0:.1f} s")

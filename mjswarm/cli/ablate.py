@@ -9,8 +9,11 @@ skips those; ``--reuse DIR`` takes the cells another grid already finished with 
 digest: its evaluations as recorded, its trainings where their checkpoints are on disk (or where
 nothing left to run here needs them). On a multi-node Ray cluster ``OUT`` must be
 a path every node sees (a shared filesystem): trainings write checkpoints there and evaluations
-read them. ``OUT`` defaults to ``results/<grid name>``. Exit status: 0 when every cell is ok, 1
-when some failed (the report lists them), 2 for an invalid grid.
+read them. ``OUT`` defaults to ``results/<grid name>``. A cell whose process or Ray task dies is run
+again (``--retries``, a training from its last checkpoint). SIGTERM, SIGINT or SIGUSR1 stop the grid:
+the cells in flight are told to stop (trainings write their checkpoint), finished ones are recorded.
+Exit status: 0 when every cell is ok, 1 when some failed (the report lists them), 2 for an invalid
+grid, 128 + N when signal N stopped it (143 SIGTERM): ``--resume`` goes on.
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ from pathlib import Path
 from mjswarm.ablate.cells import expand
 from mjswarm.ablate.grid import load_grid
 from mjswarm.ablate.report import write_report
-from mjswarm.ablate.runner import RunOptions, run_cells
+from mjswarm.ablate.runner import GridPreempted, RunOptions, run_cells
 from mjswarm.ablate.store import CellStore
 from mjswarm.cli.common import run_cli
 
@@ -39,6 +42,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--reuse", type=Path, action="append", default=[], metavar="DIR",
                    help="another grid's output directory whose finished cells with the same digest are "
                         "reused instead of run again (repeatable)")
+    p.add_argument("--retries", type=int, default=2,
+                   help="times a cell whose process or Ray task died is run again (default: 2)")
     p.add_argument("--report-only", action="store_true", help="only rewrite the report from OUT/cells")
     p.add_argument("--dry-run", action="store_true", help="validate the grid and list its cells")
     return p
@@ -50,6 +55,8 @@ def _main() -> int:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
     if args.threads is not None and args.threads < 1:
         raise ValueError(f"--threads must be >= 1, got {args.threads}")
+    if args.retries < 0:
+        raise ValueError(f"--retries must be >= 0, got {args.retries}")
     grid = load_grid(args.grid)
     cells = expand(grid)
     out = args.out or Path("results") / grid.name
@@ -67,8 +74,13 @@ def _main() -> int:
         out.mkdir(parents=True, exist_ok=True)
         (out / "command.txt").write_text(command + "\n")
         threads = args.threads or grid.budgets.torch_threads  # the command line wins over the grid file
-        opts = RunOptions(str(out), args.workers, args.ray, args.resume, threads, tuple(map(str, args.reuse)))
-        records = run_cells(cells, opts)
+        opts = RunOptions(str(out), args.workers, args.ray, args.resume, threads, args.retries,
+                          tuple(map(str, args.reuse)))
+        try:
+            records = run_cells(cells, opts)
+        except GridPreempted as exc:
+            print(f"mjswarm-ablate: {exc}", file=sys.stderr)
+            return 128 + exc.signum
     path = write_report(grid, str(args.grid), cells, records, out, command)
     bad = [c.id for c in cells if records.get(c.id, {}).get("status") != "ok"]
     print(f"report: {path} ({len(cells) - len(bad)}/{len(cells)} cells ok)")

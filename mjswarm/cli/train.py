@@ -8,6 +8,14 @@ mjswarm-train --task NAME [--config FILE|PRESET] [--set ...]   (a named task: mj
 
 --task NAME puts the task's environment settings over the config (default: the task's preset) and refuses a
 --set that changes them or a train.seed whose training resets could reach the task's held-out evaluation seeds.
+
+SIGTERM, SIGINT and SIGUSR1 stop the run at the end of the iteration in flight with its checkpoint written
+(a second one stops it at once); a rollout worker that dies is restarted (train.max_worker_restarts).
+
+Exit status: 0 done; 2 bad config, checkpoint or run directory; 3 training stopped (a non-finite loss,
+unstable physics, rollout workers that keep dying; the last checkpoint is kept); 128 + N stopped by signal N
+(143 SIGTERM, 130 SIGINT, 138 SIGUSR1) with last.pt holding the iteration it finished: --resume continues
+bit-identically.
 """
 
 from __future__ import annotations
@@ -20,6 +28,8 @@ from pathlib import Path
 from mjswarm.cli.common import add_set_arg
 from mjswarm.config import ConfigError, config_from_dict, load_config
 from mjswarm.learn.checkpoint import CheckpointError, checkpoint_config, load_checkpoint
+from mjswarm.learn.preemption import Preempted, exit_status
+from mjswarm.learn.recovery import WorkersKeepDying
 from mjswarm.learn.trainer import RunDirError, TrainingDiverged, train
 from mjswarm.tasks import get_task
 from mjswarm.typedconfig import merge, parse_overrides, read_mapping
@@ -82,6 +92,9 @@ def main(argv: list[str] | None = None) -> int:
                 run_dir = Path(cfg.train.out_dir) / name
         print(f"run directory: {run_dir}", file=sys.stderr)
         result = train(cfg, run_dir, resume=bool(args.resume))
+    except Preempted as exc:
+        print(f"mjswarm-train: {exc}", file=sys.stderr)
+        return exit_status(exc.signum)
     except (ConfigError, CheckpointError, RunDirError) as exc:
         print(f"mjswarm-train: error: {exc}", file=sys.stderr)
         return 2
@@ -89,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
         where = exc.filename if exc.filename is not None else run_dir
         print(f"mjswarm-train: error: cannot write {str(where)!r}: {exc.strerror or exc}", file=sys.stderr)
         return 2
-    except TrainingDiverged as exc:
+    except (TrainingDiverged, WorkersKeepDying) as exc:
         print(f"mjswarm-train: training stopped: {exc}", file=sys.stderr)
         return 3
     print(f"done: {result['iteration']} iterations, {result['samples']} agent-samples -> {run_dir}", file=sys.stderr)

@@ -37,7 +37,8 @@ class EnvConfig:
     rover_radius: float = 1.05
     """Rover disc radius (collision radius / 2 in the thesis)."""
     collision_radius: float = 2.1
-    """Two rovers whose centres are this close or closer are in collision."""
+    """Two rovers whose centres are this close or closer are in collision: at least the rover diameter
+    (2 * rover_radius, the thesis's value: discs that touch collide); more is a safety margin."""
     target_radius: float = 1.0
     """A target is collected when a rover ends a step closer than this to it."""
     max_action: float = 2.0
@@ -122,6 +123,12 @@ class EnvConfig:
             2 * self.rover_radius < min(w, h),
             "env.rover_radius",
             f"a rover of radius {self.rover_radius} does not fit a {w} x {h} map",
+        )
+        require(
+            self.collision_radius >= 2 * self.rover_radius,
+            "env.collision_radius",
+            f"must be >= 2 * env.rover_radius = {2 * self.rover_radius:g} (the rover diameter: rovers that touch "
+            f"are in collision; more is a safety margin), got {self.collision_radius:g}",
         )
         self.layout.check_ring(self.num_agents, self.collision_radius)
         if self.backend == "mujoco" and self.mujoco.world == "terrain":

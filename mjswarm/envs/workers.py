@@ -40,6 +40,15 @@ THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 """Thread-count variables a spawned worker starts with set to 1 (read when numpy and torch load)."""
 
 
+class WorkerDied(RuntimeError):
+    """A worker process or Ray actor of a pool is gone; ``shard`` is its index, ``exitcode`` the process's exit
+    status (negative: the signal that killed it; None: unknown, e.g. a Ray actor)."""
+
+    def __init__(self, shard: int, exitcode: int | None, detail: str = "") -> None:
+        self.shard, self.exitcode = shard, exitcode
+        super().__init__(f"env worker {shard} died (exit code {exitcode}){': ' + detail if detail else ''}")
+
+
 @contextlib.contextmanager
 def single_threaded_children() -> Iterator[None]:
     """Processes started inside the block start with ``THREAD_VARS`` set to 1; this process's are restored.
@@ -169,6 +178,10 @@ class Shard:
             env.load_state_dict(_from_bytes(arg))
         elif cmd == "resumable":
             return bool(env.resumable)
+        elif cmd == "resources":
+            from mjswarm.gl import live_contexts
+
+            return {"pid": os.getpid(), "gl_contexts": live_contexts()}
         elif cmd != "close":
             raise ValueError(f"unknown worker command {cmd!r}")
         self._write_scene()
@@ -191,9 +204,13 @@ class Shard:
 
 def _process_worker(cfg_data: dict, first: int, count: int, autoreset: bool, shm_name: str, conn: Any) -> None:
     """A local worker: serves its shard's commands over ``conn``, through the parent's shared block."""
+    import signal
+
     from mjswarm.processes import die_with_parent
 
     die_with_parent()
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGUSR1):  # sent to the whole job: the parent decides
+        signal.signal(sig, signal.SIG_IGN)
     try:
         shm = shared_memory.SharedMemory(name=shm_name)
         shard = Shard(cfg_data, first, count, autoreset)
@@ -287,14 +304,45 @@ class WorkerPoolEnv:
         self._gather(range(1, len(self.shards)))
 
     def _spawn(self, ctx: Any, data: dict) -> None:
-        for first, count in self.shards[1:]:
-            parent, child = ctx.Pipe()
-            proc = ctx.Process(target=_process_worker, daemon=True, name=f"mjswarm-env-{first}",
-                               args=(data, first, count, self.autoreset, self._shm.name, child))
-            proc.start()
-            child.close()
-            self._conns.append(parent)
+        for k in range(1, len(self.shards)):
+            conn, proc = self._spawn_one(ctx, data, k)
+            self._conns.append(conn)
             self._procs.append(proc)
+
+    def _spawn_one(self, ctx: Any, data: dict, k: int) -> tuple[Any, Any]:
+        first, count = self.shards[k]
+        parent, child = ctx.Pipe()
+        proc = ctx.Process(target=_process_worker, daemon=True, name=f"mjswarm-env-{first}",
+                           args=(data, first, count, self.autoreset, self._shm.name, child))
+        proc.start()
+        child.close()
+        return parent, proc
+
+    def restart(self, k: int, seed: int) -> Observation:
+        """Start shard ``k``'s worker again after ``WorkerDied``: a new process (or Ray actor) whose environments
+        begin fresh episodes from ``seed`` (their slots of it, as ``reset(seed)`` gives them); the other shards go
+        on where they are. Returns the observation of every environment."""
+        if k == 0 and not self._actors:
+            raise ValueError("shard 0 is stepped by this process; it cannot die on its own")
+        data = to_dict(self.cfg)
+        if self._actors:
+            with contextlib.suppress(Exception):
+                self._ray.kill(self._actors[k])
+            first, count = self.shards[k]
+            actor = self._ray.remote(num_cpus=1, max_restarts=0)(RayShard)
+            self._actors[k] = actor.remote(data, first, count, self.autoreset)
+        else:
+            old, proc = self._conns[k - 1], self._procs[k - 1]
+            old.close()
+            proc.join(timeout=5)
+            if proc.is_alive():
+                proc.kill()
+                proc.join()
+            with single_threaded_children():
+                self._conns[k - 1], self._procs[k - 1] = self._spawn_one(multiprocessing.get_context("spawn"), data, k)
+            self._gather([k])
+        self._call("reset", seed, only=k)
+        return self._obs()
 
     def _start_actors(self, data: dict, address: str) -> None:
         from mjswarm.processes import connect_ray
@@ -304,17 +352,28 @@ class WorkerPoolEnv:
         self._actors = [actor.remote(data, first, count, self.autoreset) for first, count in self.shards]
 
     # ------------------------------------------------------------------ transport
-    def _gather(self, ids: Any) -> list[Any]:
-        """The replies of the worker processes of shards ``ids`` (>= 1), in order."""
+    def _gather(self, ids: Any, dead: dict[int, int | None] | None = None) -> list[Any]:
+        """The replies of the worker processes of shards ``ids`` (>= 1), in order; every live worker's reply is
+        read before a death (``WorkerDied``, ``dead`` holding shards already found gone) or an error is raised,
+        so the pipes stay in step."""
+        dead = dict(dead or {})
         replies, errors = [], []
         for k in ids:
+            if k in dead:
+                replies.append(None)
+                continue
             try:
                 status, value = self._conns[k - 1].recv()
-            except EOFError:
-                status, value = "error", f"env worker {k} died (exit code {self._procs[k - 1].exitcode})"
+            except (EOFError, OSError):  # OSError: ConnectionResetError from a worker killed mid-reply
+                self._procs[k - 1].join(timeout=5)
+                dead[k] = self._procs[k - 1].exitcode
+                status, value = "dead", None
             if status == "error":
                 errors.append(value)
             replies.append(value)
+        if dead:
+            k = min(dead)
+            raise WorkerDied(k, dead[k])
         if errors:
             raise RuntimeError(f"env worker failed:\n{errors[0]}")
         return replies
@@ -328,28 +387,38 @@ class WorkerPoolEnv:
                 first, count = self.shards[k]
                 part = self._views["actions"][first : first + count] if cmd == "step" else arg
                 refs.append(self._actors[k].call.remote(cmd, part))
-            try:
-                results = self._ray.get(refs)
-            except Exception as exc:  # RayTaskError (the shard raised) or RayActorError (it died)
-                raise RuntimeError(f"env worker failed: {exc}") from None
+            from ray.exceptions import RayActorError
+
+            results, failure = [], None
+            for k, ref in zip(ids, refs, strict=True):
+                try:
+                    results.append(self._ray.get(ref))
+                except RayActorError as exc:  # the actor's process or node is gone
+                    failure = failure or WorkerDied(k, None, str(exc).strip().splitlines()[0])
+                except Exception as exc:  # RayTaskError: the shard raised
+                    failure = failure or RuntimeError(f"env worker failed: {exc}")
+            if failure is not None:
+                raise failure
             for k, (_, arrays) in zip(ids, results, strict=True):
                 first, count = self.shards[k]
                 for name, value in arrays.items():
                     self._views[name][first : first + count] = value
             return [reply for reply, _ in results]
         remote = [k for k in ids if k != 0]
+        dead: dict[int, int | None] = {}
         for k in remote:
             try:
                 self._conns[k - 1].send((cmd, arg))
             except OSError:  # BrokenPipeError: the worker is gone
-                raise RuntimeError(f"env worker {k} died (exit code {self._procs[k - 1].exitcode})") from None
+                self._procs[k - 1].join(timeout=5)
+                dead[k] = self._procs[k - 1].exitcode
         local, failure = None, None
         if 0 in ids:
             try:  # shard 0 steps here meanwhile
                 local = self._local.serve(cmd, arg)
             except Exception as exc:  # noqa: BLE001 - raised once the workers have answered
                 failure = exc
-        replies = self._gather(remote)
+        replies = self._gather(remote, dead)
         if failure is not None:
             raise failure
         return [local, *replies] if 0 in ids else replies
@@ -387,6 +456,15 @@ class WorkerPoolEnv:
     def observe(self) -> Observation:
         self._call("observe")
         return self._obs()
+
+    def resources(self) -> list[dict[str, int]]:
+        """Per shard: the process stepping it (``pid``; shard 0: this process, unless on Ray) and the GL contexts
+        open there (``gl_contexts``)."""
+        return list(self._call("resources"))
+
+    def pids(self) -> list[int]:
+        """The process id stepping each shard."""
+        return [r["pid"] for r in self.resources()]
 
     def set_layout(self, i: int, layout: Layout) -> None:
         """Start environment ``i`` on a given layout (in the shard that holds it)."""

@@ -170,6 +170,10 @@ class TrainConfig:
     """Training budget in agent-samples (an iteration collects about algo.batch_size)."""
     checkpoint_every: int = 10
     """Save checkpoints/last.pt every this many iterations (and at the end)."""
+    max_worker_restarts: int = 3
+    """A rollout worker (env.workers > 1) that dies is started again with fresh episodes and the iteration in
+    flight is collected again; after this many restarts in a row without an iteration completing, the run stops
+    with a clean error (its last checkpoint kept). 0: a dead worker stops the run."""
     log_every: int = 1
     """Write TensorBoard scalars every this many iterations (metrics.csv gets every iteration)."""
     out_dir: str = "runs"
@@ -194,6 +198,8 @@ class TrainConfig:
         require(self.torch_threads >= 1, "train.torch_threads", f"must be >= 1, got {self.torch_threads}")
         require(self.total_samples >= 1, "train.total_samples", f"must be >= 1, got {self.total_samples}")
         require(self.checkpoint_every >= 1, "train.checkpoint_every", f"must be >= 1, got {self.checkpoint_every}")
+        require(self.max_worker_restarts >= 0, "train.max_worker_restarts",
+                f"must be >= 0 (0: a dead worker stops the run), got {self.max_worker_restarts}")
         require(self.log_every >= 1, "train.log_every", f"must be >= 1, got {self.log_every}")
         require(self.final_eval_episodes >= 0, "train.final_eval_episodes", "must be >= 0")
         require(self.video_every >= 0, "train.video_every", f"must be >= 0 (0: no videos), got {self.video_every}")

@@ -24,7 +24,8 @@ UPDATE_STATS = ("actor_loss", "critic_loss", "approx_kl", "clip_frac", "explaine
 def metric_columns(scenario: str) -> tuple[str, ...]:
     """The columns of metrics.csv for a run of ``scenario``: its primary metric follows the return."""
     return ("iteration", "samples", "env_steps", "episodes", "return", scenario_type(scenario).primary,
-            "agent_collisions", "obstacle_collisions", "episode_length", "physics_resets", *UPDATE_STATS,
+            "agent_collisions", "obstacle_collisions", "episode_length", "physics_resets", "worker_restarts",
+            *UPDATE_STATS,
             "samples_per_s", "iter_s", "wall_s")
 
 

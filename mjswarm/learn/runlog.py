@@ -26,6 +26,8 @@ class RunLog:
             from torch.utils.tensorboard import SummaryWriter
 
             self.tb = SummaryWriter(str(run_dir / "tb"), purge_step=counters["iteration"] + 1 if resume else None)
+        self.shown: dict[str, str] = {}
+        """The progress bar's episode values: those of the last iteration in which episodes finished."""
         self.bar = None
         if cfg.train.progress:
             from tqdm import tqdm
@@ -35,8 +37,9 @@ class RunLog:
                             dynamic_ncols=True, desc=run_dir.name)
 
     def iteration(self, counters: dict[str, Any], episodes: list[dict], stats: dict[str, float], samples: int,
-                  dt: float) -> dict[str, Any]:
-        """Report one finished iteration (``counters`` already advanced); returns its metrics.csv row."""
+                  dt: float, worker_restarts: int = 0) -> dict[str, Any]:
+        """Report one finished iteration (``counters`` already advanced; ``worker_restarts``: dead rollout workers
+        replaced while collecting it); returns its metrics.csv row."""
         primary = self.scenario.primary
 
         def ep_mean(key: str) -> float:
@@ -47,7 +50,7 @@ class RunLog:
             "episodes": counters["episodes"], "return": ep_mean("return"), primary: ep_mean(primary),
             "agent_collisions": ep_mean("agent_collisions"), "obstacle_collisions": ep_mean("obstacle_collisions"),
             "episode_length": ep_mean("length"), "physics_resets": ep_mean("physics_resets"),
-            **{k: stats[k] for k in UPDATE_STATS},
+            "worker_restarts": worker_restarts, **{k: stats[k] for k in UPDATE_STATS},
             "samples_per_s": samples / dt, "iter_s": dt, "wall_s": counters["wall_s"],
         }
         append_row(self.path, row, self.columns)
@@ -56,10 +59,11 @@ class RunLog:
                 if k != "iteration" and isinstance(v, float) and math.isfinite(v):
                     self.tb.add_scalar(f"train/{k}", v, counters["iteration"])
             self.tb.flush()
+        if episodes:  # the bar shows the latest finished episodes, not the NaN of an iteration without any
+            self.shown = {self.scenario.short: f"{row[primary]:.1f}", "ret": f"{row['return']:.1f}"}
         if self.bar is not None:
             self.bar.update(min(samples, self.bar.total - self.bar.n))
-            self.bar.set_postfix(it=counters["iteration"], **{self.scenario.short: f"{row[primary]:.1f}"},
-                                 ret=f"{row['return']:.1f}", kl=f"{stats['approx_kl']:.4f}",
+            self.bar.set_postfix(it=counters["iteration"], **self.shown, kl=f"{stats['approx_kl']:.4f}",
                                  ev=f"{stats['explained_variance']:.2f}", sps=f"{row['samples_per_s']:.0f}")
         return row
 

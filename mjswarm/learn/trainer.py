@@ -28,7 +28,7 @@ import os
 import random
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -40,6 +40,7 @@ import yaml
 from mjswarm.config import Config, ConfigError, config_from_dict
 from mjswarm.envs import make_env
 from mjswarm.envs.core import Observation
+from mjswarm.envs.workers import WorkerDied
 from mjswarm.learn.checkpoint import (
     FORMAT,
     POLICY_FORMAT,
@@ -52,6 +53,8 @@ from mjswarm.learn.evaluate import evaluate
 from mjswarm.learn.metrics import metric_columns, read_rows, write_rows
 from mjswarm.learn.policy import Policy
 from mjswarm.learn.ppo import PPO, NonFiniteLossError, resolve_device
+from mjswarm.learn.preemption import Preempted, stop_on_signals
+from mjswarm.learn.recovery import WorkerRestarts
 from mjswarm.learn.runlog import RunLog
 from mjswarm.record.training_video import maybe_record_training_video, prepare_training_video
 from mjswarm.scenarios import scenario_type
@@ -105,8 +108,12 @@ def _check_physics(cfg: Config, env: Any, episodes: list[dict], iteration: int, 
         )
 
 
-def train(cfg: Config, run_dir: str | Path, resume: bool = False) -> dict[str, Any]:
+def train(cfg: Config, run_dir: str | Path, resume: bool = False,
+          after_iteration: Callable[[dict[str, Any], Any], None] | None = None) -> dict[str, Any]:
     """Train until ``train.total_samples``; returns the final counters (and eval summary).
+
+    ``after_iteration(counters, env)`` runs after each iteration's row and checkpoint are written (a soak samples
+    the processes there); it must not step ``env``.
 
     The run directory is locked for the whole call: a second process on it gets RunDirError.
     ``resume`` continues from ``checkpoints/last.pt``, or starts the run over when it was killed
@@ -114,7 +121,7 @@ def train(cfg: Config, run_dir: str | Path, resume: bool = False) -> dict[str, A
     """
     run_dir = Path(run_dir)
     with run_lock(run_dir):
-        return _train(cfg, run_dir, resume)
+        return _train(cfg, run_dir, resume, after_iteration)
 
 
 class RunDirError(RuntimeError):
@@ -180,7 +187,8 @@ def start_from(learner: PPO, path: str, device: torch.device | str = "cpu") -> N
         raise CheckpointError(f"train.init_from: {path} does not fit this run's networks: {exc}") from None
 
 
-def _train(cfg: Config, run_dir: Path, resume: bool) -> dict[str, Any]:
+def _train(cfg: Config, run_dir: Path, resume: bool,
+           after_iteration: Callable[[dict[str, Any], Any], None] | None) -> dict[str, Any]:
     ckpt_dir = run_dir / "checkpoints"
     last = ckpt_dir / "last.pt"
     metrics_path = run_dir / "metrics.csv"
@@ -213,7 +221,8 @@ def _train(cfg: Config, run_dir: Path, resume: bool) -> dict[str, Any]:
 
     env = make_env(cfg.env)
     learner = PPO(cfg.algo, cfg.env, device, seed=cfg.train.seed)
-    counters = {"iteration": 0, "samples": 0, "env_steps": 0, "episodes": 0, "best": -math.inf, "wall_s": 0.0}
+    counters = {"iteration": 0, "samples": 0, "env_steps": 0, "episodes": 0, "best": -math.inf, "wall_s": 0.0,
+                "worker_restarts": 0}
     rows: list[dict[str, str]] = []
     if data is not None:
         try:
@@ -249,8 +258,18 @@ def _train(cfg: Config, run_dir: Path, resume: bool) -> dict[str, Any]:
         # the episodes restart from a seed tied to the iteration
         obs = env.reset(cfg.train.seed + 1_000_003 * counters["iteration"])
 
+    restarts = WorkerRestarts(cfg.train.max_worker_restarts, cfg.train.seed, counters["worker_restarts"])
+
+    def kept() -> str:
+        return f"last good checkpoint kept: {last}" if last.exists() else "no checkpoint was written yet"
+
     def env_state() -> dict[str, Any] | None:
-        return {"env": env.state_dict(), "obs": obs.state_dict()} if env.resumable else None
+        nonlocal obs
+        while True:
+            try:
+                return {"env": env.state_dict(), "obs": obs.state_dict()} if env.resumable else None
+            except WorkerDied as exc:  # the shard starts over; its fresh episodes are what the checkpoint holds
+                obs = restarts.recover(env, exc, counters["iteration"], kept())
 
     best_pending: tuple | None = None  # best.pt is written with last.pt, so it never holds a discarded iteration
 
@@ -263,32 +282,43 @@ def _train(cfg: Config, run_dir: Path, resume: bool) -> dict[str, Any]:
 
     log = RunLog(cfg, run_dir, counters, resume)
     try:
-        while counters["samples"] < total:
-            learner.set_progress(counters["samples"] / total)
-            t0 = time.perf_counter()
-            buf, obs, episodes = learner.collect(env, obs, steps)
-            try:
-                stats = learner.update(buf)
-            except NonFiniteLossError as exc:
-                last = ckpt_dir / "last.pt"
-                kept = f"last good checkpoint kept: {last}" if last.exists() else "no checkpoint was written yet"
-                raise TrainingDiverged(f"iteration {counters['iteration'] + 1}: {exc}; stopping ({kept})") from exc
-            dt = time.perf_counter() - t0
-            counters["iteration"] += 1
-            counters["samples"] += per_iter
-            counters["env_steps"] += steps * cfg.env.num_envs
-            counters["episodes"] += len(episodes)
-            counters["wall_s"] += dt
+        with stop_on_signals() as stop:
+            while counters["samples"] < total:
+                if stop:
+                    checkpoint("last.pt")
+                    raise Preempted(stop.signum, counters["iteration"], str(last))
+                learner.set_progress(counters["samples"] / total)
+                t0 = time.perf_counter()
+                try:
+                    buf, obs, episodes = learner.collect(env, obs, steps)
+                except WorkerDied as exc:  # the iteration in flight is dropped and collected again
+                    obs = restarts.recover(env, exc, counters["iteration"] + 1, kept())
+                    continue
+                try:
+                    stats = learner.update(buf)
+                except NonFiniteLossError as exc:
+                    at = counters["iteration"] + 1
+                    raise TrainingDiverged(f"iteration {at}: {exc}; stopping ({kept()})") from exc
+                dt = time.perf_counter() - t0
+                counters["iteration"] += 1
+                counters["samples"] += per_iter
+                counters["env_steps"] += steps * cfg.env.num_envs
+                counters["episodes"] += len(episodes)
+                counters["wall_s"] += dt
+                iteration_restarts = restarts.completed()
+                counters["worker_restarts"] = restarts.total
 
-            row = log.iteration(counters, episodes, stats, per_iter, dt)
-            _check_physics(cfg, env, episodes, counters["iteration"], last)
-            if episodes and row[primary] > counters["best"]:
-                counters["best"] = row[primary]
-                best_pending = (copy.deepcopy(learner.state_dict()), dict(counters), env_state())
-            if counters["iteration"] % cfg.train.checkpoint_every == 0:
-                checkpoint("last.pt")
-            maybe_record_training_video(cfg, run_dir, counters["iteration"],
-                                        lambda: Policy(copy.deepcopy(learner.actor), cfg, device))
+                row = log.iteration(counters, episodes, stats, per_iter, dt, iteration_restarts)
+                _check_physics(cfg, env, episodes, counters["iteration"], last)
+                if episodes and row[primary] > counters["best"]:
+                    counters["best"] = row[primary]
+                    best_pending = (copy.deepcopy(learner.state_dict()), dict(counters), env_state())
+                if counters["iteration"] % cfg.train.checkpoint_every == 0:
+                    checkpoint("last.pt")
+                maybe_record_training_video(cfg, run_dir, counters["iteration"],
+                                            lambda: Policy(copy.deepcopy(learner.actor), cfg, device))
+                if after_iteration is not None:
+                    after_iteration(counters, env)
         # the final checkpoints hold the environment's state, so they are written before it closes
         checkpoint("last.pt")
         save_checkpoint(ckpt_dir / "final.pt", text, learner.state_dict(), dict(counters), env_state())

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import os
 
-from mjswarm.gl import select_gl_backend
+from mjswarm.gl import context_closed, context_opened, select_gl_backend
 
 select_gl_backend(strict=False)  # before mujoco is first imported: it binds its GL backend then
 
@@ -68,6 +68,7 @@ class OccupancyRenderer:
                              f"is smaller than the {self.width} x {self.height} occupancy render")
         try:
             self._gl = mujoco.GLContext(self.width, self.height)
+            context_opened()
             self._gl.make_current()
         except Exception as exc:  # the GL backend is fixed when mujoco is first imported
             raise RuntimeError(
@@ -173,4 +174,5 @@ class OccupancyRenderer:
         if self._gl is not None:
             self._con.free()
             self._gl.free()
+            context_closed()
             self._gl = None
