@@ -19,6 +19,13 @@ reference_bare_rovers_steps_per_s the guidance step of 7 bare slide rovers at 0.
 only), the machine-speed reference the project's design notes quote (~1,100) to read the other numbers against.
 terrain_raster / diffdrive_terrain_raster: the slide / diffdrive rover on env.mujoco.world=terrain (the
 layout's heightfield, ground-relative LIDAR), raster occupancy.
+physics_only_steps_per_s: the physics of the same work alone, per key of guidance_steps_per_s: the env's
+timed run is recorded (each guidance step's start state, warm start and the controls its controller set at
+every physics step) and replayed, one ``mujoco.rollout`` call per guidance step on the same scenes, with no
+LIDAR, occupancy, controller, task logic or health checks; physics_fraction = guidance_steps_per_s /
+physics_only_steps_per_s (1.0: the environment costs nothing beyond its physics).
+threads_efficiency: the physics-thread pool's 2-thread speed-up (threads) as a share of
+workers_ceiling_ratio, what the cores give perfectly parallel work in the same run.
 
     .venv/bin/python scripts/bench_mujoco.py [--steps 200] [--envs 16] [--workers 1 2] [--scaling-steps 300]
                                              [--cpu 0] [--repeats 3]
@@ -42,11 +49,13 @@ select_gl_backend(strict=False)  # before mujoco is first imported
 
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
+from mujoco import rollout  # noqa: E402
 
 from mjswarm.envs import SwarmEnv, make_env  # noqa: E402
 from mjswarm.envs.config import EnvConfig  # noqa: E402
 from mjswarm.envs.mujoco.rover import load_rover  # noqa: E402
 from mjswarm.envs.mujoco.scene import add_rovers  # noqa: E402
+from mjswarm.envs.mujoco.world import World  # noqa: E402
 from mjswarm.envs.workers import shards, single_threaded_children  # noqa: E402
 from mjswarm.typedconfig import from_dict, to_dict  # noqa: E402
 
@@ -137,6 +146,67 @@ def independent_steps_per_s(cfg: EnvConfig, procs: int, steps: int, seed: int = 
     for child in children:
         child.join()
     return cfg.num_envs * steps / (max(end for _, end in spans) - min(start for start, _ in spans))
+
+
+@dataclasses.dataclass
+class GuidanceRecord:
+    """One world's guidance step as the physics saw it: where it started and the controls of every step."""
+
+    model: Any
+    state: np.ndarray
+    warmstart: np.ndarray
+    controls: list[np.ndarray]
+
+
+@contextlib.contextmanager
+def recording(records: list[GuidanceRecord]) -> Iterator[None]:
+    """Record every ``World.guide`` of the block into ``records`` (its start state and per-step controls)."""
+    guide, run = World.guide, World._run
+    state_kind = mujoco.mjtState.mjSTATE_FULLPHYSICS
+
+    def recorded_guide(self: World, setpoints: np.ndarray) -> Any:
+        state = np.empty(mujoco.mj_stateSize(self.model, state_kind))
+        mujoco.mj_getState(self.model, self.data, state, state_kind)
+        records.append(GuidanceRecord(self.model, state, self.data.qacc_warmstart.copy(), []))
+        return guide(self, setpoints)
+
+    def recorded_run(self: World, nstep: int) -> Any:
+        records[-1].controls.append(np.repeat(self.data.ctrl[None], nstep, axis=0))  # ctrl is held for the chunk
+        return run(self, nstep)
+
+    World.guide, World._run = recorded_guide, recorded_run
+    try:
+        yield
+    finally:
+        World.guide, World._run = guide, run
+
+
+def physics_only_steps_per_s(cfg: EnvConfig, steps: int, repeats: int = 1, seed: int = 0) -> tuple[float, float]:
+    """(the env's guidance steps/s, the same guidance steps' physics alone per s) of ``cfg`` (one env): the
+    env's timed run is recorded, then its physics replayed, one rollout per guidance step, ``repeats`` times in
+    turn with the env's own timed runs; medians."""
+    env = make_env(cfg)
+    try:
+        rng = warm_up(env, cfg, seed)
+        env_rates, physics_rates = [], []
+        for _ in range(repeats):
+            records: list[GuidanceRecord] = []
+            with recording(records):
+                env_rates.append(timed_run(env, cfg, rng, steps)[0])
+            replay = [(r.model, mujoco.MjData(r.model), r.state[None], r.warmstart[None],
+                       np.concatenate(r.controls)[None]) for r in records]
+            roll = rollout.Rollout(nthread=0)
+            out = {id(m): (np.empty((1, c.shape[1], s.shape[1])), np.empty((1, c.shape[1], m.nsensordata)))
+                   for m, _, s, _, c in replay}
+            start = time.perf_counter()
+            for m, d, state, warm, ctrl in replay:
+                states, sensors = out[id(m)]
+                roll.rollout([m], [d], initial_state=state, control=ctrl, nstep=ctrl.shape[1],
+                             initial_warmstart=warm, state=states, sensordata=sensors, skip_checks=True)
+            physics_rates.append(len(replay) / (time.perf_counter() - start))
+        return float(np.median(env_rates)), float(np.median(physics_rates))
+    finally:
+        env.close()
 
 
 def rays_per_s(repeats: int = 200) -> float:
@@ -237,6 +307,18 @@ def main() -> None:
             wall, cpu = steps_per_s(env_config(rover, "raster", world="terrain"), steps, args.repeats)
             result["guidance_steps_per_s"][key] = round(wall, 1)
             result["guidance_steps_per_cpu_s"][key] = round(cpu, 1)
+        result["physics_only_steps_per_s"], result["physics_fraction"] = {}, {}
+        result["env_steps_per_s_beside_physics_only"] = {}
+        for key, rover, world in (("slide_raster", "slide", "flat"), ("diffdrive_raster", "diffdrive", "flat"),
+                                  ("terrain_raster", "slide", "terrain"),
+                                  ("diffdrive_terrain_raster", "diffdrive", "terrain")):
+            steps = args.steps if rover == "slide" else max(20, args.steps // 5)
+            env_rate, physics = physics_only_steps_per_s(env_config(rover, "raster", world=world), steps,
+                                                         args.repeats)
+            result["physics_only_steps_per_s"][key] = round(physics, 1)
+            result["env_steps_per_s_beside_physics_only"][key] = round(env_rate, 1)
+            # the ratio of two runs taken in turn, so that both see the same machine speed
+            result["physics_fraction"][key] = round(env_rate / physics, 3)
         result["rays_per_s"] = round(rays_per_s())
         result["reference_bare_rovers_steps_per_s"] = round(bare_rovers_per_s(args.repeats), 1)
     def scaling(rover: str, steps: int, **kw: int) -> dict[str, float]:
@@ -273,6 +355,9 @@ def main() -> None:
     if most in result["workers_independent"]:
         result["workers_ceiling_ratio"] = round(result["workers_independent"][most] / result["workers"][one], 2)
         result["workers_efficiency"] = round(result["workers"][most] / result["workers_independent"][most], 2)
+        threads_ratio = result["threads"][most] / result["threads"][one]
+        result["threads_ratio"] = round(threads_ratio, 2)
+        result["threads_efficiency"] = round(threads_ratio / result["workers_ceiling_ratio"], 2)
     result["workers_setup"] = (
         f"raster occupancy, {args.envs} envs, total env steps/s on {len(os.sched_getaffinity(0))} cores; workers: "
         "processes (env.workers), threads: physics threads in one process (env.mujoco.workers)"

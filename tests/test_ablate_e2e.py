@@ -228,6 +228,30 @@ def test_reuse_takes_committed_records_without_checkpoints(local_run: tuple[Path
     assert run_cli(monkeypatch, grid, "--out", tmp_path / "out", "--reuse", committed, "--dry-run") == 0
 
 
+def test_resume_keeps_records_of_cells_renamed_by_a_new_axis(local_run: tuple[Path, Path, int], tmp_path: Path,
+                                                              monkeypatch: pytest.MonkeyPatch,
+                                                              capsys: pytest.CaptureFixture[str]) -> None:
+    """An eval axis added at its reference value renames every evaluation but changes no digest: --resume finds
+    their records by digest in OUT and runs nothing that had finished."""
+    import shutil
+
+    grid, source, _ = local_run
+    out = tmp_path / "out"
+    shutil.copytree(source, out)
+    spec = yaml.safe_load(grid.read_text())
+    spec["axes"].append({"name": "fault", "stage": "eval", "values": {"none": {}}})
+    renamed = tmp_path / "renamed.yaml"
+    renamed.write_text(yaml.safe_dump(spec, sort_keys=False))
+    ok = [r for r in read_rows(source) if r["status"] == "ok"]
+    capsys.readouterr()
+    run_cli(monkeypatch, renamed, "--out", out, "--resume", "--workers", 1)
+    log = capsys.readouterr().err
+    assert f"{len(ok)} finished before or reused" in log, log
+    rows = read_rows(out)
+    assert all(r["cell"].endswith(".fault=none") for r in rows if r["kind"] == "eval")
+    assert sum(r["status"] == "ok" for r in rows) == len(ok)
+
+
 def test_refuses_to_overwrite_without_resume(local_run: tuple[Path, Path, int],
                                              monkeypatch: pytest.MonkeyPatch) -> None:
     grid, out, _ = local_run

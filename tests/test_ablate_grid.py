@@ -72,6 +72,7 @@ def test_digest_follows_the_config(tmp_path: Path) -> None:
         (("axes", 1, "stage"), "test", "not one of"),
         (("seeds",), [0, 0], "repeats"),
         (("report",), {"knob_axis": "reward"}, "not an eval axis"),
+        (("report",), {"effect_axes": ["reward"]}, "report.effect_axes: 'reward' is not an eval axis"),
         (("report",), {"thesis": [{"match": {"rewrd": "local"}, "label": "x", "targets": 1}]}, "did you mean 'reward'"),
         (("axes", 0, "init_from"), {"global": "nope"}, "names a value the axis does not have"),
         (("axes", 0, "init_from"), {"global": "global"}, "starts from itself"),
@@ -231,3 +232,36 @@ def test_global_long_grid_continues_the_thesis_grids_global_trainings() -> None:
         parent = base[tuple(c.labels[k] for k in key)]
         assert c.depends == parent.id
         assert c.config["train"]["total_samples"] == parent.config["train"]["total_samples"]
+
+
+def test_one_eval_axis_at_a_time_moves_one_knob_per_evaluation(tmp_path: Path) -> None:
+    data = yaml.safe_load(yaml.safe_dump(BASE, sort_keys=False))
+    data["axes"].append({"name": "fault", "stage": "eval",
+                         "values": {"none": {}, "dropout": {"env.faults.beam_dropout": 0.2}}})
+    every = [c for c in expand(load_grid(write(tmp_path, data))) if c.kind == "eval"]
+    data["one_eval_axis_at_a_time"] = True
+    single = [c for c in expand(load_grid(write(tmp_path, data))) if c.kind == "eval"]
+    assert {(c.labels["knob"], c.labels["fault"]) for c in every if c.labels["eval_backend"] == "mujoco"} == {
+        (k, f) for k in ("default", "dt", "lat") for f in ("none", "dropout")}
+    assert {(c.labels["knob"], c.labels["fault"]) for c in single if c.labels["eval_backend"] == "mujoco"} == {
+        ("default", "none"), ("dt", "none"), ("lat", "none"), ("default", "dropout")}
+    # the fault axis varies on the kinematic backend too; the knob axis does not
+    assert {c.labels["fault"] for c in single if c.labels["eval_backend"] == "kinematic"} == {"none", "dropout"}
+    # evaluations at both references keep the digest they had before the axis existed
+    before = {c.id: c.digest for c in expand(load_grid(write(tmp_path, BASE))) if c.kind == "eval"}
+    after = {c.id.removesuffix(".fault=none"): c.digest for c in single if c.labels["fault"] == "none"}
+    assert after == before
+
+
+def test_fidelity_knobs_grid_evaluates_the_ladders_kinematic_policies() -> None:
+    """results/fidelity_knobs evaluates results/fidelity's kinematic policies (``--reuse``): digests must agree."""
+    root = Path(__file__).resolve().parents[1] / "configs" / "ablations"
+    knobs = {c.labels["seed"]: c.digest for c in expand(load_grid(root / "fidelity_knobs.yaml")) if c.kind == "train"}
+    ladder = {c.labels["seed"]: c.digest for c in expand(load_grid(root / "fidelity_scratch.yaml"))
+              if c.kind == "train" and c.labels["trained"] == "kinematic"}
+    fidelity = {c.labels["seed"]: c.digest for c in expand(load_grid(root / "fidelity.yaml"))
+                if c.kind == "train" and c.labels["trained"] == "kinematic"}
+    assert knobs and knobs == fidelity == ladder
+    tuned = {c.id: c.digest for c in expand(load_grid(root / "fidelity.yaml"))}
+    scratch = {c.id: c.digest for c in expand(load_grid(root / "fidelity_scratch.yaml")) if c.id in tuned}
+    assert len(scratch) == len(tuned) and all(tuned[k] == v for k, v in scratch.items())

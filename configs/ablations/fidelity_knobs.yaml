@@ -7,6 +7,8 @@
 # ground, LIDAR noise, one step of action latency). The report ranks the knobs by how much each shrinks the gap.
 #   mjswarm-ablate configs/ablations/fidelity_knobs.yaml --resume --workers 1 --threads 1 --reuse results/fidelity
 # The training settings are the ladder's kinematic rung's exactly, so --reuse finds its policies by digest.
+# The fault axis (issue #20, item 5) moves the thesis's untested assumptions on both backends, one knob at a time
+# (env.faults: a rover failing mid-episode, pose-estimate noise on the policy's own position, LIDAR beam dropout).
 name: fidelity_knobs
 description: >
   The fidelity ladder's kinematic IPPO policies (3.0M agent-samples; LIDAR + position, last action, time and
@@ -40,6 +42,14 @@ axes:
                            env.mujoco.ground_friction: 0.3}
       lidar_noise: {env.mujoco.rover: slide, env.mujoco.guidance_period: 0.5, env.lidar_noise: 0.05}
       latency1: {env.mujoco.rover: slide, env.mujoco.guidance_period: 0.5, env.action_latency: 1}
+  - name: fault
+    stage: eval
+    values:
+      none: {}
+      rover_failure: {env.faults.rover_failure_rate: 0.005}  # P(a rover fails within 100 steps) = 0.39
+      pose_noise: {env.faults.pose_noise: 2.0}
+      beam_dropout: {env.faults.beam_dropout: 0.2}
+one_eval_axis_at_a_time: true
 budgets:
   train_samples: 3000000
   eval_episodes: 20
@@ -48,9 +58,14 @@ budgets:
   torch_threads: 1
 report:
   knob_axis: knob
+  effect_axes: [fault]
   notes: >
     The policies are the fidelity ladder's kinematic rung (results/fidelity): 3.0M agent-samples each, their
     curves flat over the last tenth (see that report). Evaluation: 20 deterministic episodes per (policy, knob)
     on rich layouts from evaluation seed 20261215, never used in training; every knob plays the same layouts.
     The slide rover's defaults: kp 2880 N/m, kv 480 N s/m, force limit 1500 N, 0.01 s timestep, 0.5 s guidance
-    period; stiff_gains quadruples kp and doubles kv, soft_gains quarters kp and halves kv.
+    period; stiff_gains quadruples kp and doubles kv, soft_gains quarters kp and halves kv. Faults, on both backends
+    (the slide rover's defaults on MuJoCo): rover_failure - each working rover fails with probability 0.005 per step
+    (39% of rovers within an episode) and stops with its LIDAR dark; pose_noise - the rover's own position as its
+    policy sees it (position feature, coverage-memory bins) off by N(0, 2 m) per axis each step; beam_dropout - each
+    beam lost (all channels read nothing) with probability 0.2 per step.

@@ -194,6 +194,33 @@ def knob_ranking(grid: GridSpec, cells: list[Cell], records: Records) -> str:
             f"+ widens, - shrinks): {summary}.")
 
 
+def axis_effects(grid: GridSpec, cells: list[Cell], records: Records, name: str) -> str:
+    """What each value of eval axis ``name`` does to the primary metric, per training family and eval backend:
+    the evaluations with that value minus those at the axis's reference, the other eval axes at theirs."""
+    axis = grid.axis(name)
+    names = train_key_names(grid)[1:]
+    scenario = scenario_of(cells)
+    rows = []
+    for key in groups([c for c in cells if c.kind == "train"], names):
+        fam = dict(zip(names, key, strict=True))
+        for a in train_backends_of(grid, cells):
+            if not _trained(cells, a, fam):
+                continue
+            train = {"train_backend": a, **fam}
+            for b in grid.eval_backends:
+                if axis.backends is not None and b not in axis.backends:
+                    continue
+                ref = samples(_eval_cells(cells, train, b, _reference(grid, b)), records, scenario.primary)
+                for value in list(axis.values)[1:]:
+                    moved = samples(_eval_cells(cells, train, b, _reference(grid, b, {name: value})), records,
+                                    scenario.primary)
+                    rows.append([", ".join(f"{k}={v}" for k, v in fam.items()) or "all", f"{a} -> {b}", value,
+                                 estimate(ref).fmt(), estimate(moved).fmt(), gap(moved, ref).fmt()])
+    header = ["policy", "trained -> evaluated", f"{name} value", f"{scenario.short} at {axis.reference}",
+              f"{scenario.short} with value", "change [95% CI]"]
+    return md_table(header, rows)
+
+
 def thesis_table(grid: GridSpec, cells: list[Cell], records: Records) -> str:
     scenario = scenario_of(cells)
     rows = []

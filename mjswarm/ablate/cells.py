@@ -140,6 +140,9 @@ def expand(grid: GridSpec) -> list[Cell]:
                 picked = {a.name: v for a, v in zip(eval_axes, values, strict=True)}
                 if _excluded(grid, {**train.labels, "eval_backend": backend, **picked}):
                     continue
+                moved = sum(v != a.reference for a, v in zip(eval_axes, values, strict=True))
+                if grid.one_eval_axis_at_a_time and moved > 1:
+                    continue
                 cells.append(_eval_cell(grid, train, backend, picked, eval_axes))
     _check_one_scenario(cells)
     _check_unique(cells)

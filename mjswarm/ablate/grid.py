@@ -137,6 +137,8 @@ class ReportSpec:
     (Figs. 17-19)."""
     knob_axis: str | None = None
     """Eval axis of fidelity knobs: rank its values by how much they shrink the sim-to-sim gap."""
+    effect_axes: list[str] = field(default_factory=list)
+    """Eval axes whose values' effect on the primary metric (value minus reference, per backend) gets a table."""
     learner_axis: str | None = None
     """Train axis of learner settings: a table of the primary metric per agent-sample and per wall-second, each value
     against the axis's reference."""
@@ -182,6 +184,9 @@ class GridSpec:
     ``train_backend``), e.g. a longer budget for one reward with one layout."""
     eval_overrides: Any = field(default_factory=dict)
     """Dotted overrides applied to evaluation environments only (e.g. env.max_steps, env.layout.num_targets)."""
+    one_eval_axis_at_a_time: bool = False
+    """Evaluations move at most one eval-stage axis off its reference value (one knob at a time) instead of
+    every combination of the eval axes' values."""
     budgets: BudgetSpec = field(default_factory=BudgetSpec)
     """Per-cell budgets."""
     report: ReportSpec = field(default_factory=ReportSpec)
@@ -205,6 +210,8 @@ class GridSpec:
             value = getattr(self.report, key)
             if value is not None:
                 require(value in eval_axes, f"report.{key}", f"{value!r} is not an eval axis; eval axes: {eval_axes}")
+        for value in self.report.effect_axes:
+            require(value in eval_axes, "report.effect_axes", f"{value!r} is not an eval axis; eval axes: {eval_axes}")
         train_axes = [a.name for a in self.axes if a.stage == "train"]
         learner = self.report.learner_axis
         if learner is not None:

@@ -86,6 +86,11 @@ def write_report(grid: GridSpec, grid_file: str, cells: list[Cell], records: Rec
             f"shrinks the absolute gap in {primary}: a knob whose move toward the kinematic model closes the "
             "gap, or whose move away opens it, explains that much of it.\n\n"
             + analyses.knob_ranking(grid, cells, records))
+    for name in grid.report.effect_axes:
+        parts.append(f"## What `{name}` costs\n\nEach value of axis `{name}` against its reference `"
+                     f"{grid.axis(name).reference}` on each backend it varies on, the other eval axes at their "
+                     f"references: {primary}, mean [95% seed-clustered bootstrap CI] over seeds x episodes.\n\n"
+                     + analyses.axis_effects(grid, cells, records, name))
     if grid.report.matrix:
         from mjswarm.ablate.matrix import ladder
 

@@ -82,7 +82,9 @@ def run_cells(
             rec = store.read(cell.id)
             if rec is not None and rec.get("status") == "ok" and rec.get("digest") == cell.digest:
                 records[cell.id] = rec
-    for rec in reused_cells([c for c in cells if c.id not in records], opts.out_dir, opts.reuse):
+    # OUT itself first: a cell renamed since its record was written (an axis added at its reference value) keeps it
+    sources = ((opts.out_dir,) if opts.resume and store.any() else ()) + tuple(opts.reuse)
+    for rec in reused_cells([c for c in cells if c.id not in records], opts.out_dir, sources):
         store.write(rec)
         records[rec["id"]] = rec
     todo = [c for c in cells if c.id not in records]

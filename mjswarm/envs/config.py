@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal
 
+from mjswarm.envs.faults import FaultConfig
 from mjswarm.envs.features import FeatureConfig
 from mjswarm.envs.mujoco_config import MujocoConfig
 from mjswarm.layout import LayoutConfig
@@ -75,6 +76,9 @@ class EnvConfig:
     """Weight of the team's targets in the mixed reward."""
     features: FeatureConfig = field(default_factory=FeatureConfig)
     """Policy inputs beyond the LIDAR (own position, last action, time, the swarm's coverage memory)."""
+    faults: FaultConfig = field(default_factory=FaultConfig)
+    """Robot and perception faults the thesis assumes away: rover failures, pose-estimate noise, LIDAR beam
+    dropout (all off)."""
     layout: LayoutConfig = field(default_factory=LayoutConfig)
     """How layouts are generated."""
     mujoco: MujocoConfig = field(default_factory=MujocoConfig)
@@ -131,6 +135,12 @@ class EnvConfig:
             f"are in collision; more is a safety margin), got {self.collision_radius:g}",
         )
         self.layout.check_ring(self.num_agents, self.collision_radius)
+        require(
+            self.faults.pose_noise == 0 or self.features.position or self.features.coverage,
+            "env.faults.pose_noise",
+            "perturbs the policy's own-position inputs; it needs env.features.position or env.features.coverage "
+            f"(both off), got {self.faults.pose_noise}",
+        )
         if self.backend == "mujoco" and self.mujoco.world == "terrain":
             self.mujoco.terrain.check_map(self.layout.map_size)
         SCENARIOS[self.scenario].check_env(self)

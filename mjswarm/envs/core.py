@@ -16,6 +16,7 @@ import numpy as np
 
 from mjswarm.envs import rules
 from mjswarm.envs.config import EnvConfig
+from mjswarm.envs.faults import FaultState
 from mjswarm.envs.features import FeatureState
 from mjswarm.layout import Layout, LayoutGenerator
 from mjswarm.scenarios import Scenario, make_scenario
@@ -146,6 +147,7 @@ class SwarmEnv:
         self._target_count = None if self.raster is None else np.zeros((e, *self.raster.shape), dtype=np.uint8)
         self._stats = {k: np.zeros(e) for k in episode_keys(self.scenario)}
         self.memory = FeatureState(cfg.features, e, n, self.map_size, cfg.max_action, cfg.max_steps)
+        self.faults = FaultState(cfg.faults, e, n, cfg.lidar_beams)
         self.seed_slots = (0, e)
         """(first slot, slots): where these environments sit in the seed tree of ``reset`` - a worker of a
         pool holding environments [a, a + E) of T gets (a, T), so it draws exactly what they draw serially."""
@@ -182,9 +184,11 @@ class SwarmEnv:
         """Start a new episode in every environment; the same seed gives the same rollouts."""
         first, slots = self.seed_slots
         mine = slice(first, first + self.num_envs)
-        children = np.random.SeedSequence(seed).spawn(slots + 1)  # one stream per environment, then noise
+        # one stream per environment, then LIDAR noise and faults (children are the same whatever their count)
+        children = np.random.SeedSequence(seed).spawn(slots + 2)
         self._rngs = [np.random.default_rng(s) for s in children[mine]]
-        self._noise_rngs = [np.random.default_rng(s) for s in children[-1].spawn(slots)[mine]]
+        self._noise_rngs = [np.random.default_rng(s) for s in children[slots].spawn(slots)[mine]]
+        self.faults.seed(children[slots + 1].spawn(slots)[mine])
         self._start_episodes(np.arange(self.num_envs))
         self._started = True
         return self.observe()
@@ -194,7 +198,7 @@ class SwarmEnv:
         if not self._started:
             raise RuntimeError("call reset() before step()")
         actions = self._check_actions(actions)
-        clipped = np.clip(actions, -self.cfg.max_action, self.cfg.max_action)
+        clipped = self.faults.actions(np.clip(actions, -self.cfg.max_action, self.cfg.max_action))
         previous = self.positions.copy()
         outcome = self._apply_guidance(clipped)
         e = self.num_envs
@@ -230,6 +234,7 @@ class SwarmEnv:
         s["physics_resets"] += unstable
         terminated = self.scenario.terminated(self) & ~unstable
         truncated = ((self.step_count >= self.cfg.max_steps) & ~terminated) | unstable
+        self.faults.after_step()
 
         obs = self.observe()
         done = terminated | truncated
@@ -259,8 +264,9 @@ class SwarmEnv:
             for i, rng in enumerate(self._noise_rngs):  # per environment, so shards draw what serial draws
                 lidar[i] += rng.normal(0.0, self.cfg.lidar_noise, lidar.shape[1:]).astype(np.float32)
             np.clip(lidar, 0.0, 1.0, out=lidar)
+        self.faults.degrade_lidar(lidar)
         grid = self._observe_grid() if self.raster is not None else None
-        features = self.memory.observe(self.positions, self.step_count)
+        features = self.memory.observe(self.faults.believed_positions(self.positions), self.step_count)
         return Observation(lidar, self.positions.astype(np.float32), grid, features)
 
     def close(self) -> None:
@@ -293,6 +299,7 @@ class SwarmEnv:
             "rngs": [r.bit_generator.state for r in self._rngs],
             "noise_rngs": [r.bit_generator.state for r in self._noise_rngs],
             "memory": self.memory.state_dict(),
+            "faults": self.faults.state_dict(),
             "started": self._started,
         }
 
@@ -328,6 +335,7 @@ class SwarmEnv:
         for rng, saved in zip(self._noise_rngs, state.get("noise_rngs", [state.get("noise_rng")]), strict=False):
             rng.bit_generator.state = saved
         self.memory.load_state_dict(state["memory"])
+        self.faults.load_state_dict(state.get("faults"))
         self._started = bool(state["started"])
 
     # ----------------------------------------------------------------- episodes
@@ -343,6 +351,7 @@ class SwarmEnv:
             self._stats[k][env_ids] = 0.0
         self.step_count[env_ids] = 0
         self.memory.reset(np.asarray(env_ids), self.positions)
+        self.faults.reset(np.asarray(env_ids))
         if self.raster is not None:
             ids = np.asarray(env_ids)
             self._rock_grid[ids] = self.raster.rects(self.obstacles[ids], self.obstacles_valid[ids])
