@@ -204,26 +204,26 @@ def test_reuse_takes_committed_records_without_checkpoints(local_run: tuple[Path
 
     from mjswarm.ablate.cells import expand
     from mjswarm.ablate.grid import load_grid
-    from mjswarm.ablate.runner import reused_cells
+    from mjswarm.ablate.runner import drop_missing_checkpoints, reused_cells
 
     grid, source, _ = local_run
     committed = tmp_path / "committed"
     shutil.copytree(source / "cells", committed / "cells")  # records, no checkpoints
     cells = [c for c in expand(load_grid(grid)) if ".setup=ok." in c.id]
-    reused = reused_cells(cells, str(tmp_path / "out"), (str(committed),))
-    assert sorted(r["id"] for r in reused) == sorted(c.id for c in cells)
-    by_id = {r["id"]: r for r in reused}
+    out = str(tmp_path / "out")
+    reused = {r["id"]: r for r in reused_cells(cells, out, (str(committed),))}
+    assert sorted(reused) == sorted(c.id for c in cells)
+    assert drop_missing_checkpoints(cells, reused, out) == []  # nothing left to run needs a checkpoint
     for cell in cells:
         original = json.loads((committed / "cells" / f"{cell.id}.json").read_text())
-        assert by_id[cell.id]["digest"] == cell.digest and by_id[cell.id]["reused_from"].endswith(f"{cell.id}.json")
+        assert reused[cell.id]["digest"] == cell.digest and reused[cell.id]["reused_from"].endswith(f"{cell.id}.json")
         if cell.kind == "eval":
-            assert by_id[cell.id]["result"] == original["result"]
+            assert reused[cell.id]["result"] == original["result"]
     # one evaluation missing: the checkpoint-less training it needs runs again, the other evaluations are reused
     missing = next(c for c in cells if c.kind == "eval" and c.labels["train_backend"] == "kinematic")
     (committed / "cells" / f"{missing.id}.json").unlink()
-    reused = {r["id"] for r in reused_cells(cells, str(tmp_path / "out"), (str(committed),))}
-    assert missing.id not in reused and missing.depends not in reused
-    assert len(reused) == len(cells) - 2
+    reused = {r["id"]: r for r in reused_cells(cells, out, (str(committed),))}
+    assert missing.id not in reused and drop_missing_checkpoints(cells, reused, out) == [missing.depends]
     capsys.readouterr()
     assert run_cli(monkeypatch, grid, "--out", tmp_path / "out", "--reuse", committed, "--dry-run") == 0
 

@@ -84,7 +84,12 @@ def run_cells(
                 records[cell.id] = rec
     # OUT itself first: a cell renamed since its record was written (an axis added at its reference value) keeps it
     sources = ((opts.out_dir,) if opts.resume and store.any() else ()) + tuple(opts.reuse)
-    for rec in reused_cells([c for c in cells if c.id not in records], opts.out_dir, sources):
+    reused = {r["id"]: r for r in reused_cells([c for c in cells if c.id not in records], opts.out_dir, sources)}
+    for cid in drop_missing_checkpoints(cells, {**records, **reused}, opts.out_dir):
+        log(f"{cid}: its checkpoint is gone and a cell still to run needs it: training it again")
+        records.pop(cid, None)
+        reused.pop(cid, None)
+    for rec in reused.values():
         store.write(rec)
         records[rec["id"]] = rec
     todo = [c for c in cells if c.id not in records]
@@ -172,11 +177,9 @@ def run_cells(
 def reused_cells(cells: list[Cell], out_dir: str, sources: tuple[str, ...]) -> list[dict[str, Any]]:
     """Records for the cells among ``cells`` that another grid in ``sources`` already finished with the same
     digest (the same resolved config, budget and, for an evaluation, the same training), rewritten for this
-    grid: its cell id and labels, a training's checkpoint path relative to ``out_dir``.
-
-    An evaluation's record is its result, so it is reused as it is. A training is reused when its checkpoint is
-    still on disk, or, without it (grids commit records, not checkpoints), when every cell here that needs the
-    checkpoint (its evaluations, the fine-tunings that start from it) is reused too."""
+    grid: its cell id and labels, a training's checkpoint path relative to ``out_dir``. A training's checkpoint
+    may be gone (grids commit records, not checkpoints): ``drop_missing_checkpoints`` says which of those must
+    train again."""
     found: dict[str, tuple[Path, dict[str, Any]]] = {}
     for source in sources:
         src = Path(source)
@@ -186,26 +189,9 @@ def reused_cells(cells: list[Cell], out_dir: str, sources: tuple[str, ...]) -> l
             rec = CellStore(src).read(path.stem)
             if rec and rec.get("status") == "ok" and rec.get("digest"):
                 found.setdefault(rec["digest"], (src, rec))
-    hits = {c.id: c for c in cells if c.digest in found and found[c.digest][1].get("kind") == c.kind}
-
-    def on_disk(cell: Cell) -> bool:
-        src, rec = found[cell.digest]
-        return (src / rec["result"]["checkpoint"]).is_file()
-
-    needs: dict[str, list[str]] = {}
-    for cell in cells:
-        if cell.depends is not None:
-            needs.setdefault(cell.depends, []).append(cell.id)
-    changed = True
-    while changed:  # drop checkpoint-less trainings that a cell still to run needs, until none is left
-        changed = False
-        for cid in [c for c, cell in hits.items() if cell.kind == "train" and not on_disk(cell)]:
-            if any(child not in hits for child in needs.get(cid, [])):
-                del hits[cid]
-                changed = True
     out = []
     for cell in cells:
-        if cell.id not in hits:
+        if cell.digest not in found or found[cell.digest][1].get("kind") != cell.kind:
             continue
         src, rec = found[cell.digest]
         new = {**rec, "id": cell.id, "labels": cell.labels, "depends": cell.depends,
@@ -215,6 +201,29 @@ def reused_cells(cells: list[Cell], out_dir: str, sources: tuple[str, ...]) -> l
                              "checkpoint": os.path.relpath(src / rec["result"]["checkpoint"], out_dir)}
         out.append(new)
     return out
+
+
+def drop_missing_checkpoints(cells: list[Cell], records: dict[str, dict[str, Any]], out_dir: str) -> list[str]:
+    """Finished trainings in ``records`` whose checkpoint is not on disk although a cell without a record (an
+    evaluation, a fine-tuning) needs it, directly or through another such training: they must train again.
+    Where every cell that needs a checkpoint is finished, its training's record stands without it."""
+    needs: dict[str, list[str]] = {}
+    for cell in cells:
+        if cell.depends is not None:
+            needs.setdefault(cell.depends, []).append(cell.id)
+    kept = dict(records)
+    dropped: list[str] = []
+    changed = True
+    while changed:
+        changed = False
+        for cid, rec in list(kept.items()):
+            if rec.get("kind") != "train" or (Path(out_dir) / rec["result"]["checkpoint"]).is_file():
+                continue
+            if any(child not in kept for child in needs.get(cid, [])):
+                del kept[cid]
+                dropped.append(cid)
+                changed = True
+    return dropped
 
 
 def _blocked(cell: Cell, parent: dict[str, Any]) -> dict[str, Any]:
