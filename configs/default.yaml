@@ -1,4 +1,4 @@
-# The default learner (every improvement on; see mjswarm/learn/config.py and
+# The default learner (every improvement on; see mjswarm/config.py and
 # mjswarm/envs/features.py for each switch), chosen by the studies in configs/ablations/learner_*.yaml:
 # MAPPO with a shared-grid critic on the occupancy grid pooled to 20 x 20 cells, GAE(0.95) with
 # bootstrapping on truncation, value normalisation, orthogonal init, a fixed exploration variance

@@ -38,6 +38,7 @@ import numpy as np
 from mjswarm.config import Config, config_from_dict
 from mjswarm.envs.config import EnvConfig
 from mjswarm.resources import resolve_config
+from mjswarm.scenarios import SCENARIOS
 from mjswarm.typedconfig import ConfigError, load_yaml, merge, nest
 
 TRAIN_RESET_STRIDE = 1_000_003
@@ -221,22 +222,15 @@ def _eval_batch() -> int:
 
 
 def available_scenarios() -> set[str]:
-    """Scenarios this install can run: 'exploration' (the thesis's task) and those ``mjswarm.scenarios`` registers."""
-    try:
-        from mjswarm.scenarios import SCENARIOS
-    except ImportError:  # an install from before the scenario seam: today's environment is exploration
-        return {"exploration"}
-    return {"exploration", *SCENARIOS}
+    """Scenarios this install can run: those ``mjswarm.scenarios`` registers ('exploration', the thesis's task,
+    among them)."""
+    return set(SCENARIOS)
 
 
 def scenario_metrics(scenario: str) -> set[str]:
     """Per-episode metrics an evaluation on ``scenario`` records: the common ones and the scenario's own."""
     from mjswarm.learn.evaluate import METRICS
 
-    try:
-        from mjswarm.scenarios import SCENARIOS
-    except ImportError:
-        return set(METRICS)
     return {*METRICS, *getattr(SCENARIOS.get(scenario), "metrics", {})}
 
 

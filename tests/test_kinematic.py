@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from mjswarm.envs.kinematic import KinematicSwarmEnv
-from mjswarm.envs.rules import rewards
+from mjswarm.scenarios.sharing import rewards
 from tests.helpers import make_layout, small_env_config
 
 

@@ -16,7 +16,8 @@ from mjswarm.cli.eval import main as eval_main
 from mjswarm.config import load_config
 from mjswarm.envs import make_env
 from mjswarm.learn.evaluate import evaluate
-from mjswarm.policies import SCRIPTED, PlannerPolicy, RandomPolicy, load_named_policy, make_scripted
+from mjswarm.learn.named_policy import load_named_policy
+from mjswarm.policies import SCRIPTED, PlannerPolicy, RandomPolicy, make_scripted
 
 ROOT = Path(__file__).resolve().parents[1]
 WORLD = [*TINY_WORLD, "env.reward_type=mixed"]

@@ -64,8 +64,8 @@ def run_cell(cell_data: dict[str, Any], out_dir: str, threads: int, checkpoint: 
 
 def _train(cell: Cell, out: Path, threads: int, init_from: str | None = None) -> dict[str, Any]:
     from mjswarm.config import config_from_dict
-    from mjswarm.learn.metrics import read_rows
     from mjswarm.learn.trainer import train
+    from mjswarm.metrics_csv import read_rows
 
     cfg = config_from_dict(cell.config)
     cfg.train.torch_threads = threads

@@ -3,21 +3,10 @@
 from __future__ import annotations
 
 import json
-import math
-import os
 from pathlib import Path
 from typing import Any
 
-
-def _clean(value: Any) -> Any:
-    """JSON without NaN / inf (they become null), so every record parses strictly."""
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {str(k): _clean(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_clean(v) for v in value]
-    return value
+from mjswarm.atomic import atomic_write_text, json_safe
 
 
 class CellStore:
@@ -32,10 +21,8 @@ class CellStore:
 
     def write(self, record: dict[str, Any]) -> None:
         self.dir.mkdir(parents=True, exist_ok=True)
-        path = self.path(record["id"])
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-        tmp.write_text(json.dumps(_clean(record), indent=1, allow_nan=False))
-        os.replace(tmp, path)
+        # JSON without NaN / inf (they become null), so every record parses strictly
+        atomic_write_text(self.path(record["id"]), json.dumps(json_safe(record), indent=1, allow_nan=False))
 
     def read(self, cell_id: str) -> dict[str, Any] | None:
         path = self.path(cell_id)

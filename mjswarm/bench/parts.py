@@ -9,14 +9,13 @@ changed protocol (``--episodes``) or checkpoint never mixes with old numbers.
 from __future__ import annotations
 
 import json
-import math
-import os
 import re
 import sys
 import time
 from pathlib import Path
 from typing import Any, TextIO
 
+from mjswarm.atomic import atomic_write_text, json_safe
 from mjswarm.bench.policies import PolicySpec
 from mjswarm.tasks import Task, check_policy_fits
 
@@ -33,29 +32,16 @@ def part_path(out: Path, task: str, policy: str) -> Path:
     return out / "parts" / task / f"{policy}.json"
 
 
-def _clean(value: Any) -> Any:
-    """Strict JSON: NaN / inf become null, integral floats ints (smaller files, exact counts)."""
-    if isinstance(value, float):
-        if not math.isfinite(value):
-            return None
-        return int(value) if value.is_integer() and abs(value) < 2**53 else round(value, 6)
-    if isinstance(value, dict):
-        return {str(k): _clean(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_clean(v) for v in value]
-    return value
+def _compact(value: float) -> float | int:
+    """A finite float in a part: integral ones as ints, others to 6 decimals (smaller files, exact counts)."""
+    return int(value) if value.is_integer() and abs(value) < 2**53 else round(value, 6)
 
 
 def write_text(path: Path, text: str) -> None:
-    """Write ``text`` through a temporary file renamed into place, so ``path`` is never half-written."""
+    """Write ``text`` through a temporary file renamed into place (its folder made first), so ``path`` is never
+    half-written."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        tmp.write_text(text)
-        os.replace(tmp, path)
-    except OSError:
-        tmp.unlink(missing_ok=True)
-        raise
+    atomic_write_text(path, text)
 
 
 def _compact_lists(text: str) -> str:
@@ -65,7 +51,7 @@ def _compact_lists(text: str) -> str:
 
 def write_json(path: Path, data: Any, compact_lists: bool = True) -> None:
     """``data`` as strict JSON (NaN as null), atomically."""
-    text = json.dumps(_clean(data), indent=1, allow_nan=False) + "\n"
+    text = json.dumps(json_safe(data, _compact), indent=1, allow_nan=False) + "\n"
     write_text(path, _compact_lists(text) if compact_lists else text)
 
 
@@ -76,7 +62,7 @@ def read_part(out: Path, task: Task, spec: PolicySpec, episodes: int) -> dict[st
         data = json.loads(path.read_text())
     except (OSError, json.JSONDecodeError):
         return None
-    return data if data.get("key") == _clean(part_key(task, spec, episodes)) else None
+    return data if data.get("key") == json_safe(part_key(task, spec, episodes), _compact) else None
 
 
 def run_part(task: Task, spec: PolicySpec, episodes: int, log: TextIO | None = None) -> dict[str, Any]:

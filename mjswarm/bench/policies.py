@@ -69,7 +69,7 @@ class PolicySpec:
 
     def load(self, run: Run, env_cfg: Any) -> Any:
         """The policy of ``run`` for environments like ``env_cfg``."""
-        from mjswarm.policies import load_named_policy
+        from mjswarm.learn.named_policy import load_named_policy
 
         if self.kind == "scripted":
             return load_named_policy(run.source, env_cfg, run.seed)[0]

@@ -28,7 +28,8 @@ from mjswarm.cli.common import add_set_arg, check_output, check_seed
 from mjswarm.config import ConfigError, load_config
 from mjswarm.learn.checkpoint import CheckpointError
 from mjswarm.learn.evaluate import eval_metrics, evaluate
-from mjswarm.policies import SCRIPTED, load_named_policy
+from mjswarm.learn.named_policy import load_named_policy
+from mjswarm.policies import SCRIPTED
 from mjswarm.scenarios import scenario_type
 from mjswarm.tasks import BASE_PRESET, MAX_EVAL_EPISODES, Task, check_policy_fits, get_task
 

@@ -19,7 +19,8 @@ from mjswarm.config import load_config
 from mjswarm.envs import make_env
 from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.features import as_seen_by
-from mjswarm.policies import SCRIPTED, bind_env, load_named_policy
+from mjswarm.learn.named_policy import load_named_policy
+from mjswarm.policies import SCRIPTED, bind_env
 from mjswarm.record.episode import EpisodeRecord, episode_params, run_episode
 from mjswarm.scenarios import scenario_type
 

@@ -47,7 +47,7 @@ def build_parser() -> argparse.ArgumentParser:
 def _load(args: argparse.Namespace):
     """(policy, env config) from the positional checkpoint or --policy with --config/--set."""
     from mjswarm.config import load_config
-    from mjswarm.policies import load_named_policy
+    from mjswarm.learn.named_policy import load_named_policy
 
     if (args.checkpoint is None) == (args.policy is None):
         raise ValueError(f"give either a checkpoint / run directory or --policy {'|'.join(SCRIPTED)}")

@@ -1,18 +1,15 @@
 """Rules every scenario shares: rover-rover contacts by centre distance.
 
 Backends decide where rovers end up and which moves hit a rock or wall; scenarios
-(``mjswarm/scenarios``) turn positions into progress, rewards and metrics. Target collection and
-Eq. 7 live there now and are re-exported here for older imports.
+(``mjswarm/scenarios``) turn positions into progress, rewards and metrics: target collection lives in
+``mjswarm/scenarios/exploration.py``, Eq. 7 in ``mjswarm/scenarios/sharing.py``.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from mjswarm.scenarios.exploration import collect_targets
-from mjswarm.scenarios.sharing import REWARD_TYPES, rewards
-
-__all__ = ["REWARD_TYPES", "agent_contacts", "collect_targets", "rewards"]
+__all__ = ["agent_contacts"]
 
 
 def agent_contacts(positions: np.ndarray, collision_radius: float) -> tuple[np.ndarray, np.ndarray]:

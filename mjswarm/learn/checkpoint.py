@@ -10,13 +10,13 @@ failed write (disk full) removes its temporary file and raises CheckpointError.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from typing import Any
 
 import torch
 import yaml
 
+from mjswarm.atomic import replacing
 from mjswarm.typedconfig import one_line_yaml_error
 
 FORMAT = "mjswarm-checkpoint-v1"
@@ -45,13 +45,11 @@ def save_policy(path: str | Path, config_yaml: str, actor: dict[str, Any], count
 
 
 def _save_atomic(path: Path, payload: dict[str, Any]) -> None:
-    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        torch.save(payload, tmp)
-        os.replace(tmp, path)
+        with replacing(path, hidden=False) as tmp:  # NAME.PID.tmp, removed when the save fails
+            torch.save(payload, tmp)
     except (OSError, RuntimeError) as exc:  # torch reports a failed write (disk full) as RuntimeError
-        tmp.unlink(missing_ok=True)
         raise CheckpointError(f"could not write {str(path)!r} (the previous file is kept): {_reason(exc)}") from exc
 
 

@@ -1,21 +1,22 @@
-"""metrics.csv, the one training log: its columns, the one reader and the writers.
+"""metrics.csv, the one training log: its columns and the writers (the one reader, which the plots share:
+``mjswarm/metrics_csv.py``).
 
 One row per iteration, ``iteration`` counting from 1; empty cells are NaN (episode metrics of an
-iteration in which no episode finished). Readers: resume (rows up to the checkpoint), the learning
-curve (columns of floats) and the ablation records (all rows).
+iteration in which no episode finished).
 """
 
 from __future__ import annotations
 
 import csv
+import io
 import math
-import os
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
+from mjswarm.atomic import atomic_write_text
 from mjswarm.scenarios import scenario_type
+
+__all__ = ["METRIC_COLUMNS", "UPDATE_STATS", "append_row", "metric_columns", "write_rows"]
 
 UPDATE_STATS = ("actor_loss", "critic_loss", "approx_kl", "clip_frac", "explained_variance", "action_std", "actor_lr")
 """What ``PPO.update`` reports that metrics.csv keeps."""
@@ -33,31 +34,6 @@ METRIC_COLUMNS = metric_columns("exploration")
 """metrics.csv's columns for the thesis task."""
 
 
-def read_rows(path: str | Path, upto: int | None = None) -> list[dict[str, str]]:
-    """Rows 1..upto (all without ``upto``) of metrics.csv, as strings; a row cut short by a kill, or out of
-    sequence, and anything after it, is dropped. A missing file has no rows."""
-    path = Path(path)
-    if not path.is_file():
-        return []
-    rows: list[dict[str, str]] = []
-    with open(path, newline="") as f:
-        for row in csv.DictReader(f):
-            if None in row.values() or row.get("iteration") != str(len(rows) + 1):
-                break
-            if upto is not None and len(rows) >= upto:
-                break
-            rows.append(row)
-    return rows
-
-
-def read_columns(path: str | Path) -> dict[str, np.ndarray]:
-    """metrics.csv as columns of floats (empty cells become NaN); ``{}`` without rows."""
-    rows = read_rows(path)
-    if not rows:
-        return {}
-    return {key: np.array([float(r[key]) if r[key] not in ("", None) else np.nan for r in rows]) for key in rows[0]}
-
-
 def _fmt(v: Any) -> str:
     if isinstance(v, float):
         return "" if math.isnan(v) else f"{v:.6g}"
@@ -65,19 +41,12 @@ def _fmt(v: Any) -> str:
 
 
 def write_rows(path: Path, rows: list[dict[str, str]], columns: tuple[str, ...]) -> None:
-    """metrics.csv rewritten atomically (a temporary file renamed into place)."""
-    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
-    try:
-        with open(tmp, "w", newline="") as f:
-            writer = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore")
-            writer.writeheader()
-            writer.writerows(rows)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except OSError:
-        tmp.unlink(missing_ok=True)
-        raise
+    """metrics.csv rewritten atomically (a temporary file renamed into place) and synced to the disk."""
+    text = io.StringIO(newline="")
+    writer = csv.DictWriter(text, fieldnames=columns, extrasaction="ignore")
+    writer.writeheader()
+    writer.writerows(rows)
+    atomic_write_text(path, text.getvalue(), hidden=False, fsync=True, newline="")
 
 
 def append_row(path: Path, row: dict[str, Any], columns: tuple[str, ...]) -> None:

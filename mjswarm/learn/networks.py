@@ -17,7 +17,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from mjswarm.learn.config import AlgoConfig
+from mjswarm.config import AlgoConfig
 
 ACTIVATIONS = {"relu": nn.ReLU, "tanh": nn.Tanh}
 

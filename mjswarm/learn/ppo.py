@@ -14,10 +14,10 @@ import numpy as np
 import torch
 from torch import nn
 
+from mjswarm.config import AlgoConfig
 from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.core import Observation, SwarmEnv
 from mjswarm.learn.buffer import RolloutBuffer, gae, rewards_to_go
-from mjswarm.learn.config import AlgoConfig
 from mjswarm.learn.networks import Actor, build_critic
 from mjswarm.learn.normalizer import ValueNormalizer
 

@@ -50,12 +50,13 @@ from mjswarm.learn.checkpoint import (
     save_policy,
 )
 from mjswarm.learn.evaluate import evaluate
-from mjswarm.learn.metrics import metric_columns, read_rows, write_rows
+from mjswarm.learn.metrics import metric_columns, write_rows
 from mjswarm.learn.policy import Policy
 from mjswarm.learn.ppo import PPO, NonFiniteLossError, resolve_device
 from mjswarm.learn.preemption import Preempted, stop_on_signals
 from mjswarm.learn.recovery import WorkerRestarts
 from mjswarm.learn.runlog import RunLog
+from mjswarm.metrics_csv import read_rows
 from mjswarm.record.training_video import maybe_record_training_video, prepare_training_video
 from mjswarm.scenarios import scenario_type
 from mjswarm.typedconfig import to_dict

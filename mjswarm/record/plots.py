@@ -13,7 +13,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Circle, Rectangle  # noqa: E402
 
-from mjswarm.learn.metrics import read_columns  # noqa: E402
+from mjswarm.metrics_csv import read_columns  # noqa: E402
 from mjswarm.scenarios import scenario_type  # noqa: E402
 
 

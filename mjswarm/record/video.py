@@ -2,7 +2,8 @@
 
 OpenCV's bundled FFmpeg has no H.264 encoder, so frames go to imageio-ffmpeg's ffmpeg with
 libx264, yuv420p and +faststart. Frames are written to a temporary name in the target folder and
-renamed on success; on any failure the partial file is deleted, so a video that exists is complete.
+renamed on success (``mjswarm.atomic.PartialFile``); on any failure the partial file is deleted, so a
+video that exists is complete.
 """
 
 from __future__ import annotations
@@ -11,11 +12,12 @@ import json
 import os
 import re
 import subprocess
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from mjswarm.atomic import PartialFile
 
 
 class VideoError(RuntimeError):
@@ -47,9 +49,7 @@ class VideoWriter:
         self.frames = 0
         self._gen = None
         self._size: tuple[int, int] | None = None
-        fd, tmp = tempfile.mkstemp(prefix=f".{self.path.stem}.", suffix=".part.mp4", dir=self.path.parent)
-        os.close(fd)
-        self._tmp = Path(tmp)
+        self._file = PartialFile(self.path, ".part.mp4")
 
     def write(self, frame: np.ndarray) -> None:
         frame = np.ascontiguousarray(frame, dtype=np.uint8)
@@ -63,7 +63,7 @@ class VideoWriter:
 
             self._size = (w, h)
             self._gen = imageio_ffmpeg.write_frames(
-                str(self._tmp), (w, h), fps=self.fps, codec="libx264", pix_fmt_in="rgb24", pix_fmt_out="yuv420p",
+                str(self._file.tmp), (w, h), fps=self.fps, codec="libx264", pix_fmt_in="rgb24", pix_fmt_out="yuv420p",
                 quality=None, macro_block_size=2,
                 output_params=["-crf", str(self.crf), "-preset", "veryfast", "-movflags", "+faststart"],
                 ffmpeg_log_level="error",
@@ -85,11 +85,7 @@ class VideoWriter:
             self.abort()
             raise VideoError(f"ffmpeg failed while finishing {str(self.path)!r}: {exc}") from exc
         self._gen = None
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(self._tmp, 0o666 & ~umask)  # mkstemp makes it 0600; give it a normal file's mode
-        os.replace(self._tmp, self.path)
-        return self.path
+        return self._file.commit()
 
     def abort(self) -> None:
         """Stop ffmpeg and delete the partial file."""
@@ -99,7 +95,7 @@ class VideoWriter:
             except Exception:  # noqa: S110 - ffmpeg already failed or was killed; the file goes anyway
                 pass
             self._gen = None
-        self._tmp.unlink(missing_ok=True)
+        self._file.discard()
 
     def __enter__(self) -> VideoWriter:
         return self

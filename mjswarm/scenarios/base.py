@@ -11,30 +11,71 @@ scenario, which owns
   (dm_control's ``initialize_episode`` / ``after_step``), each over all E environments at once (VMAS);
 - the metrics it reports per episode (``metrics``, ``primary`` ranking policies: best.pt, evaluation
   tables, ablation reports; higher is better);
-- what it adds to a MuJoCo scene (``add_to_scene``);
+- the markers it wants in a MuJoCo scene (``scene_markers``: plain data, which the scene builder turns
+  into geoms);
 - its state, for a bit-identical resume (``state_dict`` / ``load_state_dict``).
 
-The common episode metrics (return, length, collisions, physics resets) stay with the env.
+The common episode metrics (return, length, collisions, physics resets) stay with the env. Scenarios sit
+below the envs: they see the env and its config through the protocols ``SwarmView`` and ``EnvSettings``
+(what ``mjswarm.envs.core.SwarmEnv`` and ``mjswarm.envs.config.EnvConfig`` provide) and import nothing
+of ``mjswarm.envs``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 
 import numpy as np
 
 from mjswarm.scenarios.sharing import rewards
 
 if TYPE_CHECKING:
-    import mujoco
-
-    from mjswarm.envs.config import EnvConfig
-    from mjswarm.envs.core import SwarmEnv
-    from mjswarm.layout import Layout, LayoutGenerator
+    from mjswarm.layout import Layout, LayoutConfig, LayoutGenerator
+    from mjswarm.scenarios.registry import ScenarioSections
 
 Metrics = dict[str, np.ndarray]
 """The env's per-episode accumulators, metric name -> [E] float64; a scenario writes its own keys."""
+
+
+class EnvSettings(Protocol):
+    """What a scenario reads of the ``env`` section (``mjswarm.envs.config.EnvConfig``)."""
+
+    scenario: str
+    scenarios: ScenarioSections
+    """Every scenario's section; a scenario reads its own (``env.scenarios.<name>``)."""
+    layout: LayoutConfig
+    rover_radius: float
+    target_radius: float
+    reward_type: str
+    collision_weight: float
+    mixed_weight: float
+
+
+class SwarmView(Protocol):
+    """What a scenario reads of the batched env it is composed with (``mjswarm.envs.core.SwarmEnv``)."""
+
+    cfg: EnvSettings
+    num_envs: int
+    num_agents: int
+    positions: np.ndarray
+    """[E, N, 2] rover centres."""
+    obstacles: np.ndarray
+    """[E, K, 4] rocks (xmin, ymin, xmax, ymax)."""
+    obstacles_valid: np.ndarray
+    """[E, K] bool: the slots that hold a rock."""
+
+
+@dataclass(frozen=True)
+class SceneMarkers:
+    """Target markers a scenario wants in a MuJoCo scene, as plain data: the scene builder adds one cylinder of
+    ``radius`` (and ``env.mujoco.marker_height``) per centre that nothing collides with, named ``target{t}`` in
+    this order, on flat ground or standing on the terrain."""
+
+    centres: np.ndarray
+    """[T, 2] marker centres, in the layout's target order."""
+    radius: float
+
 
 @dataclass
 class StepProgress:
@@ -68,7 +109,7 @@ class Scenario:
     state_arrays: ClassVar[tuple[str, ...]] = ("targets", "targets_valid", "targets_alive", "targets_reachable")
     """The array attributes that hold the episode state (what ``state_dict`` saves)."""
 
-    def __init__(self, env_cfg: EnvConfig, num_envs: int, max_targets: int) -> None:
+    def __init__(self, env_cfg: EnvSettings, num_envs: int, max_targets: int) -> None:
         self.env_cfg = env_cfg
         self.cfg = getattr(env_cfg.scenarios, self.name)
         e, t = num_envs, max_targets
@@ -82,7 +123,7 @@ class Scenario:
 
     # ----------------------------------------------------------------- configuration
     @classmethod
-    def check_env(cls, env_cfg: EnvConfig) -> None:
+    def check_env(cls, env_cfg: EnvSettings) -> None:
         """Checks of this scenario's section that need the rest of ``env`` (called by EnvConfig.validate)."""
 
     @classmethod
@@ -116,31 +157,30 @@ class Scenario:
         cfg = self.env_cfg
         self.targets_reachable[i, :n_t] = layout.reachable(cfg.rover_radius, cfg.target_radius)
 
-    def initialize_episodes(self, env: SwarmEnv, env_ids: np.ndarray, metrics: Metrics) -> None:
+    def initialize_episodes(self, env: SwarmView, env_ids: np.ndarray, metrics: Metrics) -> None:
         """After the backend placed the rovers of new episodes in ``env_ids``; ``metrics`` are zero there."""
 
     # ----------------------------------------------------------------- every step
-    def after_step(self, env: SwarmEnv, unstable: np.ndarray, metrics: Metrics) -> StepProgress:
+    def after_step(self, env: SwarmView, unstable: np.ndarray, metrics: Metrics) -> StepProgress:
         """After the rovers moved to ``env.positions``: progress, credit and metrics. ``unstable`` [E] marks
         environments whose physics was reset: they make no progress."""
         zero = np.zeros((env.num_envs, env.num_agents), dtype=np.int64)
         return StepProgress(found=zero, gain=zero)
 
-    def reward(self, env: SwarmEnv, progress: StepProgress, collided: np.ndarray) -> np.ndarray:
+    def reward(self, env: SwarmView, progress: StepProgress, collided: np.ndarray) -> np.ndarray:
         """[E, N] float32: the progress shared per ``env.reward_type`` (Eq. 7), minus the collision penalty."""
         cfg = env.cfg
         return rewards(progress.gain, collided, cfg.reward_type, cfg.collision_weight, cfg.mixed_weight)
 
-    def terminated(self, env: SwarmEnv) -> np.ndarray:
+    def terminated(self, env: SwarmView) -> np.ndarray:
         """[E] bool: the task is done (the env leaves physics resets out)."""
         return np.zeros(env.num_envs, dtype=bool)
 
     # ----------------------------------------------------------------- MuJoCo
     @classmethod
-    def add_to_scene(cls, spec: mujoco.MjSpec, layout: Layout, env_cfg: EnvConfig) -> int:
-        """Add this scenario's geoms to a scene being built; returns how many target markers it added
-        (named ``target{t}``, in the layout's target order)."""
-        return 0
+    def scene_markers(cls, layout: Layout, env_cfg: EnvSettings) -> SceneMarkers | None:
+        """The target markers of ``layout``'s MuJoCo scene (None: none)."""
+        return None
 
     # ----------------------------------------------------------------- resume
     def state_dict(self) -> dict[str, Any]:

@@ -23,18 +23,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, ClassVar
+from typing import ClassVar
 
 import numpy as np
 
 from mjswarm.layout import Layout
-from mjswarm.scenarios.base import Metrics, Scenario, StepProgress
+from mjswarm.scenarios.base import EnvSettings, Metrics, Scenario, StepProgress, SwarmView
 from mjswarm.sensing.occupancy import OccupancyRaster
 from mjswarm.typedconfig import require
-
-if TYPE_CHECKING:
-    from mjswarm.envs.config import EnvConfig
-    from mjswarm.envs.core import SwarmEnv
 
 MAX_CELLS = 2000
 """Most raster cells per axis (two [E, H, W] bool masks), as for ``env.grid_cells``."""
@@ -87,7 +83,7 @@ class CoverageScenario(Scenario):
     context_metrics = ("free_area",)
     state_arrays = (*Scenario.state_arrays, "free", "covered", "free_cells", "covered_cells")
 
-    def __init__(self, env_cfg: EnvConfig, num_envs: int, max_targets: int) -> None:
+    def __init__(self, env_cfg: EnvSettings, num_envs: int, max_targets: int) -> None:
         super().__init__(env_cfg, num_envs, 0)  # layouts keep no targets
         self.raster = OccupancyRaster(env_cfg.layout.map_size, raster_cells(env_cfg.layout.map_size, self.cfg.cell))
         e = num_envs
@@ -99,7 +95,7 @@ class CoverageScenario(Scenario):
         self.covered_cells = np.zeros(e, dtype=np.int64)
 
     @classmethod
-    def check_env(cls, env_cfg: EnvConfig) -> None:
+    def check_env(cls, env_cfg: EnvSettings) -> None:
         cfg = env_cfg.scenarios.coverage
         cells = raster_cells(env_cfg.layout.map_size, cfg.cell)
         require(max(cells) <= MAX_CELLS, "env.scenarios.coverage.cell",
@@ -115,7 +111,7 @@ class CoverageScenario(Scenario):
             return layout
         return Layout(layout.map_size, layout.agents, np.zeros((0, 2)), layout.obstacles)
 
-    def initialize_episodes(self, env: SwarmEnv, env_ids: np.ndarray, metrics: Metrics) -> None:
+    def initialize_episodes(self, env: SwarmView, env_ids: np.ndarray, metrics: Metrics) -> None:
         ids = np.asarray(env_ids)
         self.free[ids] = self.raster.rects(env.obstacles[ids], env.obstacles_valid[ids]) == 0
         self.covered[ids] = False
@@ -124,14 +120,14 @@ class CoverageScenario(Scenario):
         self._sweep(env.positions, ids)  # the start footprints are covered, for no reward
         self._write(metrics, ids)
 
-    def after_step(self, env: SwarmEnv, unstable: np.ndarray, metrics: Metrics) -> StepProgress:
+    def after_step(self, env: SwarmView, unstable: np.ndarray, metrics: Metrics) -> StepProgress:
         found = np.zeros((env.num_envs, env.num_agents), dtype=np.int64)
         ids = np.flatnonzero(~unstable)
         found[ids] = self._sweep(env.positions, ids)
         self._write(metrics, ids)
         return StepProgress(found=found, gain=found * (100.0 / self.free_cells)[:, None])
 
-    def terminated(self, env: SwarmEnv) -> np.ndarray:
+    def terminated(self, env: SwarmView) -> np.ndarray:
         return self._percent() >= self.cfg.terminate_at
 
     def _percent(self) -> np.ndarray:

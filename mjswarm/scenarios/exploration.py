@@ -17,13 +17,9 @@ from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
-from mjswarm.scenarios.base import Metrics, Scenario, StepProgress
+from mjswarm.scenarios.base import EnvSettings, Metrics, Scenario, SceneMarkers, StepProgress, SwarmView
 
 if TYPE_CHECKING:
-    import mujoco
-
-    from mjswarm.envs.config import EnvConfig
-    from mjswarm.envs.core import SwarmEnv
     from mjswarm.layout import Layout
 
 
@@ -78,11 +74,11 @@ class ExplorationScenario(Scenario):
     def headline(cls, record: dict[str, float]) -> str:
         return f"{int(record['targets_explored'])}/{int(record['total_targets'])} targets explored"
 
-    def initialize_episodes(self, env: SwarmEnv, env_ids: np.ndarray, metrics: Metrics) -> None:
+    def initialize_episodes(self, env: SwarmView, env_ids: np.ndarray, metrics: Metrics) -> None:
         metrics["reachable_targets"][env_ids] = self.targets_reachable[env_ids].sum(axis=1)
         metrics["total_targets"][env_ids] = self.targets_valid[env_ids].sum(axis=1)
 
-    def after_step(self, env: SwarmEnv, unstable: np.ndarray, metrics: Metrics) -> StepProgress:
+    def after_step(self, env: SwarmView, unstable: np.ndarray, metrics: Metrics) -> StepProgress:
         found, collected = collect_targets(env.positions, self.targets, self.targets_alive, env.cfg.target_radius)
         found[unstable] = 0
         collected[unstable] = False
@@ -90,12 +86,9 @@ class ExplorationScenario(Scenario):
         metrics["targets_explored"] += found.sum(axis=1)
         return StepProgress(found=found, gain=found, collected=collected)
 
-    def terminated(self, env: SwarmEnv) -> np.ndarray:
+    def terminated(self, env: SwarmView) -> np.ndarray:
         return ~(self.targets_alive & self.targets_reachable).any(axis=1)
 
     @classmethod
-    def add_to_scene(cls, spec: mujoco.MjSpec, layout: Layout, env_cfg: EnvConfig) -> int:
-        from mjswarm.envs.mujoco.scene import add_targets  # mujoco only where a scene is built
-
-        add_targets(spec, layout.targets, env_cfg.target_radius, env_cfg.mujoco.marker_height)
-        return len(layout.targets)
+    def scene_markers(cls, layout: Layout, env_cfg: EnvSettings) -> SceneMarkers:
+        return SceneMarkers(layout.targets, env_cfg.target_radius)

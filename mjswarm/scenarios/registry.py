@@ -8,14 +8,10 @@ the two agree and runs every registered scenario on every backend).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
-from mjswarm.scenarios.base import Scenario
+from mjswarm.scenarios.base import EnvSettings, Scenario
 from mjswarm.scenarios.coverage import CoverageConfig, CoverageScenario
 from mjswarm.scenarios.exploration import ExplorationConfig, ExplorationScenario
-
-if TYPE_CHECKING:
-    from mjswarm.envs.config import EnvConfig
 
 SCENARIOS: dict[str, type[Scenario]] = {
     "exploration": ExplorationScenario,
@@ -42,6 +38,6 @@ def scenario_type(name: str) -> type[Scenario]:
         raise ValueError(f"env.scenario: {name!r} is not one of {list(SCENARIOS)}") from None
 
 
-def make_scenario(env_cfg: EnvConfig, num_envs: int, max_targets: int) -> Scenario:
+def make_scenario(env_cfg: EnvSettings, num_envs: int, max_targets: int) -> Scenario:
     """The scenario of ``env_cfg`` for ``num_envs`` environments of at most ``max_targets`` targets."""
     return scenario_type(env_cfg.scenario)(env_cfg, num_envs, max_targets)

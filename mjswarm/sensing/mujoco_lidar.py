@@ -19,8 +19,8 @@ select_gl_backend(strict=False)  # before mujoco is first imported: it binds its
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from mjswarm.envs.mujoco.scene import GROUND, ROCK, ROVER, TARGET, WALL, SceneIndex  # noqa: E402
 from mjswarm.sensing.lidar import beam_directions  # noqa: E402
+from mjswarm.sensing.scene_index import GROUND, ROCK, ROVER, TARGET, WALL, SceneIndex  # noqa: E402
 
 
 def _groups(*groups: int) -> np.ndarray:

@@ -29,7 +29,7 @@ select_gl_backend(strict=False)  # before mujoco is first imported: it binds its
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from mjswarm.envs.mujoco.scene import ROCK, ROVER, TARGET, SceneIndex  # noqa: E402
+from mjswarm.sensing.scene_index import ROCK, ROVER, TARGET, SceneIndex  # noqa: E402
 
 _SLICES = 32
 """Cylinder segments in the occupancy render: the caps' flats stay under 5 mm for 1 m discs."""

@@ -22,8 +22,9 @@ import mujoco
 import numpy as np
 
 from mjswarm.envs.config import EnvConfig
-from mjswarm.envs.mujoco.scene import HIDDEN, TARGET, Scene, build_scene
+from mjswarm.envs.mujoco.scene import Scene, build_scene
 from mjswarm.layout import Layout
+from mjswarm.sensing.scene_index import HIDDEN, TARGET
 
 VIDEO_SLICES = 16
 """Cylinder segments in replay frames (MuJoCo's default 28; markers cost llvmpipe per triangle)."""

@@ -1,9 +1,10 @@
 """Layout -> MJCF scene, built in code with ``mujoco.MjSpec`` (no task logic here).
 
 An arena (ground, four walls whose inner faces are the map edges, lights, cameras), rocks as
-boxes with height, what the scenario adds (``Scenario.add_to_scene``: exploration's target markers,
-which rovers drive through without contacts) and rover entities attached from assets/. Geom
-groups tell classes apart for rays and segmentation:
+boxes with height, the target markers the scenario asks for (``Scenario.scene_markers``: exploration's
+targets, which rovers drive through without contacts) and rover entities attached from assets/. Geom
+groups (``mjswarm/sensing/scene_index.py``, with the ``SceneIndex`` of geoms by role) tell classes apart
+for rays and segmentation:
 
     0 ground | 1 rover shells | 2 rocks | 3 targets | 4 walls | 5 never sensed (hidden
     targets, wheels, casters, decorations)
@@ -31,14 +32,12 @@ import numpy as np
 from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.mujoco.ground import add_ground, stand, vertical_span
 from mjswarm.envs.mujoco.rover import RoverJoints, load_rover
-from mjswarm.envs.rovers import RoverModel, rover_model
+from mjswarm.envs.rovers import rover_model
 from mjswarm.envs.terrain import Terrain, generate_terrain
 from mjswarm.layout import Layout
 from mjswarm.scenarios import scenario_type
+from mjswarm.sensing.scene_index import GROUND, ROCK, TARGET, WALL, SceneIndex
 
-GROUND, ROVER, ROCK, TARGET, WALL, HIDDEN = range(6)
-CLASS_OF_GROUP = {ROVER: 0, TARGET: 1, ROCK: 2}
-"""Occupancy channel (agents, targets, rocks) of each sensed geom group."""
 _FOUND = 1 << int(mujoco.mjtConDataField.mjCONDATA_FOUND)
 """Contact sensor data bit: the number of matching contacts."""
 _CAMERA_HEIGHT = 30.0
@@ -67,44 +66,6 @@ class Scene:
         """The same scene with models of its own (each world hides its own collected markers)."""
         mirror = None if self.mirror is None else self.mirror.private_copy()
         return Scene(self.spec, copy.deepcopy(self.model), self.index, self.terrain, mirror)
-
-
-class SceneIndex:
-    """Geom and body ids by role, and per-geom lookup tables for contacts and segmentation."""
-
-    def __init__(self, model: mujoco.MjModel, num_rovers: int, num_targets: int, num_rocks: int,
-                 rover: RoverModel, terrain: Terrain | None = None) -> None:
-        self.rovers = RoverJoints(model, num_rovers, rover, terrain)
-        self.targets = np.array([model.geom(f"target{t}").id for t in range(num_targets)], dtype=np.int64)
-        self.rocks = np.array([model.geom(f"rock{k}").id for k in range(num_rocks)], dtype=np.int64)
-        self.walls = np.array([model.geom(f"wall_{s}").id for s in ("west", "east", "south", "north")])
-        n = model.ngeom
-        self.shell_owner = np.full(n, -1, dtype=np.int64)
-        """Rover index of each shell geom, -1 for every other geom."""
-        self.shell_owner[self.rovers.shells] = np.arange(num_rovers)
-        self.is_obstacle = np.zeros(n, dtype=bool)
-        """Rocks and walls: a shell touching one of these is an obstacle collision."""
-        self.is_obstacle[self.rocks] = True
-        self.is_obstacle[self.walls] = True
-        self.geom_class = np.full(n + 1, -1, dtype=np.int8)
-        """Occupancy channel of each geom id (last entry: background, -1)."""
-        self.geom_class[self.rovers.shells] = 0
-        self.geom_class[self.targets] = 1
-        self.geom_class[self.rocks] = 2
-        cls = self.geom_class[:n].astype(np.int64)
-        self.class_bits: list[int] = np.where(cls >= 0, 1 << np.maximum(cls, 0), 0).tolist()
-        """Per geom id: 1 << occupancy channel, 0 for unsensed geoms (the renderer's id colours)."""
-        self.is_disc: list[bool] = (self.geom_class[:n] == 0).tolist()
-        """Per geom id: rover shells, which the occupancy renderer draws as four offset discs."""
-        self.target_rgba = model.geom_rgba[self.targets].copy()
-        self.obstacle_sensors = np.array(
-            [model.sensor_adr[model.sensor(f"contact/obstacle{i}").id] for i in range(num_rovers)], dtype=np.int64
-        )
-        """sensordata index of each rover's count of shell contacts with rocks and walls."""
-        self.shell_sensors = np.array(
-            [model.sensor_adr[model.sensor(f"contact/shell{i}").id] for i in range(num_rovers)], dtype=np.int64
-        )
-        """sensordata index of each rover's count of all its shell contacts (rocks, walls, rovers)."""
 
 
 def _add_box(body: mujoco.MjsBody, name: str, lo: np.ndarray, hi: np.ndarray, group: int,
@@ -217,15 +178,17 @@ def build_scene(layout: Layout, cfg: EnvConfig, terrain: Terrain | None = None) 
     build_arena(spec, layout.map_size, cfg, cfg.grid_cells, terrain)
     add_rocks(spec, layout.obstacles, cfg.mujoco.rock_height, terrain)
     before = len(spec.worldbody.geoms)
-    markers = scenario_type(cfg.scenario).add_to_scene(spec, layout, cfg)
+    markers = scenario_type(cfg.scenario).scene_markers(layout, cfg)
+    if markers is not None:
+        add_targets(spec, markers.centres, markers.radius, cfg.mujoco.marker_height)
     if terrain is not None:
         for geom in spec.worldbody.geoms[before:]:  # a scenario designs its markers on flat ground
             stand(geom, terrain)
     add_rovers(spec, load_rover(cfg), layout.agents)
     add_contact_sensors(spec, len(layout.agents))
     model = spec.compile()
-    index = SceneIndex(model, len(layout.agents), markers, len(layout.obstacles), rover_model(cfg.mujoco.rover),
-                       terrain)
+    rovers = RoverJoints(model, len(layout.agents), rover_model(cfg.mujoco.rover), terrain)
+    index = SceneIndex(model, rovers, 0 if markers is None else len(markers.centres), len(layout.obstacles))
     _check_beams(model, index, cfg.mujoco.beam_height)
     _check_shells_skip_ground(model, index)
     return Scene(spec, model, index, terrain)

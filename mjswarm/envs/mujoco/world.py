@@ -23,8 +23,9 @@ import numpy as np
 from mujoco import rollout
 
 from mjswarm.envs.mujoco.controller import make_controller
-from mjswarm.envs.mujoco.scene import HIDDEN, TARGET, Scene, SceneIndex
+from mjswarm.envs.mujoco.scene import Scene
 from mjswarm.envs.mujoco_config import MujocoConfig
+from mjswarm.sensing.scene_index import HIDDEN, TARGET, SceneIndex
 
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 """What a rollout starts from: time, qpos, qvel, act, plugin state (controls are passed apart)."""
