@@ -28,6 +28,7 @@ import numpy as np
 
 from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.core import Observation, StepResult, episode_keys
+from mjswarm.heap import release_free_memory
 from mjswarm.layout import Layout, LayoutGenerator
 from mjswarm.scenarios import make_scenario, scenario_type
 from mjswarm.sensing.occupancy import OccupancyRaster
@@ -160,6 +161,8 @@ class Shard:
             for k in self.keys:
                 v[f"episode_{k}"][...] = stats[k]
             v["episode_done"][...] = False if episode is None else episode["done"]
+            if episode is not None:  # new layouts were compiled: give the old models' freed memory back
+                release_free_memory()
             self._write_obs(res.info["final_obs"] if res.info["final_obs"] is not None else res.obs, "final_")
             self._write_scene()
             reasons = getattr(self.base, "last_unstable_reasons", None)

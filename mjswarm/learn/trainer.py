@@ -41,6 +41,7 @@ from mjswarm.config import Config, ConfigError, config_from_dict
 from mjswarm.envs import make_env
 from mjswarm.envs.core import Observation
 from mjswarm.envs.workers import WorkerDied
+from mjswarm.heap import release_free_memory
 from mjswarm.learn.checkpoint import (
     FORMAT,
     POLICY_FORMAT,
@@ -318,6 +319,7 @@ def _train(cfg: Config, run_dir: Path, resume: bool,
                     checkpoint("last.pt")
                 maybe_record_training_video(cfg, run_dir, counters["iteration"],
                                             lambda: Policy(copy.deepcopy(learner.actor), cfg, device))
+                release_free_memory()  # glibc keeps freed buffers otherwise: RSS would climb every iteration
                 if after_iteration is not None:
                     after_iteration(counters, env)
         # the final checkpoints hold the environment's state, so they are written before it closes

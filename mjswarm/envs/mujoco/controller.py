@@ -73,8 +73,12 @@ class GoToGoalController:
 
     def set_goal(self, data: mujoco.MjData, setpoints: np.ndarray) -> None:
         """New goals [N, 2] (world x, y); the commands follow at once."""
-        self.goal = setpoints.copy()
+        self.aim(setpoints)
         self.update(data)
+
+    def aim(self, setpoints: np.ndarray) -> None:
+        """New goals [N, 2] without commands yet (``commands`` computes them for many worlds at once)."""
+        self.goal = setpoints.copy()
 
     @property
     def needs_updates(self) -> bool:
@@ -82,12 +86,18 @@ class GoToGoalController:
 
     def update(self, data: mujoco.MjData) -> None:
         """Commands from the current poses: ramp rates (ramped servos) or wheel speeds (plain servos)."""
+        act = data.act[self.act] if self.ramped else None
+        data.ctrl[self.actuators] = self.commands(data.xpos[self.rovers.bodies, :2], self.rovers.headings(data),
+                                                  self.goal, act)
+
+    def commands(self, pos: np.ndarray, yaw: np.ndarray, goal: np.ndarray, act: np.ndarray | None) -> np.ndarray:
+        """Wheel commands [..., N, 2] from rover centres [..., N, 2], headings [..., N], goals [..., N, 2] and, for
+        ramped servos, the wheels' current speed setpoints [..., N, 2]: element-wise, so one call over the stacked
+        rovers of many worlds gives each world exactly what ``update`` gives it."""
         cfg = self.cfg
-        pos = data.xpos[self.rovers.bodies, :2]
-        yaw = self.rovers.headings(data)
-        delta = self.goal - pos
-        dist = np.hypot(delta[:, 0], delta[:, 1])
-        err = np.arctan2(delta[:, 1], delta[:, 0]) - yaw
+        delta = goal - pos
+        dist = np.hypot(delta[..., 0], delta[..., 1])
+        err = np.arctan2(delta[..., 1], delta[..., 0]) - yaw
         err = (err + np.pi) % (2 * np.pi) - np.pi
         # A goal behind the rover is reached driving backwards: turn by at most 90 degrees.
         backwards = np.abs(err) > np.pi / 2
@@ -106,11 +116,11 @@ class GoToGoalController:
         speed[arrived] = 0.0
         turn[arrived] = 0.0
         half = 0.5 * self.track
-        target = np.stack([speed - turn * half, speed + turn * half], axis=1) / self.wheel_radius  # [N, 2] rad/s
+        target = np.stack([speed - turn * half, speed + turn * half], axis=-1) / self.wheel_radius  # rad/s
         if self.ramped:
-            rate = (target - data.act[self.act]) / self.period
+            rate = (target - act) / self.period
             target = np.clip(rate, -self.max_rate, self.max_rate)
-        data.ctrl[self.actuators] = target
+        return target
 
 
 Controller = SlideController | GoToGoalController

@@ -19,8 +19,9 @@ import numpy as np
 
 from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.core import GuidanceOutcome, SwarmEnv
+from mjswarm.envs.mujoco.guidance import GuidanceReport, guide_worlds, run_serially
 from mjswarm.envs.mujoco.scene import Scene, build_scene
-from mjswarm.envs.mujoco.world import GuidanceReport, World
+from mjswarm.envs.mujoco.world import World
 from mjswarm.layout import Layout
 from mjswarm.sensing.mujoco_lidar import RayLidar
 from mjswarm.sensing.mujoco_occupancy import OccupancyRenderer
@@ -121,13 +122,14 @@ class MujocoSwarmEnv(SwarmEnv):
     # ----------------------------------------------------------------- motion
     def _apply_guidance(self, actions: np.ndarray) -> GuidanceOutcome:
         setpoints = self.positions + actions
-        if self._pool is None:
-            return self._collect([w.guide(s) for w, s in zip(self.worlds, setpoints, strict=True)])
-        # One job per worker over a contiguous slice of envs: each guidance step is one GIL-free
-        # rollout call, so the threads overlap the physics.
-        slices = np.array_split(np.arange(self.num_envs), self.mj.workers)
-        parts = self._pool.map(lambda ids: [self.worlds[i].guide(setpoints[i]) for i in ids], slices)
-        return self._collect([r for part in parts for r in part])
+        run = run_serially if self._pool is None else self._run_in_threads
+        return self._collect(guide_worlds(self.worlds, setpoints, run))
+
+    def _run_in_threads(self, worlds: list[World], nstep: int) -> None:
+        """One job per physics thread over a contiguous slice of the worlds: each world's chunk is one GIL-free
+        rollout call, so the threads overlap the physics."""
+        parts = [part for part in np.array_split(np.arange(len(worlds)), self.mj.workers) if part.size]
+        list(self._pool.map(lambda ids: run_serially([worlds[i] for i in ids], nstep), parts))
 
     def _collect(self, reports: list[GuidanceReport]) -> GuidanceOutcome:
         e = self.num_envs

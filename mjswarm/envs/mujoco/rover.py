@@ -153,17 +153,17 @@ class RoverJoints:
             data.ctrl[self.actuators.ravel()] = data.qpos[np.stack([self.qpos, self.qpos + 1], 1).ravel()]
 
     def poses_in(self, states: np.ndarray, nq: int) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
-        """From full-physics states [T, nstate] (time, qpos, qvel, ...): rover centres [T, N, 2], body heights
-        [T, N] (free-joint rovers and slide rovers on terrain; None for slide rovers on flat ground, which
-        cannot leave the plane) and planar speeds [T, N]."""
-        qpos, qvel = states[:, 1:1 + nq], states[:, 1 + nq:]
+        """From full-physics states [..., nstate] (time, qpos, qvel, ...; e.g. [T, nstate] or [E, T, nstate]):
+        rover centres [..., N, 2], body heights [..., N] (free-joint rovers and slide rovers on terrain; None for
+        slide rovers on flat ground, which cannot leave the plane) and planar speeds [..., N]."""
+        qpos, qvel = states[..., 1:1 + nq], states[..., 1 + nq:]
         if self.free:
-            xy = np.stack([qpos[:, self.qpos], qpos[:, self.qpos + 1]], axis=-1)
-            z = qpos[:, self.qpos + 2]
+            xy = np.stack([qpos[..., self.qpos], qpos[..., self.qpos + 1]], axis=-1)
+            z = qpos[..., self.qpos + 2]
         else:
-            xy = np.stack([qpos[:, self.qpos], qpos[:, self.qpos + 1]], axis=-1) + self.home[:, :2]
-            z = qpos[:, self.qpos + 2] + self.home[:, 2] if self.vertical else None
-        speed = np.hypot(qvel[:, self.dof], qvel[:, self.dof + 1])
+            xy = np.stack([qpos[..., self.qpos], qpos[..., self.qpos + 1]], axis=-1) + self.home[:, :2]
+            z = qpos[..., self.qpos + 2] + self.home[:, 2] if self.vertical else None
+        speed = np.hypot(qvel[..., self.dof], qvel[..., self.dof + 1])
         return xy, z, speed
 
     def positions(self, data: mujoco.MjData) -> np.ndarray:

@@ -23,6 +23,7 @@ import numpy as np
 from mujoco import rollout
 
 from mjswarm.envs.mujoco.controller import make_controller
+from mjswarm.envs.mujoco.guidance import GuidanceReport, guide_worlds
 from mjswarm.envs.mujoco.scene import Scene
 from mjswarm.envs.mujoco_config import MujocoConfig
 from mjswarm.sensing.scene_index import HIDDEN, TARGET, SceneIndex
@@ -33,21 +34,6 @@ _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
 _RESUME = mujoco.mjtState.mjSTATE_INTEGRATION
 """What a checkpoint keeps of a world: the full integration state, warm start included."""
-
-
-@dataclass
-class GuidanceReport:
-    positions: np.ndarray
-    """[N, 2] rover centres at the end of the step."""
-    obstacle_contact: np.ndarray
-    """[N] bool: the shell touched a rock or a wall during the step."""
-    agent_contact: np.ndarray
-    """[N] bool: the shell touched another rover during the step."""
-    agent_pairs: int
-    """Distinct rover pairs that touched during the step."""
-    unstable: bool
-    """The physics diverged (warnings, NaN or runaway speed)."""
-    reason: str = ""
 
 
 @dataclass
@@ -155,37 +141,16 @@ class World:
         mujoco.mj_kinematics(self.model, self.data)
 
     def guide(self, setpoints: np.ndarray) -> GuidanceReport:
-        """Drive towards ``setpoints`` [N, 2] for one guidance period."""
-        m, d, cfg, ctl, index = self.model, self.data, self.cfg, self.controller, self.index
-        ctl.set_goal(d, setpoints)
-        n_rovers = len(index.rovers.bodies)
-        obstacle_contact = np.zeros(n_rovers, dtype=bool)
-        touched: set[tuple[int, int]] = set()
-        warned = np.zeros(len(d.warning), dtype=bool)
-        fault = ""
-        done = 0
-        while done < cfg.substeps and not warned.any() and not fault:
-            n = min(self._chunk, cfg.substeps - done)
-            sensors, states = self._run(n)
-            fault = self._fault(self._states[0, 1:n + 1])
-            obstacle_contact |= (sensors[:, index.obstacle_sensors] > 0).any(axis=0)
-            self._add_rover_pairs(touched, sensors, states)
-            warned |= d.warning.number > 0  # a rollout clears the counters when it starts
-            done += n
-            if ctl.needs_updates:
-                ctl.update(d)
-        mujoco.mj_kinematics(m, d)  # rays and positions read the end state, not the last step's start
-        agent_contact = np.zeros(n_rovers, dtype=bool)
-        agent_contact[[i for pair in touched for i in pair]] = True
-        unstable, reason = (True, fault) if fault else self._health(warned)
-        return GuidanceReport(
-            positions=self.positions(),
-            obstacle_contact=obstacle_contact,
-            agent_contact=agent_contact,
-            agent_pairs=len(touched),
-            unstable=unstable,
-            reason=reason,
-        )
+        """Drive towards ``setpoints`` [N, 2] for one guidance period (``guide_worlds`` of this world)."""
+        return guide_worlds([self], setpoints[None])[0]
+
+    def aim(self, setpoints: np.ndarray) -> None:
+        """Start a guidance step towards ``setpoints`` [N, 2]: the slide servos take them at once; a go-to-goal
+        controller keeps them as its goal, and ``guidance.update_controllers`` computes its commands."""
+        if self.controller.needs_updates:
+            self.controller.aim(setpoints)
+        else:
+            self.controller.set_goal(self.data, setpoints)
 
     def _run(self, nstep: int) -> tuple[np.ndarray, np.ndarray]:
         """``nstep`` physics steps at the current controls in one C call (no GIL, no Python per step).

@@ -1,0 +1,126 @@
+"""The guidance step of a batch of worlds: one native rollout per world and chunk, the rest over stacked arrays.
+
+A guidance step runs in chunks (the slide rover: one chunk, its servos hold the setpoint; diffdrive: one per
+control period). Per chunk each world still makes its own ``mujoco.rollout`` call (``World._run``: the call
+leaves that world's MjData, warm start included, where ``mj_step`` would), in the physics threads when the
+caller passes ``run_chunk``. Everything between the calls runs once over the stacked [E, ...] arrays of the
+worlds instead of once per world: the health screen of every physics step's state (an exact per-world check
+only where the screen flags one), the obstacle-contact flags, which worlds had touching rovers, and the
+go-to-goal controller's commands. Every operation is element-wise per world, so each world's trajectory,
+flags and messages are the ones it gets stepped alone (``World.guide`` is this function over one world).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import mujoco
+import numpy as np
+
+if TYPE_CHECKING:
+    from mjswarm.envs.mujoco.world import World
+
+
+@dataclass
+class GuidanceReport:
+    positions: np.ndarray
+    """[N, 2] rover centres at the end of the step."""
+    obstacle_contact: np.ndarray
+    """[N] bool: the shell touched a rock or a wall during the step."""
+    agent_contact: np.ndarray
+    """[N] bool: the shell touched another rover during the step."""
+    agent_pairs: int
+    """Distinct rover pairs that touched during the step."""
+    unstable: bool
+    """The physics diverged (warnings, NaN or runaway speed)."""
+    reason: str = ""
+
+ChunkRunner = Callable[[Sequence["World"], int], None]
+"""Runs ``World._run(nstep)`` for each of the given worlds (serially, or split over threads)."""
+
+
+def run_serially(worlds: Sequence[World], nstep: int) -> None:
+    for world in worlds:
+        world._run(nstep)
+
+
+def guide_worlds(worlds: Sequence[World], setpoints: np.ndarray, run_chunk: ChunkRunner = run_serially
+                 ) -> list[GuidanceReport]:
+    """Drive every world's rovers towards its ``setpoints`` [E, N, 2] for one guidance period. The worlds share a
+    rover model, swarm size and settings (one environment's worlds); their layouts may differ."""
+    first = worlds[0]
+    cfg, index = first.cfg, first.index
+    e, n_rovers = len(worlds), len(index.rovers.bodies)
+    for world, goal in zip(worlds, setpoints, strict=True):
+        world.aim(goal)
+    updates = first.controller.needs_updates
+    if updates:
+        update_controllers(worlds)
+    obstacle = np.zeros((e, n_rovers), dtype=bool)
+    touched: list[set[tuple[int, int]]] = [set() for _ in range(e)]
+    warned = np.zeros((e, len(first.data.warning)), dtype=bool)
+    faults = [""] * e
+    going = np.arange(e)
+    done = 0
+    while done < cfg.substeps and going.size:
+        n = min(first._chunk, cfg.substeps - done)
+        active = [worlds[i] for i in going]
+        run_chunk(active, n)
+        sensors = np.stack([w._sensors[0, :n] for w in active])  # [A, n, nsensordata]
+        states = np.stack([w._states[0, :n + 1] for w in active])  # [A, n + 1, nstate]: row 0 the chunk's start
+        for a in np.flatnonzero(_may_be_faulty(first, states[:, 1:])):
+            faults[going[a]] = active[a]._fault(states[a, 1:])
+        obstacle[going] |= (sensors[..., index.obstacle_sensors] > 0).any(axis=1)
+        rover = sensors[..., index.shell_sensors] > sensors[..., index.obstacle_sensors]  # [A, n, N]
+        for a in np.flatnonzero(rover.any(axis=(1, 2))):
+            active[a]._add_rover_pairs(touched[going[a]], sensors[a], states[a, :n])
+        warned[going] |= np.stack([w.data.warning.number > 0 for w in active])  # a rollout clears them first
+        done += n
+        if updates:
+            update_controllers(active)
+        stopped = warned[going].any(axis=1) | np.array([bool(faults[i]) for i in going])
+        going = going[~stopped]
+    reports = []
+    for i, world in enumerate(worlds):
+        mujoco.mj_kinematics(world.model, world.data)  # rays and positions read the end state
+        agent_contact = np.zeros(n_rovers, dtype=bool)
+        agent_contact[[r for pair in touched[i] for r in pair]] = True
+        unstable, reason = (True, faults[i]) if faults[i] else world._health(warned[i])
+        reports.append(GuidanceReport(
+            positions=world.positions(), obstacle_contact=obstacle[i], agent_contact=agent_contact,
+            agent_pairs=len(touched[i]), unstable=unstable, reason=reason,
+        ))
+    return reports
+
+
+def _may_be_faulty(world: World, states: np.ndarray) -> np.ndarray:
+    """[A] bool: which worlds' states [A, T, nstate] ``World._fault`` must look at. A superset of the faulty ones:
+    a non-finite value, a rover over the runaway speed, off the map or under z = 0; on terrain every world
+    (the depth under each world's own heightfield is checked there)."""
+    if world.terrain is not None:
+        return np.ones(len(states), dtype=bool)
+    suspect = ~np.isfinite(states).all(axis=(1, 2))
+    xy, z, speed = world.index.rovers.poses_in(states, world.model.nq)
+    suspect |= (speed > world.cfg.runaway_speed).any(axis=(1, 2))
+    if world.map_size is not None:
+        w, h = world.map_size
+        suspect |= ((xy[..., 0] < 0) | (xy[..., 0] > w) | (xy[..., 1] < 0) | (xy[..., 1] > h)).any(axis=(1, 2))
+    if z is not None:
+        suspect |= (z < 0.0).any(axis=(1, 2))
+    return suspect
+
+
+def update_controllers(worlds: Sequence[World]) -> None:
+    """The go-to-goal commands of every world from its current poses, in one element-wise pass."""
+    ctl = worlds[0].controller
+    bodies = worlds[0].index.rovers.bodies
+    datas = [w.data for w in worlds]
+    pos = np.stack([d.xpos[bodies, :2] for d in datas])
+    mat = np.stack([d.xmat[bodies] for d in datas])
+    yaw = np.arctan2(mat[..., 3], mat[..., 0])  # RoverJoints.headings
+    act = np.stack([d.act[ctl.act] for d in datas]) if ctl.ramped else None
+    goal = np.stack([w.controller.goal for w in worlds])
+    for d, command in zip(datas, ctl.commands(pos, yaw, goal, act), strict=True):
+        d.ctrl[ctl.actuators] = command
