@@ -19,11 +19,13 @@ reference_bare_rovers_steps_per_s the guidance step of 7 bare slide rovers at 0.
 only), the machine-speed reference the project's design notes quote (~1,100) to read the other numbers against.
 terrain_raster / diffdrive_terrain_raster: the slide / diffdrive rover on env.mujoco.world=terrain (the
 layout's heightfield, ground-relative LIDAR), raster occupancy.
-physics_only_steps_per_s: the physics of the same work alone, per key of guidance_steps_per_s: the env's
-timed run is recorded (each guidance step's start state, warm start and the controls its controller set at
-every physics step) and replayed, one ``mujoco.rollout`` call per guidance step on the same scenes, with no
-LIDAR, occupancy, controller, task logic or health checks; physics_fraction = guidance_steps_per_s /
-physics_only_steps_per_s (1.0: the environment costs nothing beyond its physics).
+physics_only_steps_per_s: the physics of the same work alone, per key of guidance_steps_per_s, on a batch of
+--envs envs stepped together in one process on that core (a training's 16): the env's timed run is recorded
+(each world's guidance-step start state, warm start and the controls its controller set at every physics
+step) and replayed, one ``mujoco.rollout`` call per world and guidance step on the same scenes, with no LIDAR,
+occupancy, controller, task logic or health checks; env_steps_per_s_beside_physics_only is the batch's own
+env steps/s, timed in turn with the replay, and physics_fraction their ratio (1.0: the environment costs
+nothing beyond its physics).
 threads_efficiency: the physics-thread pool's 2-thread speed-up (threads) as a share of
 workers_ceiling_ratio, what the cores give perfectly parallel work in the same run.
 
@@ -160,31 +162,34 @@ class GuidanceRecord:
 
 @contextlib.contextmanager
 def recording(records: list[GuidanceRecord]) -> Iterator[None]:
-    """Record every ``World.guide`` of the block into ``records`` (its start state and per-step controls)."""
-    guide, run = World.guide, World._run
+    """Record every world's guidance step of the block into ``records`` (its start state and per-step
+    controls): ``World.aim`` starts one, each ``World._run`` adds the controls of its chunk."""
+    aim, run = World.aim, World._run
     state_kind = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    current: dict[int, GuidanceRecord] = {}
 
-    def recorded_guide(self: World, setpoints: np.ndarray) -> Any:
+    def recorded_aim(self: World, setpoints: np.ndarray) -> Any:
         state = np.empty(mujoco.mj_stateSize(self.model, state_kind))
         mujoco.mj_getState(self.model, self.data, state, state_kind)
-        records.append(GuidanceRecord(self.model, state, self.data.qacc_warmstart.copy(), []))
-        return guide(self, setpoints)
+        current[id(self)] = GuidanceRecord(self.model, state, self.data.qacc_warmstart.copy(), [])
+        records.append(current[id(self)])
+        return aim(self, setpoints)
 
     def recorded_run(self: World, nstep: int) -> Any:
-        records[-1].controls.append(np.repeat(self.data.ctrl[None], nstep, axis=0))  # ctrl is held for the chunk
+        current[id(self)].controls.append(np.repeat(self.data.ctrl[None], nstep, axis=0))  # held for the chunk
         return run(self, nstep)
 
-    World.guide, World._run = recorded_guide, recorded_run
+    World.aim, World._run = recorded_aim, recorded_run
     try:
         yield
     finally:
-        World.guide, World._run = guide, run
+        World.aim, World._run = aim, run
 
 
 def physics_only_steps_per_s(cfg: EnvConfig, steps: int, repeats: int = 1, seed: int = 0) -> tuple[float, float]:
-    """(the env's guidance steps/s, the same guidance steps' physics alone per s) of ``cfg`` (one env): the
-    env's timed run is recorded, then its physics replayed, one rollout per guidance step, ``repeats`` times in
-    turn with the env's own timed runs; medians."""
+    """(the env's env steps/s, the same guidance steps' physics alone per s) of ``cfg`` (its ``num_envs``
+    envs stepped together): the env's timed run is recorded, then its physics replayed, one rollout per world
+    and guidance step, ``repeats`` times in turn with the env's own timed runs; medians."""
     env = make_env(cfg)
     try:
         rng = warm_up(env, cfg, seed)
@@ -313,8 +318,8 @@ def main() -> None:
                                   ("terrain_raster", "slide", "terrain"),
                                   ("diffdrive_terrain_raster", "diffdrive", "terrain")):
             steps = args.steps if rover == "slide" else max(20, args.steps // 5)
-            env_rate, physics = physics_only_steps_per_s(env_config(rover, "raster", world=world), steps,
-                                                         args.repeats)
+            env_rate, physics = physics_only_steps_per_s(env_config(rover, "raster", args.envs, world=world),
+                                                         steps, args.repeats)
             result["physics_only_steps_per_s"][key] = round(physics, 1)
             result["env_steps_per_s_beside_physics_only"][key] = round(env_rate, 1)
             # the ratio of two runs taken in turn, so that both see the same machine speed

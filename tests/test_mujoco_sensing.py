@@ -101,3 +101,44 @@ def test_collected_marker_vanishes_from_rays_and_images(envs):
     assert after.lidar[0, 0, 36:72].min() == 1.0  # the other marker is out of range
     assert after.grid[0, 1][45:56, 45:58].sum() == 0
     assert after.grid[0, 1][3:8, 3:8].sum() > 0  # the other marker is still drawn
+
+
+def full_scene_scan(lidar, model, data, bodies: np.ndarray, positions: np.ndarray, ground=None) -> np.ndarray:
+    """The LIDAR cast in the whole scene, every channel in one model (what the channel models replace)."""
+    from mjswarm.sensing.mujoco_lidar import RayChannel
+
+    channel = RayChannel(model, data, bodies)
+    return lidar.scan([channel] * 3, positions, ground)
+
+
+@pytest.mark.parametrize("setting", ["slide", "diffdrive", "mast_plane", "ground_relative"])
+def test_channel_models_hit_what_the_full_scene_hits(setting):
+    """Every beam's raw hit distance in the channel models (ray_scene.py) equals the full scene's, with rovers
+    driven around, markers collected, on terrain with either LIDAR mode."""
+    cfg = config("mujoco", rover="diffdrive" if setting == "diffdrive" else "slide")
+    if setting in ("mast_plane", "ground_relative"):
+        cfg.mujoco.world = "terrain"
+        cfg.mujoco.terrain.lidar = setting
+    env = make_env(cfg)
+    rng = np.random.default_rng(5)
+    try:
+        env.reset(seed=11)
+        compared = hits = 0
+        for _ in range(12):
+            env.step(rng.uniform(-2, 2, (1, 7, 2)))
+            world, p = env.worlds[0], env.positions[0]
+            view = world.lidar_view(p)
+            split = env.lidar.scan(view.channels, p, view.ground)
+            if world.mirror is not None:  # ground_relative: the flat mirror, posed by lidar_view
+                whole = full_scene_scan(env.lidar, world.mirror.model, world._mirror_data,
+                                        world.mirror.index.rovers.bodies, p)
+            else:
+                whole = full_scene_scan(env.lidar, world.model, world.data, world.index.rovers.bodies, p, view.ground)
+            near = whole <= env.lidar.max_range  # beyond the range MuJoCo may report walls; encode_lidar clips them
+            assert np.array_equal(np.where(near, whole, np.inf), np.where(split <= env.lidar.max_range, split, np.inf))
+            compared += near.size
+            hits += near.sum(axis=(0, 2))
+        assert env.targets_alive[0].sum() < env.targets_alive.shape[1]  # markers were collected on the way
+        assert (hits > 0).all(), hits  # every channel hit something
+    finally:
+        env.close()

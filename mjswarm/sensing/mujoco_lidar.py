@@ -1,9 +1,10 @@
 """The MuJoCo LIDAR, through ``mj_multiRay`` (the analytic one is sensing/lidar.py): per-channel nearest
 hits, the kinematic backend's semantics.
 
-Each channel is one multi-ray call restricted by geom group: rover shells (own body excluded),
+Each channel is one multi-ray call per rover restricted by geom group: rover shells (own body excluded),
 target markers still uncollected (collected ones move to the never-sensed group), and rocks
-plus walls. Beams are horizontal at ``beam_height`` and start at the rover centre.
+plus walls, each cast in a model of its own (``mjswarm/envs/mujoco/ray_scene.py``). Beams are horizontal at
+``beam_height`` and start at the rover centre.
 
 On terrain (``env.mujoco.terrain.lidar``) the beams start ``beam_height`` above the ground under the
 rover instead (``heights``): ``ground_relative`` casts them in the flat mirror scene (``World.lidar_view``),
@@ -16,11 +17,14 @@ from mjswarm.gl import select_gl_backend
 
 select_gl_backend(strict=False)  # before mujoco is first imported: it binds its GL backend then
 
+from collections.abc import Sequence  # noqa: E402
+from typing import NamedTuple  # noqa: E402
+
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from mjswarm.sensing.lidar import beam_directions  # noqa: E402
-from mjswarm.sensing.scene_index import GROUND, ROCK, ROVER, TARGET, WALL, SceneIndex  # noqa: E402
+from mjswarm.sensing.scene_index import GROUND, ROCK, ROVER, TARGET, WALL  # noqa: E402
 
 
 def _groups(*groups: int) -> np.ndarray:
@@ -35,8 +39,18 @@ MAST_PLANE_GROUPS = (_groups(ROVER), _groups(TARGET), _groups(ROCK, WALL, GROUND
 """The same with the ground in the obstacle channel: terrain rising through the beam plane reads as obstacle."""
 
 
+class RayChannel(NamedTuple):
+    """Where one channel's beams are cast: a model, its posed data and, per rover, the body its own beams skip
+    (-1: none; its shell is not in this model)."""
+
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    exclude: np.ndarray
+
+
 class RayLidar:
-    """Casts every rover's beams in one scene; distances are ``inf`` where nothing is hit."""
+    """Casts every rover's beams, one ``mj_multiRay`` per rover and channel; distances are ``inf`` where nothing
+    is hit."""
 
     def __init__(self, num_beams: int, max_range: float, beam_height: float, ground_hits: bool = False) -> None:
         self.num_beams = num_beams
@@ -48,24 +62,26 @@ class RayLidar:
         self._vec[:, :2] = dirs
         self._vec = self._vec.ravel()
 
-    def scan(self, model: mujoco.MjModel, data: mujoco.MjData, index: SceneIndex, positions: np.ndarray,
-             ground: np.ndarray | None = None) -> np.ndarray:
-        """[N, 3, B] hit distances from each rover centre (kinematics must be up to date); beams at
-        ``beam_height`` above z = 0, or above ``ground`` [N] (the height under each rover).
+    def scan(self, channels: Sequence[RayChannel], positions: np.ndarray, ground: np.ndarray | None = None
+             ) -> np.ndarray:
+        """[N, 3, B] hit distances from each rover centre, channel c cast in ``channels[c]`` (kinematics up to
+        date) against ``channel_groups[c]``; beams at ``beam_height`` above z = 0, or above ``ground`` [N] (the
+        height under each rover).
 
-        Thread-safe for distinct scenes: the buffers are per call."""
+        Thread-safe for distinct data: the buffers are per call."""
         n = len(positions)
         dist = np.empty((n, 3, self.num_beams))
         geomid = np.empty((n, 3, self.num_beams), dtype=np.int32)
         pnt = np.array([0.0, 0.0, self.beam_height])
-        bodies = index.rovers.bodies.tolist()
+        casts = [(m, d, exclude.tolist(), groups)
+                 for (m, d, exclude), groups in zip(channels, self.channel_groups, strict=True)]
         for i in range(n):
             pnt[:2] = positions[i]
             if ground is not None:
                 pnt[2] = self.beam_height + ground[i]
-            for c, groups in enumerate(self.channel_groups):
+            for c, (model, data, exclude, groups) in enumerate(casts):
                 # flg_static=1: rocks, walls and markers live on the world body. Rows of the
                 # C-contiguous buffers are written in place.
-                mujoco.mj_multiRay(model, data, pnt, self._vec, groups, 1, bodies[i], geomid[i, c], dist[i, c], None,
+                mujoco.mj_multiRay(model, data, pnt, self._vec, groups, 1, exclude[i], geomid[i, c], dist[i, c], None,
                                    self.num_beams, self.max_range)
         return np.where(geomid >= 0, dist, np.inf)

@@ -13,6 +13,7 @@ the model) and, for the ground-relative LIDAR, the flat scene of the same layout
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Iterable
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -151,13 +152,19 @@ class MujocoSwarmEnv(SwarmEnv):
 
     # ----------------------------------------------------------------- sensing
     def _scan_lidar(self) -> np.ndarray:
-        # Serial on purpose: 21 ray casts of ~20 us per env hand the GIL back and forth too often
-        # for threads to win (measured slower with two threads).
+        if self._pool is None:
+            return np.stack(self._scan_worlds(range(self.num_envs)))
+        # mj_multiRay releases the GIL: the physics threads cast a slice of the worlds each.
+        parts = [part for part in np.array_split(np.arange(self.num_envs), self.mj.workers) if part.size]
+        return np.stack([scan for part in self._pool.map(self._scan_worlds, parts) for scan in part])
+
+    def _scan_worlds(self, ids: Iterable[int]) -> list[np.ndarray]:
         scans = []
-        for w, p in zip(self.worlds, self.positions, strict=True):
-            view = w.lidar_view(p)
-            scans.append(self.lidar.scan(view.model, view.data, view.index, p, view.ground))
-        return np.stack(scans)
+        for i in ids:
+            world, p = self.worlds[i], self.positions[i]
+            view = world.lidar_view(p)
+            scans.append(self.lidar.scan(view.channels, p, view.ground))
+        return scans
 
     def _observe_grid(self) -> np.ndarray:
         if self.cfg.occupancy_mode == "raster":

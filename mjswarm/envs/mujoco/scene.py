@@ -31,11 +31,13 @@ import numpy as np
 
 from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.mujoco.ground import add_ground, stand, vertical_span
+from mjswarm.envs.mujoco.ray_scene import RayScene
 from mjswarm.envs.mujoco.rover import RoverJoints, load_rover
 from mjswarm.envs.rovers import rover_model
 from mjswarm.envs.terrain import Terrain, generate_terrain
 from mjswarm.layout import Layout
 from mjswarm.scenarios import scenario_type
+from mjswarm.sensing.mujoco_lidar import CHANNEL_GROUPS, MAST_PLANE_GROUPS
 from mjswarm.sensing.scene_index import GROUND, ROCK, TARGET, WALL, SceneIndex
 
 _FOUND = 1 << int(mujoco.mjtConDataField.mjCONDATA_FOUND)
@@ -58,6 +60,8 @@ class Scene:
     mirror: Scene | None = None
     """world=terrain with the ground-relative LIDAR: the flat scene of the same layout, posed like this
     one's rovers before each scan (``World.lidar_view``)."""
+    rays: RayScene | None = None
+    """The LIDAR's channel models, where the LIDAR casts in this scene (None: it casts in the mirror)."""
 
     def to_xml(self) -> str:
         return self.spec.to_xml()
@@ -65,7 +69,8 @@ class Scene:
     def private_copy(self) -> Scene:
         """The same scene with models of its own (each world hides its own collected markers)."""
         mirror = None if self.mirror is None else self.mirror.private_copy()
-        return Scene(self.spec, copy.deepcopy(self.model), self.index, self.terrain, mirror)
+        rays = None if self.rays is None else self.rays.private_copy()
+        return Scene(self.spec, copy.deepcopy(self.model), self.index, self.terrain, mirror, rays)
 
 
 def _add_box(body: mujoco.MjsBody, name: str, lo: np.ndarray, hi: np.ndarray, group: int,
@@ -191,7 +196,10 @@ def build_scene(layout: Layout, cfg: EnvConfig, terrain: Terrain | None = None) 
     index = SceneIndex(model, rovers, 0 if markers is None else len(markers.centres), len(layout.obstacles))
     _check_beams(model, index, cfg.mujoco.beam_height)
     _check_shells_skip_ground(model, index)
-    return Scene(spec, model, index, terrain)
+    rays = None
+    if terrain is None or cfg.mujoco.terrain.lidar == "mast_plane":  # ground_relative casts in the flat mirror
+        rays = RayScene(model, index, MAST_PLANE_GROUPS if terrain is not None else CHANNEL_GROUPS)
+    return Scene(spec, model, index, terrain, rays=rays)
 
 
 def _check_shells_skip_ground(model: mujoco.MjModel, index: SceneIndex) -> None:

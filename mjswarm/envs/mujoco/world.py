@@ -24,8 +24,10 @@ from mujoco import rollout
 
 from mjswarm.envs.mujoco.controller import make_controller
 from mjswarm.envs.mujoco.guidance import GuidanceReport, guide_worlds
+from mjswarm.envs.mujoco.ray_scene import RayData
 from mjswarm.envs.mujoco.scene import Scene
 from mjswarm.envs.mujoco_config import MujocoConfig
+from mjswarm.sensing.mujoco_lidar import RayChannel
 from mjswarm.sensing.scene_index import HIDDEN, TARGET, SceneIndex
 
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -38,12 +40,10 @@ _RESUME = mujoco.mjtState.mjSTATE_INTEGRATION
 
 @dataclass
 class LidarView:
-    """What one environment's LIDAR casts in: a model and its posed data, and the ground under each rover
-    that the beams start ``beam_height`` above (None: z = 0)."""
+    """What one environment's LIDAR casts in: per channel a posed model (``ray_scene.py``), and the ground under
+    each rover that the beams start ``beam_height`` above (None: z = 0)."""
 
-    model: mujoco.MjModel
-    data: mujoco.MjData
-    index: SceneIndex
+    channels: list[RayChannel]
     ground: np.ndarray | None = None
 
 
@@ -76,6 +76,9 @@ class World:
         self.key = key
         self.cfg = cfg
         self.data = mujoco.MjData(self.model)
+        cast_in = scene if scene.mirror is None else scene.mirror
+        self.rays = RayData(cast_in.rays)
+        """Where the LIDAR casts: the ray scene of this scene, or of the flat mirror."""
         self.controller = make_controller(self.model, self.index.rovers, cfg)
         self.targets_grid: np.ndarray | None = None
         """Cached rendered target layer; None when markers changed since it was drawn."""
@@ -98,6 +101,7 @@ class World:
         _show_targets(m, self.index)
         if self.mirror is not None:
             _show_targets(self.mirror.model, self.mirror.index)
+        self.rays.rays.show_targets()
         self.targets_grid = None
         self.index.rovers.place(d, positions, yaw)
         self.controller.set_goal(d, positions)
@@ -108,20 +112,21 @@ class World:
         _hide_targets(self.model, self.index, which)
         if self.mirror is not None:
             _hide_targets(self.mirror.model, self.mirror.index, which)
+        self.rays.rays.hide_targets(which, HIDDEN)
         self.targets_grid = None
 
     def lidar_view(self, positions: np.ndarray) -> LidarView:
         """Where the LIDAR of rovers at ``positions`` [N, 2] casts (kinematics up to date). Flat ground: this
-        scene. Terrain, ground_relative: the flat mirror with its rovers put at the same x, y and heading,
-        so the heightfield is absent and every rover, marker and rock reads as it would on flat ground.
-        Terrain, mast_plane: this scene, beams from ``beam_height`` above each rover's ground."""
+        scene's ray scene. Terrain, ground_relative: the flat mirror's, with its rovers put at the same x, y and
+        heading, so the heightfield is absent and every rover, marker and rock reads as it would on flat ground.
+        Terrain, mast_plane: this scene's, beams from ``beam_height`` above each rover's ground."""
         if self.mirror is not None:
             mirror, data = self.mirror, self._mirror_data
             mirror.index.rovers.place(data, positions, self.index.rovers.headings(self.data))
             mujoco.mj_kinematics(mirror.model, data)
-            return LidarView(mirror.model, data, mirror.index)
+            return LidarView(self.rays.channels(mirror.model, data, mirror.index.rovers.bodies))
         ground = None if self.terrain is None else self.terrain.height_at(positions)
-        return LidarView(self.model, self.data, self.index, ground)
+        return LidarView(self.rays.channels(self.model, self.data, self.index.rovers.bodies), ground)
 
     def positions(self) -> np.ndarray:
         return self.index.rovers.positions(self.data)

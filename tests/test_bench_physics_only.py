@@ -1,0 +1,40 @@
+"""scripts/bench_mujoco.py's physics-only reference replays the very physics the environment ran."""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+from mujoco import rollout
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.parametrize("rover", ["slide", "diffdrive"])
+def test_replayed_guidance_steps_reach_the_next_recorded_start(rover, monkeypatch):
+    """Each recorded guidance step (start state, warm start, every physics step's controls), replayed alone with
+    mujoco.rollout, ends bit for bit where the same world's next guidance step started."""
+    monkeypatch.syspath_prepend(str(ROOT / "scripts"))
+    bench = importlib.import_module("bench_mujoco")
+    cfg = bench.env_config(rover, "raster", num_envs=2)
+    env = bench.make_env(cfg)
+    try:
+        rng = bench.warm_up(env, cfg, 0)
+        records: list = []
+        with bench.recording(records):
+            bench.timed_run(env, cfg, rng, 3)
+    finally:
+        env.close()
+    assert len(records) == 3 * cfg.num_envs
+    substeps = cfg.mujoco.substeps
+    assert all(sum(len(c) for c in r.controls) == substeps for r in records)
+    roll = rollout.Rollout(nthread=0)
+    for now, after in zip(records, records[cfg.num_envs:]):  # the same world one guidance step later
+        controls = np.concatenate(now.controls)[None]
+        states = np.empty((1, substeps, now.state.size))
+        roll.rollout([now.model], [mujoco.MjData(now.model)], initial_state=now.state[None], control=controls,
+                     nstep=substeps, initial_warmstart=now.warmstart[None], state=states)
+        assert np.array_equal(states[0, -1], after.state)
