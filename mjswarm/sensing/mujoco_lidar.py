@@ -46,6 +46,11 @@ class RayChannel(NamedTuple):
     model: mujoco.MjModel
     data: mujoco.MjData
     exclude: np.ndarray
+    cull: bool = False
+    """Skip the cast of a rover none of whose channel geoms is within range: the planar distance from its beam
+    origin to each geom's centre above range + the geom's bounding radius, the test by which mj_multiRay
+    eliminates geoms anyway (planar <= 3-D distance), so the beams read nothing either way. Worth it for a few
+    geoms that are often far (the other rovers)."""
 
 
 class RayLidar:
@@ -73,15 +78,29 @@ class RayLidar:
         dist = np.empty((n, 3, self.num_beams))
         geomid = np.empty((n, 3, self.num_beams), dtype=np.int32)
         pnt = np.array([0.0, 0.0, self.beam_height])
-        casts = [(m, d, exclude.tolist(), groups)
-                 for (m, d, exclude), groups in zip(channels, self.channel_groups, strict=True)]
+        casts = [(m, d, exclude.tolist(), groups, self._in_range(m, d, exclude, groups, positions) if cull else None)
+                 for (m, d, exclude, cull), groups in zip(channels, self.channel_groups, strict=True)]
         for i in range(n):
             pnt[:2] = positions[i]
             if ground is not None:
                 pnt[2] = self.beam_height + ground[i]
-            for c, (model, data, exclude, groups) in enumerate(casts):
+            for c, (model, data, exclude, groups, in_range) in enumerate(casts):
+                if in_range is not None and not in_range[i]:
+                    geomid[i, c] = -1
+                    continue
                 # flg_static=1: rocks, walls and markers live on the world body. Rows of the
                 # C-contiguous buffers are written in place.
                 mujoco.mj_multiRay(model, data, pnt, self._vec, groups, 1, exclude[i], geomid[i, c], dist[i, c], None,
                                    self.num_beams, self.max_range)
         return np.where(geomid >= 0, dist, np.inf)
+
+    def _in_range(self, model: mujoco.MjModel, data: mujoco.MjData, exclude: np.ndarray, groups: np.ndarray,
+                  positions: np.ndarray) -> np.ndarray:
+        """[N] bool: some geom of the channel's groups, not on the rover's excluded body, may lie within range of
+        its beams (``RayChannel.cull``); the margin keeps every geom mj_multiRay would keep."""
+        reach = self.max_range + model.geom_rbound + 1e-6
+        delta = positions[:, None, :] - data.geom_xpos[None, :, :2]
+        near = (delta[..., 0] ** 2 + delta[..., 1] ** 2) <= reach ** 2
+        near &= groups[np.clip(model.geom_group, 0, len(groups) - 1)].astype(bool)
+        near &= model.geom_bodyid[None, :] != exclude[:, None]
+        return near.any(axis=1)

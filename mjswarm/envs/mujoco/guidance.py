@@ -82,12 +82,17 @@ def guide_worlds(worlds: Sequence[World], setpoints: np.ndarray, run_chunk: Chun
             update_controllers(active)
         stopped = warned[going].any(axis=1) | np.array([bool(faults[i]) for i in going])
         going = going[~stopped]
+    for world in worlds:
+        mujoco.mj_kinematics(world.model, world.data)  # rays and positions read the end state
+    unhealthy = warned.any(axis=1) | _may_be_unhealthy(worlds)
     reports = []
     for i, world in enumerate(worlds):
-        mujoco.mj_kinematics(world.model, world.data)  # rays and positions read the end state
         agent_contact = np.zeros(n_rovers, dtype=bool)
         agent_contact[[r for pair in touched[i] for r in pair]] = True
-        unstable, reason = (True, faults[i]) if faults[i] else world._health(warned[i])
+        if faults[i]:
+            unstable, reason = True, faults[i]
+        else:
+            unstable, reason = world._health(warned[i]) if unhealthy[i] else (False, "")
         reports.append(GuidanceReport(
             positions=world.positions(), obstacle_contact=obstacle[i], agent_contact=agent_contact,
             agent_pairs=len(touched[i]), unstable=unstable, reason=reason,
@@ -110,6 +115,20 @@ def _may_be_faulty(world: World, states: np.ndarray) -> np.ndarray:
     if z is not None:
         suspect |= (z < 0.0).any(axis=(1, 2))
     return suspect
+
+
+def _may_be_unhealthy(worlds: Sequence[World]) -> np.ndarray:
+    """[E] bool: which worlds' end state ``World._health`` must look at (besides those with warnings): a
+    non-finite position or velocity, a rover over the runaway speed, or a body axis tipped past 60 degrees."""
+    first = worlds[0]
+    rovers = first.index.rovers
+    datas = [w.data for w in worlds]
+    qpos, qvel = np.stack([d.qpos for d in datas]), np.stack([d.qvel for d in datas])
+    suspect = ~(np.isfinite(qpos).all(axis=1) & np.isfinite(qvel).all(axis=1))
+    speed = np.hypot(qvel[:, rovers.dof], qvel[:, rovers.dof + 1])  # RoverJoints.planar_speed
+    suspect |= (speed > first.cfg.runaway_speed).any(axis=1)
+    upright = np.stack([d.xmat[rovers.bodies, 8] for d in datas])
+    return suspect | (upright < 0.5).any(axis=1)
 
 
 def update_controllers(worlds: Sequence[World]) -> None:

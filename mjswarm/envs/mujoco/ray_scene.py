@@ -110,5 +110,5 @@ class RayData:
         mujoco.mj_kinematics(rays.rovers, self.rovers)
         obstacles = (RayChannel(model, data, scene_bodies) if self.obstacles is None
                      else RayChannel(rays.obstacles, self.obstacles, self._none))
-        return [RayChannel(rays.rovers, self.rovers, self._exclude), RayChannel(rays.targets, self.targets, self._none),
-                obstacles]
+        return [RayChannel(rays.rovers, self.rovers, self._exclude, cull=True),
+                RayChannel(rays.targets, self.targets, self._none), obstacles]
