@@ -13,7 +13,7 @@ names=("$@")
 declare -A commands=(
   [env]="taskset -c 0 .venv/bin/python scripts/bench_env.py"
   [train]=".venv/bin/python scripts/bench_train.py --iters 8"
-  [mujoco]=".venv/bin/python scripts/bench_mujoco.py --repeats 5"
+  [mujoco]=".venv/bin/python scripts/bench_mujoco.py --repeats 3"
   [render]=".venv/bin/python scripts/bench_render.py"
   [soak]=".venv/bin/python scripts/soak.py --minutes 60"
 )
