@@ -324,7 +324,7 @@ def test_fidelity_ladder_matrix(tmp_path: Path, monkeypatch: pytest.MonkeyPatch)
         "axes": [{"name": "trained", "stage": "train", "values": rungs, "init_from": {"slide": "kinematic"}},
                  {"name": "on", "stage": "eval", "values": rungs}],
         "budgets": {"train_samples": 144, "eval_episodes": 2, "eval_num_envs": 2},
-        "report": {"matrix": {"rows": "trained", "cols": "on"}},
+        "report": {"matrix": {"rows": "trained", "cols": "on", "compare": [["slide", "kinematic"]]}},
     }
     grid = tmp_path / "ladder.yaml"
     grid.write_text(yaml.safe_dump(spec, sort_keys=False))
@@ -344,6 +344,12 @@ def test_fidelity_ladder_matrix(tmp_path: Path, monkeypatch: pytest.MonkeyPatch)
     assert "trained on kinematic, fine-tuned on slide" in ladder and "on kinematic" in ladder
     assert "kinematic -> slide" in ladder and "What fine-tuning on a rung wins back" in ladder
     assert "Transfer gap" in ladder and "n/a" not in ladder.split("Transfer gap")[0]
+    compared = ladder.split("Policy against policy", 1)[1].split("\n\n", 2)[1]
+    line = next(r for r in compared.splitlines() if r.startswith("| trained on kinematic, fine-tuned on slide - "))
+    minutes = [float(m) for m in line.rstrip(" |").rsplit("|", 1)[1].split("/")]
+    walls = {k: json.loads((out / "cells" / f"train.{b}.trained={k}.s0.json").read_text())["wall_s"] / 60
+             for k, b in (("kinematic", "kinematic"), ("slide", "mujoco"))}
+    assert minutes == pytest.approx([walls["slide"] + walls["kinematic"], walls["kinematic"]], abs=0.06)
     assert mpimg.imread(out / "ladder.png").shape[0] > 100
     # the same rung twice through the backends list is refused before any work
     spec["train_backends"] = ["kinematic", "mujoco"]

@@ -54,7 +54,12 @@ budgets:
   eval_seed: 20261215
   torch_threads: 1
 report:
-  matrix: {rows: trained, cols: "on"}
+  matrix:
+    rows: trained
+    cols: "on"
+    # does a policy trained on physics beat the kinematic one fine-tuned there (and the one never fine-tuned)?
+    compare: [[slide_scratch, slide], [diffdrive_scratch, diffdrive], [diffdrive_terrain_scratch, diffdrive_terrain],
+              [slide_scratch, kinematic], [diffdrive_scratch, kinematic], [diffdrive_terrain_scratch, kinematic]]
   notes: >
     Budget: the *_scratch policies train fresh on their MuJoCo rung for 3.0M agent-samples; the ladder's policies
     (reused from results/fidelity) train 3.0M on the kinematic model and, for each MuJoCo rung, 500k more there

@@ -151,7 +151,9 @@ class ReportSpec:
     """Mapping axis-name -> value-name of the evaluations the thesis table uses (None: reference values)."""
     matrix: Any = None
     """Mapping {rows: TRAIN_AXIS, cols: EVAL_AXIS}: the fidelity ladder (mjswarm/ablate/matrix.py), rungs as the
-    eval axis's values in ladder order, a train axis with the same value names."""
+    eval axis's values in ladder order, a train axis with the same value names; optional ``compare``: pairs of
+    train-axis values whose policies get a difference table (e.g. trained on a rung from scratch vs fine-tuned
+    there)."""
     notes: str = ""
     """Free text copied into the report (e.g. how the budgets compare with the thesis's)."""
 
@@ -219,12 +221,18 @@ class GridSpec:
                     f"{learner!r} is not a train axis; train axes: {train_axes}")
         matrix = self.report.matrix
         if matrix is not None:
-            require(isinstance(matrix, dict) and set(matrix) == {"rows", "cols"}, "report.matrix",
-                    f"must be {{rows: TRAIN_AXIS, cols: EVAL_AXIS}}, got {matrix!r}")
+            require(isinstance(matrix, dict) and {"rows", "cols"} <= set(matrix) <= {"rows", "cols", "compare"},
+                    "report.matrix", f"must be {{rows: TRAIN_AXIS, cols: EVAL_AXIS[, compare: [[ROW, ROW], ...]]}}, "
+                    f"got {matrix!r}")
             require(matrix["rows"] in train_axes, "report.matrix.rows",
                     f"{matrix['rows']!r} is not a train axis; train axes: {train_axes}")
             require(matrix["cols"] in eval_axes, "report.matrix.cols",
                     f"{matrix['cols']!r} is not an eval axis; eval axes: {eval_axes}")
+            row_values = list(self.axis(matrix["rows"]).values)
+            for i, pair in enumerate(matrix.get("compare") or []):
+                require(isinstance(pair, list) and len(pair) == 2 and all(v in row_values for v in pair),
+                        f"report.matrix.compare[{i}]", f"must be two values of axis {matrix['rows']!r} "
+                        f"({row_values}), got {pair!r}")
         selectable = {a.name: list(a.values) for a in self.axes}
         selectable["train_backend"] = list(self.train_backends)
         selectable["eval_backend"] = list(self.eval_backends)

@@ -1,11 +1,12 @@
 """The fidelity ladder: policies trained on every rung (a train axis) evaluated on every rung (an eval axis
 with the same value names, in ladder order), and what each step up the ladder costs.
 
-``report.matrix: {rows: TRAIN_AXIS, cols: EVAL_AXIS}`` adds these tables and ``ladder.png``: the rung x
-rung matrix of the primary metric; each policy's transfer gap (evaluated on another rung minus on its
-own); where the train axis fine-tunes (``init_from``), what fine-tuning on a rung wins back over the policy
-it started from; and each step up the ladder (rung k-1 -> k, the physical effect rung k adds) ranked by
-what it costs the policies, with seed-clustered bootstrap intervals throughout.
+``report.matrix: {rows: TRAIN_AXIS, cols: EVAL_AXIS[, compare: [[ROW_A, ROW_B], ...]]}`` adds these tables
+and ``ladder.png``: the rung x rung matrix of the primary metric; each policy's transfer gap (evaluated on
+another rung minus on its own); where the train axis fine-tunes (``init_from``), what fine-tuning on a rung
+wins back over the policy it started from; for each ``compare`` pair, policy A minus policy B on every rung
+beside the wall time of each one's training; and each step up the ladder (rung k-1 -> k, the physical effect
+rung k adds) ranked by what it costs the policies, with seed-clustered bootstrap intervals throughout.
 """
 
 from __future__ import annotations
@@ -72,6 +73,15 @@ def ladder(grid: GridSpec, cells: list[Cell], records: Records, png: Path) -> st
                      "fine-tuned one, both on that rung\n\n"
                      + _md(["rung", "before fine-tuning", "fine-tuned", "fine-tuned - before"], tuned))
 
+    pairs = spec.get("compare") or []
+    if pairs:
+        compared = [[f"{name(a)} - {name(b)}", *(gap(ev(a, c), ev(b, c)).fmt() for c in cols.values),
+                     f"{_minutes(cells, records, rows, a)} / {_minutes(cells, records, rows, b)}"] for a, b in pairs]
+        parts.append(f"Policy against policy: {label} of the first minus the second, each on the column's rung; "
+                     "the last column is the wall time of one training (mean over seeds), including the training "
+                     "a fine-tuning started from\n\n"
+                     + _md(["", *(f"on {c}" for c in cols.values), "training min (first / second)"], compared))
+
     steps = []
     order = list(cols.values)
     for k in range(1, len(order)):
@@ -91,6 +101,20 @@ def ladder(grid: GridSpec, cells: list[Cell], records: Records, png: Path) -> st
             + _md(["step", *(name(r) for r in rows.values), "own-rung policies"], [s[1] for s in ranked]))
     _plot(values, [name(r) for r in rows.values], list(cols.values), label, png)
     return "\n\n".join(parts)
+
+
+def _minutes(cells: list[Cell], records: Records, rows: Any, value: str) -> str:
+    """Minutes of wall time of one training of ``value`` (mean over its finished seeds), and of the training its
+    fine-tuning started from, recursively; 'n/a' before any finished."""
+    walls = [records[c.id]["wall_s"] for c in select(cells, "train", **{rows.name: value})
+             if records.get(c.id, {}).get("status") == "ok" and "wall_s" in records[c.id]]
+    if not walls:
+        return "n/a"
+    start = rows.init_from.get(value)
+    before = 0.0 if start is None else _minutes(cells, records, rows, start)
+    if before == "n/a":
+        return "n/a"
+    return f"{float(np.mean(walls)) / 60.0 + float(before):.1f}"
 
 
 def _plot(values: np.ndarray, rows: list[str], cols: list[str], label: str, path: Path) -> None:
