@@ -31,8 +31,9 @@ class ExplorationParallelEnv(ParallelEnv):
 
     metadata = {"render_modes": [], "name": "mjswarm_exploration_v0", "is_parallelizable": True}
 
-    def __init__(self, config: EnvConfig | dict[str, Any] | None = None, **fields: Any) -> None:
-        config, self.swarm = one_swarm(config, fields)
+    def __init__(self, config: EnvConfig | dict[str, Any] | None = None, task: str | None = None,
+                 **fields: Any) -> None:
+        config, self.swarm = one_swarm(config, fields, task)
         self.cfg = config
         self.possible_agents = [f"rover_{i}" for i in range(config.num_agents)]
         self.agents: list[str] = []
@@ -101,9 +102,4 @@ def parallel_env(task: str | None = None, **overrides: Any) -> ExplorationParall
     """The PettingZoo parallel env over one swarm: a named task's environment (``mjswarm-tasks``; default:
     the environment defaults), with keyword arguments as ``EnvConfig`` fields over it (sections as dicts,
     e.g. ``layout={"mode": "rich"}``, ``mujoco={"rover": "diffdrive"}``)."""
-    if task is None:
-        return ExplorationParallelEnv(None, **overrides)
-    from mjswarm.tasks import get_task
-    from mjswarm.typedconfig import merge, to_dict
-
-    return ExplorationParallelEnv(merge(to_dict(get_task(task).env_config()), overrides))
+    return ExplorationParallelEnv(None, task, **overrides)

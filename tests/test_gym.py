@@ -9,7 +9,8 @@ from gymnasium.utils.env_checker import check_env
 
 import mjswarm  # noqa: F401  (registers the env id)
 from mjswarm.config import ConfigError
-from mjswarm.envs.gym_env import ENV_ID, ExplorationEnv
+from mjswarm.envs.gym_env import ENV_ID, ExplorationEnv, task_env_id
+from mjswarm.tasks import get_task, task_names
 
 
 def test_registered_env_passes_the_checker():
@@ -35,3 +36,15 @@ def test_episode_runs_to_truncation_with_team_reward():
 def test_unknown_field_is_rejected():
     with pytest.raises(ConfigError, match="num_agents"):
         ExplorationEnv(num_agnets=3)
+
+
+@pytest.mark.parametrize("task", task_names())
+def test_every_task_has_an_id_that_passes_the_checker(task):
+    """``gym.make("mjswarm/<task>-v0")``: the task's environment (its rovers, backend, scenario), checked."""
+    env = gym.make(task_env_id(task), max_steps=3)
+    try:
+        check_env(env.unwrapped, skip_render_check=True)
+        assert env.unwrapped.cfg.backend == get_task(task).env_config().backend
+        assert env.observation_space.shape[0] == get_task(task).env_config().num_agents
+    finally:
+        env.close()

@@ -3,6 +3,10 @@
 The batched ``SwarmEnv`` is the source of truth; this adapter runs one environment of it
 without auto-reset so that Gymnasium tools (``check_env``, wrappers) work unchanged.
 Per-rover rewards, the positions and, when computed, the occupancy grid are in ``info``.
+
+    import gymnasium as gym, mjswarm                       # importing mjswarm registers the ids
+    env = gym.make("mjswarm/thesis_rich-v0")               # a named task's environment (mjswarm-tasks)
+    env = gym.make("mjswarm/Exploration-v0", num_agents=3)  # EnvConfig fields over the defaults
 """
 
 from __future__ import annotations
@@ -20,9 +24,23 @@ from mjswarm.typedconfig import from_dict, validate_tree
 ENV_ID = "mjswarm/Exploration-v0"
 
 
-def one_swarm(config: EnvConfig | dict[str, Any] | None, fields: dict[str, Any]) -> tuple[EnvConfig, SwarmEnv]:
-    """A validated one-environment config (an EnvConfig, or a mapping and field overrides) and its swarm
-    without auto-reset: what the single-swarm views (Gymnasium, PettingZoo) run on."""
+def task_env_id(task: str) -> str:
+    """The Gymnasium id of a named task: ``mjswarm/<task>-v0``."""
+    return f"mjswarm/{task}-v0"
+
+
+def one_swarm(config: EnvConfig | dict[str, Any] | None, fields: dict[str, Any],
+              task: str | None = None) -> tuple[EnvConfig, SwarmEnv]:
+    """A validated one-environment config (an EnvConfig, or a mapping and field overrides; or a named task's
+    environment with field overrides over it) and its swarm without auto-reset: what the single-swarm views
+    (Gymnasium, PettingZoo, dm_env) run on."""
+    if task is not None:
+        if config is not None:
+            raise ValueError("pass either a task or a config, not both")
+        from mjswarm.tasks import get_task
+        from mjswarm.typedconfig import merge, to_dict
+
+        config, fields = merge(to_dict(get_task(task).env_config()), fields), {}
     if config is None or isinstance(config, dict):
         config = from_dict(EnvConfig, {**(config or {}), **fields}, "env")
     elif fields:
@@ -46,8 +64,9 @@ class ExplorationEnv(gym.Env):
 
     metadata = {"render_modes": []}
 
-    def __init__(self, config: EnvConfig | dict[str, Any] | None = None, **fields: Any) -> None:
-        config, self.swarm = one_swarm(config, fields)
+    def __init__(self, config: EnvConfig | dict[str, Any] | None = None, task: str | None = None,
+                 **fields: Any) -> None:
+        config, self.swarm = one_swarm(config, fields, task)
         self.cfg = config
         n = config.num_agents
         self.observation_space = policy_input_box(config, n)
@@ -83,6 +102,13 @@ class ExplorationEnv(gym.Env):
 
 
 def register() -> None:
-    """Register ``mjswarm/Exploration-v0`` with Gymnasium (idempotent)."""
+    """Register ``mjswarm/Exploration-v0`` and ``mjswarm/<task>-v0`` for every named task with Gymnasium
+    (idempotent). Episodes end in the environment itself (``max_steps``), so no TimeLimit is added."""
+    from mjswarm.tasks import task_names
+
+    entry = "mjswarm.envs.gym_env:ExplorationEnv"
     if ENV_ID not in gym.registry:
-        gym.register(id=ENV_ID, entry_point="mjswarm.envs.gym_env:ExplorationEnv")
+        gym.register(id=ENV_ID, entry_point=entry)
+    for task in task_names():
+        if task_env_id(task) not in gym.registry:
+            gym.register(id=task_env_id(task), entry_point=entry, kwargs={"task": task})
