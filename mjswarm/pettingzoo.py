@@ -9,7 +9,8 @@
 The batched ``SwarmEnv`` (one environment, no auto-reset) is the source of truth, as for the
 Gymnasium view. Each rover observes its own policy input (LIDAR, then ``env.features``) and gets its
 own reward (``env.reward_type``); all rovers end together, so ``agents`` empties when the episode does.
-Rewards are per rover; ``infos`` carry each rover's position, targets found and collision flag.
+Rewards are per rover; ``infos`` carry each rover's position, targets found and collision flag (after reset
+too: none found, no collision), so TorchRL's ``PettingZooWrapper`` takes it as it is.
 """
 
 from __future__ import annotations
@@ -81,14 +82,13 @@ class ExplorationParallelEnv(ParallelEnv):
 
     def _infos(self, positions: np.ndarray, found: np.ndarray | None = None,
                collided: np.ndarray | None = None) -> dict[str, dict]:
-        infos = {}
-        for i, agent in enumerate(self.possible_agents):
-            info: dict[str, Any] = {"position": positions[i].copy()}
-            if found is not None and collided is not None:
-                info["found"] = int(found[i])
-                info["collided"] = bool(collided[i])
-            infos[agent] = info
-        return infos
+        # The same keys after reset as after a step (nothing found, no collision yet): wrappers that build their
+        # specs from the first infos (TorchRL's PettingZooWrapper) then find every key they fill later.
+        n = len(self.possible_agents)
+        found = np.zeros(n, dtype=np.int64) if found is None else found
+        collided = np.zeros(n, dtype=bool) if collided is None else collided
+        return {agent: {"position": positions[i].copy(), "found": int(found[i]), "collided": bool(collided[i])}
+                for i, agent in enumerate(self.possible_agents)}
 
     def render(self) -> None:
         """No on-line rendering: record episodes with ``mjswarm-render`` instead."""

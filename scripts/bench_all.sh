@@ -2,19 +2,20 @@
 # The speed benchmarks the README quotes, each one's JSON kept with how it ran, so every number there can be
 # traced to a committed file: results/benchmarks/<name>.json = {"command", "commit", "started", "host",
 # "cores", "load_average_at_start", "result": <the script's JSON>}. Run it on an otherwise idle machine.
-#   bash scripts/bench_all.sh [OUT_DIR] [NAME ...]      (names: env train mujoco render soak; default all but soak,
+#   bash scripts/bench_all.sh [OUT_DIR] [NAME ...]      (names: env train mujoco render torchrl soak; default all but soak,
 #                                                        which trains for an hour)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 out=${1:-results/benchmarks}
 shift || true
 names=("$@")
-[ ${#names[@]} -eq 0 ] && names=(env train mujoco render)
+[ ${#names[@]} -eq 0 ] && names=(env train mujoco render torchrl)
 declare -A commands=(
   [env]="taskset -c 0 .venv/bin/python scripts/bench_env.py"
   [train]=".venv/bin/python scripts/bench_train.py --iters 8"
   [mujoco]=".venv/bin/python scripts/bench_mujoco.py --repeats 3"
   [render]=".venv/bin/python scripts/bench_render.py"
+  [torchrl]="taskset -c 0 .venv/bin/python scripts/bench_torchrl.py"
   [soak]=".venv/bin/python scripts/soak.py --minutes 60"
 )
 WRITE='

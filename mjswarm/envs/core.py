@@ -193,6 +193,19 @@ class SwarmEnv:
         self._started = True
         return self.observe()
 
+    def reset_envs(self, env_ids: np.ndarray) -> Observation:
+        """Start new episodes in the environments ``env_ids`` only (each from its own layout stream, as an
+        auto-reset would), the others untouched; the observation of every environment. For wrappers that reset
+        finished environments themselves (TorchRL's ``_reset`` mask); needs a ``reset`` first."""
+        if not self._started:
+            raise RuntimeError("call reset() before reset_envs()")
+        ids = np.asarray(env_ids, dtype=np.int64).reshape(-1)
+        if ids.size and (ids.min() < 0 or ids.max() >= self.num_envs):
+            raise ValueError(f"env_ids must lie in [0, {self.num_envs}), got {ids.tolist()}")
+        if ids.size:
+            self._start_episodes(ids)
+        return self.observe()
+
     def step(self, actions: np.ndarray) -> StepResult:
         """Apply guidance actions [E, N, 2] (clipped to +-max_action) and advance one step."""
         if not self._started:
