@@ -2,10 +2,11 @@
 
 Per task (default thesis_rich, kinematic) and E: env steps/s of ``SwarmEnv.step`` on numpy actions, and of
 ``make_torchrl_env``'s ``step`` + ``step_mdp`` on a TensorDict (what a collector does per step, finished swarms
-reset through the ``_reset`` mask in both), timed in turn, --repeats times each, medians; ``ratio`` is TorchRL's
-rate over the raw one (1.0: the wrapper costs nothing). One core, one torch thread.
+reset through the ``_reset`` mask in both), timed in short turns (--steps each, --repeats turns of each, so
+that both see the same machine speed on a shared host), medians; ``ratio`` is TorchRL's rate over the raw one
+(1.0: the wrapper costs nothing). One core, one torch thread.
 
-    .venv/bin/python scripts/bench_torchrl.py [--tasks thesis_rich] [--envs 64] [--steps 200] [--repeats 3]
+    .venv/bin/python scripts/bench_torchrl.py [--tasks thesis_rich] [--envs 64] [--steps 50] [--repeats 9]
 """
 
 from __future__ import annotations
@@ -49,8 +50,8 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--tasks", nargs="+", default=["thesis_rich"])
     p.add_argument("--envs", type=int, nargs="+", default=[64])
-    p.add_argument("--steps", type=int, default=200)
-    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--steps", type=int, default=50)
+    p.add_argument("--repeats", type=int, default=9)
     args = p.parse_args()
     torch.set_num_threads(1)
     result: dict = {"env_steps_per_s": {}, "torchrl_env_steps_per_s": {}, "ratio": {}}
