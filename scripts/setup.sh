@@ -20,12 +20,13 @@ fi
 
 py=${PYTHON:-python3.11}
 command -v "$py" >/dev/null 2>&1 || py=python3
-stamp=".venv/.mjswarm-$(cat requirements.lock pyproject.toml | sha1sum | cut -c1-12)"
+stamp=".venv/.mjswarm-$(cat requirements.lock requirements-nodeps.lock pyproject.toml | sha1sum | cut -c1-12)"
 if [ ! -f "$stamp" ]; then
   echo "[setup] creating .venv with $("$py" --version) and the pinned packages"
   [ -x .venv/bin/python ] || "$py" -m venv .venv
   quiet() { "$@" 2> >(grep -v -e "is ignored: it is neither" -e "WheelFile" -e "with strategy" >&2); }
   quiet .venv/bin/python -m pip install -q -c requirements.lock -r requirements.lock
+  quiet .venv/bin/python -m pip install -q --no-deps -r requirements-nodeps.lock  # see its header
   quiet .venv/bin/python -m pip install -q --no-deps --no-build-isolation -e .
   rm -f .venv/.mjswarm-*
   touch "$stamp"

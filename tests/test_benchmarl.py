@@ -1,0 +1,53 @@
+"""mjswarm's tasks as a BenchMARL task family: every task is there, and BenchMARL's own experiment trains on one."""
+
+from __future__ import annotations
+
+import pytest
+
+pytest.importorskip("benchmarl")
+
+from benchmarl.algorithms import IppoConfig, MappoConfig  # noqa: E402
+from benchmarl.experiment import Experiment, ExperimentConfig  # noqa: E402
+from benchmarl.models.mlp import MlpConfig  # noqa: E402
+
+from mjswarm.benchmarl import MjswarmTask  # noqa: E402
+from mjswarm.tasks import task_names  # noqa: E402
+
+
+def test_every_named_task_is_a_benchmarl_task_with_a_yaml():
+    assert [t.name.lower() for t in MjswarmTask] == task_names()
+    for member in MjswarmTask:
+        task = member.get_from_yaml()
+        env = task.get_env_fun(num_envs=2, continuous_actions=True, seed=0, device="cpu")()
+        try:
+            assert task.group_map(env) == {"rover": [f"rover_{i}" for i in range(env.cfg.num_agents)]}
+            assert ("rover", "observation") in task.observation_spec(env).keys(True)
+            assert task.action_spec(env)["rover", "action"].shape == (env.cfg.num_agents, 2)
+            assert (task.state_spec(env) is not None) == ("state" in env.observation_spec.keys())
+        finally:
+            env.close()
+    with pytest.raises(ValueError, match="continuous"):
+        MjswarmTask.THESIS_RICH.get_task({}).get_env_fun(2, False, 0, "cpu")
+
+
+@pytest.mark.parametrize("algorithm", [MappoConfig, IppoConfig])
+def test_benchmarl_trains_on_an_mjswarm_task(algorithm, tmp_path):
+    """BenchMARL's Experiment, its algorithm and models from its own yamls, on a tiny budget."""
+    config = ExperimentConfig.get_from_yaml()
+    config.sampling_device = config.train_device = config.buffer_device = "cpu"
+    config.max_n_iters = 2
+    config.on_policy_collected_frames_per_batch = 40
+    config.on_policy_n_envs_per_worker = 4
+    config.on_policy_n_minibatch_iters = 1
+    config.on_policy_minibatch_size = 20
+    config.evaluation = False
+    config.loggers = []
+    config.create_json = False
+    config.checkpoint_interval = 0
+    config.save_folder = str(tmp_path)
+    task = MjswarmTask.THESIS_RICH.get_task({"max_steps": 10, "occupancy_grid": False})  # an MLP critic: no grid
+    experiment = Experiment(task=task, algorithm_config=algorithm.get_from_yaml(), seed=0, config=config,
+                            model_config=MlpConfig.get_from_yaml(), critic_model_config=MlpConfig.get_from_yaml())
+    experiment.run()
+    assert experiment.n_iters_performed == 2
+    assert experiment.total_frames == 80
