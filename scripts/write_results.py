@@ -106,7 +106,7 @@ def main() -> None:
             f"{grid.budgets.eval_episodes} deterministic episodes per seed on rich layouts of evaluation seed "
             f"{grid.budgets.eval_seed}. Full report: [results/{study}/report.md](results/{study}/report.md). "
             "Rates and wall seconds are per training process, with two (at times three or four) sharing the "
-            "2-core machine: compare them within a table, and see the README's benchmarks for quiet-machine rates.",
+            "2-core machine: compare them within a table, and see docs/lab-log.md for quiet-machine rates.",
             f"```\n{ran(study)}\n```",
             section(report, "Learner settings").split("\n\n", 1)[1],
             "Each row alone (seed 0; `--set train.seed=1`, `2` for the others):\n\n"

@@ -1,5 +1,5 @@
-"""The README's Slurm example does what it says: SIGTERM to the batch shell reaches the training, which writes
-its checkpoint and exits 143; the script requeues the job; the requeued job resumes and completes."""
+"""The Slurm example of docs/workers.md does what it says: SIGTERM to the batch shell reaches the training, which
+writes its checkpoint and exits 143; the script requeues the job; the requeued job resumes and completes."""
 
 from __future__ import annotations
 
@@ -16,9 +16,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def slurm_script() -> str:
-    readme = (ROOT / "README.md").read_text()
-    block = re.search(r"On a Slurm cluster.*?```bash\n(.*?)```", readme, re.S)
-    assert block, "the README's Slurm example is gone"
+    page = (ROOT / "docs" / "workers.md").read_text()
+    block = re.search(r"On a Slurm cluster.*?```bash\n(.*?)```", page, re.S)
+    assert block, "the Slurm example of docs/workers.md is gone"
     return block.group(1)
 
 

@@ -37,7 +37,7 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
 
 
 def aggregate_table(summary: dict[str, Any], policies: list[str]) -> list[str]:
-    """The table over tasks of normalised scores (the README shows it)."""
+    """The table over tasks of normalised scores (the README's score table shows it)."""
     rows = []
     for policy in policies:
         agg = summary["aggregate"].get(policy)

@@ -54,7 +54,7 @@ class TerrainConfig:
     """Within this distance of each rover start the ground is the smooth hills alone (craters and roughness
     fade out over as far again, and no crater comes closer than its diameter): rovers start on an even slope."""
     lidar: Literal["ground_relative", "mast_plane"] = "ground_relative"
-    """How the 36 x 3 LIDAR reads the terrain (README "Terrain"). ground_relative: beams follow the ground
+    """How the 36 x 3 LIDAR reads the terrain (docs/mujoco.md, "Terrain"). ground_relative: beams follow the ground
     at beam_height above it; the heightfield is removed from every channel (a 3-D LIDAR's ground
     segmentation) and the readings equal the flat world's at the same rover poses. mast_plane: one
     levelled plane at beam_height above the rover's own ground; terrain rising through the plane reads

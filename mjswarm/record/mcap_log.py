@@ -175,7 +175,7 @@ def read_mcap_messages(path: str | Path) -> Iterator[tuple[str, str, int, bytes]
 
 def _lenient_messages(data: bytes) -> Iterator[tuple[str, str, int, bytes]]:
     """Messages of an uncompressed MCAP file, chunks included, up to the first record cut short: what a
-    killed writer left (``mcap recover`` does the same for Foxglove, see the README)."""
+    killed writer left (``mcap recover`` does the same for Foxglove, see docs/workers.md)."""
     schemas: dict[int, str] = {}
     channels: dict[int, tuple[str, int]] = {}
 
