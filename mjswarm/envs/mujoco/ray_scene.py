@@ -6,7 +6,9 @@ world geoms (markers, rocks, walls) per beam, whatever its geom-group filter. Ea
 model of its own, built from the compiled scene: the rover shells alone on mocap bodies (posed from the
 scene's rover bodies before every scan), the target markers alone (collected ones hidden there too), the
 rocks and walls alone. They are the same geoms with the same sizes and poses, so every hit is the full
-scene's, distance for distance (tests/test_mujoco_sensing.py), at about 0.6 of the time. A channel that sees
+scene's, distance for distance (tests/test_mujoco_sensing.py). What it saves is modest, because each cast also
+costs ~8-10 us before its first beam whatever the model holds: the LIDAR of a 16-env slide batch went from 0.52 to
+0.46 ms per env step (with the rover-channel cull of ``RayChannel.cull``). A channel that sees
 the ground (``terrain.lidar=mast_plane``'s obstacle channel) casts in the full scene, heightfield included.
 
 The models are never stepped. Their geoms get collision bits only because MuJoCo builds a body's bounding-
