@@ -51,3 +51,24 @@ def test_benchmarl_trains_on_an_mjswarm_task(algorithm, tmp_path):
     experiment.run()
     assert experiment.n_iters_performed == 2
     assert experiment.total_frames == 80
+
+
+def test_compare_script_trains_scores_and_resumes(tmp_path, monkeypatch):
+    """scripts/benchmarl_compare.py on a tiny budget: a run's JSON with its protocol-scored episodes, the summary,
+    and a rerun that skips the finished run."""
+    import json
+    from pathlib import Path
+
+    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[1] / "scripts"))
+    import benchmarl_compare
+
+    args = ["--out", str(tmp_path), "--algorithms", "ippo", "--seeds", "0", "--samples", "560", "--envs", "2",
+            "--episodes", "2"]
+    assert benchmarl_compare.main(args) == 0
+    run = json.loads((tmp_path / "runs" / "ippo_s0.json").read_text())
+    assert run["agent_samples"] == 560 and len(run["episodes"]) == 2 and run["metric"] == "targets_explored"
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["algorithms"]["ippo"]["mean"] == pytest.approx(run["mean"])
+    stamp = (tmp_path / "runs" / "ippo_s0.json").stat().st_mtime_ns
+    assert benchmarl_compare.main(args) == 0  # finished runs are kept, not trained again
+    assert (tmp_path / "runs" / "ippo_s0.json").stat().st_mtime_ns == stamp

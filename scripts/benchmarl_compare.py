@@ -1,0 +1,139 @@
+"""BenchMARL's algorithms trained on an mjswarm task and scored under the task's protocol; writes JSON.
+
+For each algorithm (default: BenchMARL's MAPPO, IPPO and MASAC) and seed: BenchMARL's ``Experiment`` with its own
+yaml configs (algorithm, MLP actor and critic, experiment), on ``MjswarmTask[TASK]`` (the task's environment with
+the occupancy grid off: BenchMARL's MLP critics take the observations), on --envs environments on the CPU, for
+--samples agent-samples (frames x rovers); its other settings stay BenchMARL's defaults except the batch (one
+100-step episode per environment per on-policy batch). The trained policy is then played under the task's
+protocol by ``mjswarm.learn.evaluate`` (the task's held-out evaluation seed and episodes, deterministic actions),
+the way ``mjswarm-bench`` plays mjswarm's own policies. Each (algorithm, seed) writes OUT/runs/ALGO_sSEED.json
+when it finishes (a rerun skips finished ones); OUT/summary.json has training samples/s and the primary metric
+(mean and 95% CI over seeds x episodes) per algorithm.
+
+    .venv/bin/python scripts/benchmarl_compare.py --out results/benchmarl [--task thesis_rich]
+        [--algorithms mappo ippo masac] [--seeds 0 1 2] [--samples 5000000] [--envs 16] [--episodes N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from benchmarl.algorithms import IppoConfig, MappoConfig, MasacConfig
+from benchmarl.experiment import Experiment, ExperimentConfig
+from benchmarl.models.mlp import MlpConfig
+from tensordict import TensorDict
+from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+from mjswarm.atomic import atomic_write_text
+from mjswarm.benchmarl import MjswarmTask
+from mjswarm.learn.evaluate import evaluate
+from mjswarm.stats import mean_ci95
+from mjswarm.tasks import get_task
+from mjswarm.torchrl import GROUP
+
+ALGORITHMS = {"mappo": MappoConfig, "ippo": IppoConfig, "masac": MasacConfig}
+ON_POLICY = {"mappo", "ippo"}
+
+
+class BenchmarlPolicy:
+    """A trained BenchMARL policy as mjswarm's evaluation plays policies (``act`` on an ``Observation``)."""
+
+    def __init__(self, module: Any) -> None:
+        self.module = module
+
+    def act(self, obs: Any, deterministic: bool = True) -> np.ndarray:
+        inputs = torch.as_tensor(obs.policy_input(), dtype=torch.float32)
+        td = TensorDict({GROUP: TensorDict({"observation": inputs}, batch_size=inputs.shape[:2])},
+                        batch_size=inputs.shape[:1])
+        mode = ExplorationType.DETERMINISTIC if deterministic else ExplorationType.RANDOM
+        with torch.no_grad(), set_exploration_type(mode):
+            return self.module(td).get((GROUP, "action")).numpy().astype(np.float64)
+
+
+def train_and_score(task: str, algorithm: str, seed: int, samples: int, envs: int, episodes: int | None,
+                    folder: Path) -> dict[str, Any]:
+    spec = get_task(task)
+    env_cfg = spec.env_config()
+    frames = max(1, samples // env_cfg.num_agents)  # BenchMARL counts env steps of the whole swarm
+    config = ExperimentConfig.get_from_yaml()
+    config.sampling_device = config.train_device = config.buffer_device = "cpu"
+    config.max_n_frames = frames
+    batch = envs * env_cfg.max_steps
+    if algorithm in ON_POLICY:
+        config.on_policy_collected_frames_per_batch = min(batch, frames)
+        config.on_policy_n_envs_per_worker = envs
+        config.on_policy_minibatch_size = min(config.on_policy_minibatch_size,
+                                              config.on_policy_collected_frames_per_batch)
+    else:
+        config.off_policy_collected_frames_per_batch = min(batch, frames)
+        config.off_policy_n_envs_per_worker = envs
+    config.evaluation = False  # scored below under the task's protocol instead
+    config.loggers = []
+    config.create_json = False
+    config.checkpoint_interval = 0
+    folder.mkdir(parents=True, exist_ok=True)
+    config.save_folder = str(folder)
+    experiment = Experiment(
+        task=MjswarmTask[task.upper()].get_task({"occupancy_grid": False}),
+        algorithm_config=ALGORITHMS[algorithm].get_from_yaml(), model_config=MlpConfig.get_from_yaml(),
+        critic_model_config=MlpConfig.get_from_yaml(), seed=seed, config=config)
+    start = time.perf_counter()
+    experiment.run()
+    train_s = time.perf_counter() - start
+    protocol = spec.protocol
+    result = evaluate(BenchmarlPolicy(experiment.policy), env_cfg, episodes or protocol.episodes, seed=protocol.seed)
+    values = [r[protocol.metric] for r in result.records]
+    return {"task": task, "algorithm": algorithm, "seed": seed, "agent_samples": experiment.total_frames *
+            env_cfg.num_agents, "train_s": round(train_s, 1),
+            "agent_samples_per_s": round(experiment.total_frames * env_cfg.num_agents / train_s, 1),
+            "metric": protocol.metric, "episodes": values, "mean": float(np.mean(values))}
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--out", required=True)
+    p.add_argument("--task", default="thesis_rich")
+    p.add_argument("--algorithms", nargs="+", default=list(ALGORITHMS), choices=list(ALGORITHMS))
+    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    p.add_argument("--samples", type=int, default=5_000_000, help="agent-samples per training (the IPPO baselines')")
+    p.add_argument("--envs", type=int, default=16, help="environments per collector (mjswarm's default)")
+    p.add_argument("--episodes", type=int, help="evaluation episodes (default: the task's protocol)")
+    args = p.parse_args(argv)
+    torch.set_num_threads(int(os.environ.get("MJSWARM_TORCH_THREADS", "1")))
+    out = Path(args.out)
+    (out / "runs").mkdir(parents=True, exist_ok=True)
+    for algorithm in args.algorithms:
+        for seed in args.seeds:
+            path = out / "runs" / f"{algorithm}_s{seed}.json"
+            if path.is_file():
+                continue
+            record = train_and_score(args.task, algorithm, seed, args.samples, args.envs, args.episodes,
+                                     out / "benchmarl" / f"{algorithm}_s{seed}")
+            given = argv if argv is not None else sys.argv[1:]
+            record["command"] = " ".join([".venv/bin/python scripts/benchmarl_compare.py", *given])
+            atomic_write_text(path, json.dumps(record, indent=1) + "\n")
+            print(f"{algorithm} seed {seed}: {record['mean']:.1f} {record['metric']} "
+                  f"({record['agent_samples_per_s']:.0f} agent-samples/s)", file=sys.stderr, flush=True)
+    summary: dict[str, Any] = {"task": args.task, "algorithms": {}}
+    for algorithm in args.algorithms:
+        runs = [json.loads((out / "runs" / f"{algorithm}_s{s}.json").read_text()) for s in args.seeds]
+        mean, half = mean_ci95([v for r in runs for v in r["episodes"]])
+        summary["algorithms"][algorithm] = {
+            "seeds": args.seeds, "agent_samples": runs[0]["agent_samples"], "metric": runs[0]["metric"],
+            "mean": round(mean, 2), "ci95_half_width": round(half, 2),
+            "agent_samples_per_s": round(float(np.mean([r["agent_samples_per_s"] for r in runs])), 1)}
+    atomic_write_text(out / "summary.json", json.dumps(summary, indent=1) + "\n")
+    print(json.dumps(summary))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
