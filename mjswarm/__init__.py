@@ -5,7 +5,7 @@ __version__ = "0.1.0"
 
 def _register_gymnasium() -> None:
     try:
-        from mjswarm.envs.gym_env import register
+        from mjswarm.gym_env import register
     except ImportError:  # gymnasium is a dependency; tolerate partial installs
         return
     register()

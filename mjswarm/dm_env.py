@@ -22,7 +22,7 @@ import numpy as np
 from dm_env import specs
 
 from mjswarm.envs.config import EnvConfig
-from mjswarm.envs.gym_env import one_swarm, policy_input_box
+from mjswarm.gym_env import one_swarm, policy_input_box
 
 __all__ = ["SwarmEnvironment", "environment"]
 

@@ -22,7 +22,7 @@ import numpy as np
 from pettingzoo import ParallelEnv
 
 from mjswarm.envs.config import EnvConfig
-from mjswarm.envs.gym_env import one_swarm, policy_input_box
+from mjswarm.gym_env import one_swarm, policy_input_box
 
 __all__ = ["ExplorationParallelEnv", "parallel_env"]
 

@@ -29,7 +29,7 @@ from torchrl.envs import EnvBase
 
 from mjswarm.envs import make_env
 from mjswarm.envs.config import EnvConfig
-from mjswarm.envs.gym_env import policy_input_box
+from mjswarm.gym_env import policy_input_box
 from mjswarm.typedconfig import from_dict, merge, to_dict, validate_tree
 
 __all__ = ["GROUP", "SwarmTorchRLEnv", "make_torchrl_env"]

@@ -9,7 +9,7 @@ from gymnasium.utils.env_checker import check_env
 
 import mjswarm  # noqa: F401  (registers the env id)
 from mjswarm.config import ConfigError
-from mjswarm.envs.gym_env import ENV_ID, ExplorationEnv, task_env_id
+from mjswarm.gym_env import ENV_ID, ExplorationEnv, task_env_id
 from mjswarm.tasks import get_task, task_names
 
 

@@ -114,7 +114,7 @@ def test_the_scanner_sees_every_kind_of_import():
     assert ("envs", "scenarios") in edges  # a top-level import (mjswarm/envs/core.py)
     assert ("tasks", "learn") in edges  # imports inside functions only (mjswarm/tasks.py)
     assert ("bench", "mjswarm") in edges  # ``import mjswarm`` (mjswarm/bench/run.py)
-    assert ("mjswarm", "envs") in edges  # mjswarm/__init__.py: inside a function, inside a try
+    assert ("mjswarm", "gym_env") in edges  # mjswarm/__init__.py: inside a function, inside a try
     assert not any(a == b for a, b in edges)
 
 

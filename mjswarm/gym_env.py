@@ -106,7 +106,7 @@ def register() -> None:
     (idempotent). Episodes end in the environment itself (``max_steps``), so no TimeLimit is added."""
     from mjswarm.tasks import task_names
 
-    entry = "mjswarm.envs.gym_env:ExplorationEnv"
+    entry = "mjswarm.gym_env:ExplorationEnv"
     if ENV_ID not in gym.registry:
         gym.register(id=ENV_ID, entry_point=entry)
     for task in task_names():
