@@ -181,6 +181,7 @@ def test_a_second_signal_acts_at_once_and_the_old_handlers_come_back():
 
     seen = []
     old = signal.signal(signal.SIGUSR1, lambda signum, frame: seen.append(signum))
+    term = signal.getsignal(signal.SIGTERM)  # SIG_DFL, or what a library installed (Ray does, once started)
     try:
         with stop_on_signals() as stop:
             assert not stop
@@ -192,7 +193,7 @@ def test_a_second_signal_acts_at_once_and_the_old_handlers_come_back():
             assert seen == [signal.SIGUSR1]  # the second one went to the handler that was there before
         signal.raise_signal(signal.SIGUSR1)
         assert seen == [signal.SIGUSR1] * 2
-        assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
+        assert signal.getsignal(signal.SIGTERM) == term
     finally:
         signal.signal(signal.SIGUSR1, old)
 
