@@ -105,16 +105,19 @@ def ladder(grid: GridSpec, cells: list[Cell], records: Records, png: Path) -> st
 
 def _minutes(cells: list[Cell], records: Records, rows: Any, value: str) -> str:
     """Minutes of wall time of one training of ``value`` (mean over its finished seeds), and of the training its
-    fine-tuning started from, recursively; 'n/a' before any finished."""
+    fine-tuning started from, recursively; 'n/a' before every one of them finished."""
+    total = _wall_s(cells, records, rows, value)
+    return "n/a" if total is None else f"{total / 60.0:.1f}"
+
+
+def _wall_s(cells: list[Cell], records: Records, rows: Any, value: str) -> float | None:
     walls = [records[c.id]["wall_s"] for c in select(cells, "train", **{rows.name: value})
              if records.get(c.id, {}).get("status") == "ok" and "wall_s" in records[c.id]]
     if not walls:
-        return "n/a"
+        return None
     start = rows.init_from.get(value)
-    before = 0.0 if start is None else _minutes(cells, records, rows, start)
-    if before == "n/a":
-        return "n/a"
-    return f"{float(np.mean(walls)) / 60.0 + float(before):.1f}"
+    before = 0.0 if start is None else _wall_s(cells, records, rows, start)
+    return None if before is None else float(np.mean(walls)) + before
 
 
 def _plot(values: np.ndarray, rows: list[str], cols: list[str], label: str, path: Path) -> None:
