@@ -37,9 +37,10 @@ for name in "${names[@]}"; do
   echo "== $name: $command" >&2
   started=$(date -u +%FT%TZ)
   load=$(cut -d' ' -f1 /proc/loadavg)
+  commit=$(git rev-parse HEAD)  # the code that runs: taken before, as the checkout may move on meanwhile
   result=$($command)
   # the script's JSON goes in whole, through a temporary file renamed into place (a killed run keeps the old one)
-  .venv/bin/python -c "$WRITE" "$out/$name.json" "$command" "$(git rev-parse HEAD)" "$started" "$(hostname)" \
+  .venv/bin/python -c "$WRITE" "$out/$name.json" "$command" "$commit" "$started" "$(hostname)" \
     "$(nproc)" "$load" <<<"$result"
   echo "   -> $out/$name.json" >&2
 done
