@@ -98,7 +98,7 @@ class MujocoConfig:
     """Training stops with an error when more of an iteration's finished episodes than this fraction ended in
     a physics reset (1.0: never stop)."""
     workers: int = 1
-    """Threads that step environments in parallel: each world's rollout calls and LIDAR casts release the GIL."""
+    """Threads that step environments' physics in parallel (each world's rollout calls release the GIL)."""
     world: World = "flat"
     """flat: a ground plane at z = 0. terrain: a seeded heightfield per layout (hills, craters, roughness;
     ``terrain``) that rocks, markers and rovers stand on; diffdrive rovers tilt and slip on its slopes, slide

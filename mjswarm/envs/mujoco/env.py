@@ -152,11 +152,10 @@ class MujocoSwarmEnv(SwarmEnv):
 
     # ----------------------------------------------------------------- sensing
     def _scan_lidar(self) -> np.ndarray:
-        if self._pool is None:
-            return np.stack(self._scan_worlds(range(self.num_envs)))
-        # mj_multiRay releases the GIL: the physics threads cast a slice of the worlds each.
-        parts = [part for part in np.array_split(np.arange(self.num_envs), self.mj.workers) if part.size]
-        return np.stack([scan for part in self._pool.map(self._scan_worlds, parts) for scan in part])
+        # Serial on purpose: mj_multiRay releases the GIL, but 21 casts of ~20 us per world hand it back and forth
+        # too often for threads to win (16 slide worlds, 2 threads: 728 env steps/s with the casts on the
+        # threads, 778 with them here, 627 with one thread).
+        return np.stack(self._scan_worlds(range(self.num_envs)))
 
     def _scan_worlds(self, ids: Iterable[int]) -> list[np.ndarray]:
         scans = []
