@@ -3,5 +3,5 @@
 # Extra arguments go to pytest, e.g. `bash scripts/test.sh -m slow`.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/setup.sh"
-.venv/bin/ruff check mjswarm tests scripts
+.venv/bin/ruff check mjswarm tests scripts docs
 .venv/bin/python -m pytest -q "$@"
