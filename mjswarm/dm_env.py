@@ -41,9 +41,9 @@ class SwarmEnvironment(dm_env.Environment):
             "policy_input": specs.BoundedArray(box.shape, np.float32, box.low, box.high, "policy_input"),
             "positions": specs.Array((n, 2), np.float32, "positions"),
         }
-        probe = self.swarm.reset(0)  # whether, and in which shape, this environment computes the critic's grid
-        if probe.grid is not None:
-            self._observation_spec["grid"] = specs.BoundedArray(probe.grid.shape[1:], np.float32, 0.0, 1.0, "grid")
+        grid = self.swarm.grid_shape  # None: this environment computes no critic grid
+        if grid is not None:
+            self._observation_spec["grid"] = specs.BoundedArray(grid, np.float32, 0.0, 1.0, "grid")
         self._action_spec = specs.BoundedArray((n, 2), np.float64, -self.cfg.max_action, self.cfg.max_action,
                                                "guidance")
 

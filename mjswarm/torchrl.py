@@ -57,14 +57,14 @@ class SwarmTorchRLEnv(EnvBase):
         self._rng = np.random.default_rng()
         box = policy_input_box(cfg, n)
         dev = self.device
-        probe = self.swarm.reset(0)  # whether, and in which shape, the critic's grid is computed
         observation = {GROUP: Composite(
             observation=Bounded(torch.as_tensor(box.low).expand(e, n, -1).clone(),
                                 torch.as_tensor(box.high).expand(e, n, -1).clone(), shape=(e, n, box.shape[-1]),
                                 dtype=torch.float32, device=dev),
             shape=(e, n), device=dev)}
-        if probe.grid is not None:
-            observation["state"] = Bounded(0.0, 1.0, shape=(e, *probe.grid.shape[1:]), dtype=torch.float32,
+        grid = self.swarm.grid_shape  # None: this environment computes no critic grid
+        if grid is not None:
+            observation["state"] = Bounded(0.0, 1.0, shape=(e, *grid), dtype=torch.float32,
                                            device=dev)
         self.observation_spec = Composite(observation, shape=(e,), device=dev)
         self.action_spec = Composite({GROUP: Composite(
