@@ -74,8 +74,8 @@ def _field_docs(cls: type) -> dict[str, str]:
     return docs
 
 
-def _sections(cls: type, prefix: str, out: list[str], seen: set[type]) -> None:
-    from mjswarm.typedconfig import to_dict
+def _sections(cls: type, prefix: str, out: list[str], seen: set[type], names: str = "") -> None:
+    from mjswarm.typedconfig import tagged_section, to_dict
 
     if cls in seen:
         return
@@ -87,19 +87,27 @@ def _sections(cls: type, prefix: str, out: list[str], seen: set[type]) -> None:
     rows = []
     for f in dataclasses.fields(cls):
         tp = hints[f.name]
+        spec = tagged_section(f)
+        if spec is not None:  # one section per registered class, named by the tag values that pick it
+            tag, choices, _ = spec
+            for option in dict.fromkeys(choices.values()):
+                picked = ", ".join(f"`{tag}: {k}`" for k, v in choices.items() if v is option)
+                nested.append((f.name, option, picked))
+            continue
         if dataclasses.is_dataclass(tp):
-            nested.append((f.name, tp))
+            nested.append((f.name, tp, ""))
             continue
         value = to_dict(getattr(default, f.name))
         doc = " ".join(docs.get(f.name, "").split()).replace("|", "\\|")
         rows.append(f"| `{prefix}{f.name}` | `{_type_name(tp)}` | `{value!r}` | {doc} |".replace("\n", " "))
     title = prefix.rstrip(".") or "(top level)"
     summary = " ".join(inspect.cleandoc(cls.__doc__ or "").split())
-    out.append(f"## `{title}`\n\n{summary} (`{cls.__module__}.{cls.__name__}`)\n")
+    chosen = f" when {names}" if names else ""
+    out.append(f"## `{title}`{chosen}\n\n{summary} (`{cls.__module__}.{cls.__name__}`)\n")
     if rows:
         out.append("| key | type | default | meaning |\n| --- | --- | --- | --- |\n" + "\n".join(rows) + "\n")
-    for name, tp in nested:
-        _sections(tp, f"{prefix}{name}.", out, seen)
+    for name, tp, picked in nested:
+        _sections(tp, f"{prefix}{name}.", out, seen, picked)
 
 
 def _type_name(tp: object) -> str:

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, Protocol
 
 import yaml
 
@@ -26,18 +26,33 @@ from mjswarm.typedconfig import (
     merge,
     parse_overrides,
     require,
+    tagged,
     to_dict,
     validate_tree,
 )
 
-__all__ = ["AlgoConfig", "Config", "ConfigError", "TrainConfig", "load_config", "config_from_dict", "save_config"]
+__all__ = ["LEARNER_CONFIGS", "Config", "ConfigError", "LearnerSettings", "PPOConfig", "TrainConfig", "load_config",
+           "config_from_dict", "save_config"]
 
 MAX_WIDTH = 4096
 """Largest layer width or channel count a config may ask for."""
 
 
+class LearnerSettings(Protocol):
+    """What every learner's config section (``algo``) offers the trainer: its registered name, range checks, the
+    checks that need the environment, and how many env steps one iteration collects."""
+
+    name: str
+
+    def validate(self) -> None: ...
+
+    def check_env(self, env: EnvConfig) -> None: ...
+
+    def rollout_steps(self, env: EnvConfig) -> int: ...
+
+
 @dataclass
-class AlgoConfig:
+class PPOConfig:
     """MAPPO / IPPO learner settings (PPO-clip, shared actor and critic for all rovers)."""
 
     name: Literal["ippo", "mappo"] = "mappo"
@@ -174,6 +189,11 @@ class AlgoConfig:
         return steps
 
 
+LEARNER_CONFIGS: dict[str, type] = {"mappo": PPOConfig, "ippo": PPOConfig}
+"""The ``algo`` section's dataclass for each ``algo.name``; the learners themselves (which import torch) are in
+``mjswarm/learn/learners.py``, whose ``register_learner`` adds to both."""
+
+
 @dataclass
 class TrainConfig:
     """Run settings: budget, seed, device, outputs."""
@@ -230,16 +250,14 @@ class Config:
 
     env: EnvConfig = field(default_factory=EnvConfig)
     """The swarm environment."""
-    algo: AlgoConfig = field(default_factory=AlgoConfig)
-    """The learner."""
+    algo: LearnerSettings = tagged(LEARNER_CONFIGS, default="mappo")
+    """The learner: ``algo.name`` picks it (``LEARNER_CONFIGS``) and the rest of the section is its config."""
     train: TrainConfig = field(default_factory=TrainConfig)
     """Budget, seed, device and outputs."""
 
     def validate(self) -> None:
         """Checks that span sections (each section validates itself first)."""
-        check = getattr(self.algo, "check_env", None)
-        if callable(check):
-            check(self.env)
+        self.algo.check_env(self.env)
 
 
 def config_from_dict(data: dict[str, Any], overrides: list[str] | None = None) -> Config:

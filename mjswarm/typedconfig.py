@@ -125,10 +125,35 @@ def _coerce(value: Any, tp: Any, path: str) -> Any:
     raise ConfigError(f"{path}: unsupported field type {tp}")
 
 
+def tagged(choices: dict[str, type], default: str, tag: str = "name", doc: str = "") -> Any:
+    """A section whose dataclass depends on the value of its ``tag`` key: ``choices[value]`` (``default``'s class
+    when the key is absent). ``choices`` is read when a config is built, so entries added later count."""
+    return dataclasses.field(default_factory=lambda: choices[default](),
+                             metadata={"tagged": (tag, choices, default), "doc": doc})
+
+
+def tagged_section(f: dataclasses.Field) -> tuple[str, dict[str, type], str] | None:
+    """(tag key, choices, default) of a field declared with ``tagged``, else None."""
+    return f.metadata.get("tagged")
+
+
+def _tagged(value: Any, spec: tuple[str, dict[str, type], str], path: str) -> Any:
+    tag, choices, default = spec
+    if isinstance(value, tuple(choices.values())):
+        return value
+    if not isinstance(value, dict):
+        raise ConfigError(f"{path}: expected a mapping for this section, got {value!r}")
+    name = value.get(tag, default)
+    if name not in choices:
+        raise ConfigError(f"{path}.{tag}: {name!r} is not one of {sorted(choices)}")
+    return from_dict(choices[name], value, path)
+
+
 def from_dict(cls: type[T], data: dict[str, Any], path: str = "") -> T:
     """Build dataclass ``cls`` from a mapping, rejecting unknown keys with a suggestion."""
     hints = typing.get_type_hints(cls)
-    names = [f.name for f in dataclasses.fields(cls) if f.init]
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    names = list(fields)
     kwargs = {}
     for key, value in data.items():
         full = f"{path}.{key}" if path else key
@@ -136,7 +161,8 @@ def from_dict(cls: type[T], data: dict[str, Any], path: str = "") -> T:
             close = difflib.get_close_matches(str(key), names, n=1, cutoff=0.5)
             hint = f"; did you mean '{(path + '.') if path else ''}{close[0]}'?" if close else ""
             raise ConfigError(f"unknown config key '{full}'{hint} (valid keys: {', '.join(names)})")
-        kwargs[key] = _coerce(value, hints[key], full)
+        spec = tagged_section(fields[key])
+        kwargs[key] = _tagged(value, spec, full) if spec else _coerce(value, hints[key], full)
     missing = [f.name for f in dataclasses.fields(cls) if f.init and f.name not in kwargs
                and f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING]
     if missing:

@@ -120,13 +120,14 @@ def test_progress_bar_shows_the_last_finished_episodes_not_nan(tmp_path):
     """30-step episodes over 20-step iterations: every other iteration finishes none; the bar keeps the values
     of the last one that did (metrics.csv keeps its empty cells)."""
     from mjswarm.config import load_config
+    from mjswarm.learn.ppo import PPO
     from mjswarm.learn.runlog import RunLog
 
     cfg = load_config("configs/default.yaml", ["train.progress=true", "train.tensorboard=false"])
     counters = {"iteration": 0, "samples": 0, "env_steps": 0, "episodes": 0, "wall_s": 0.0}
     stats = {"actor_loss": 0.0, "critic_loss": 0.0, "approx_kl": 0.01, "clip_frac": 0.0, "explained_variance": 0.5,
              "action_std": 1.0, "actor_lr": 1e-3}
-    log = RunLog(cfg, tmp_path, counters, resume=False)
+    log = RunLog(cfg, tmp_path, counters, resume=False, update_stats=PPO.update_stats)
     try:
         counters["iteration"] = 1
         log.iteration(counters, [], stats, 100, 1.0)

@@ -16,22 +16,17 @@ from typing import Any
 from mjswarm.atomic import atomic_write_text
 from mjswarm.scenarios import scenario_type
 
-__all__ = ["METRIC_COLUMNS", "UPDATE_STATS", "append_row", "metric_columns", "write_rows"]
-
-UPDATE_STATS = ("actor_loss", "critic_loss", "approx_kl", "clip_frac", "explained_variance", "action_std", "actor_lr")
-"""What ``PPO.update`` reports that metrics.csv keeps."""
+__all__ = ["append_row", "metric_columns", "write_rows"]
 
 
-def metric_columns(scenario: str) -> tuple[str, ...]:
-    """The columns of metrics.csv for a run of ``scenario``: its primary metric follows the return."""
+def metric_columns(scenario: str, update_stats: tuple[str, ...]) -> tuple[str, ...]:
+    """The columns of metrics.csv for a run of ``scenario`` by a learner that reports ``update_stats``
+    (``Learner.update_stats``): the scenario's primary metric follows the return, the learner's stats follow
+    the episode metrics."""
     return ("iteration", "samples", "env_steps", "episodes", "return", scenario_type(scenario).primary,
             "agent_collisions", "obstacle_collisions", "episode_length", "physics_resets", "worker_restarts",
-            *UPDATE_STATS,
+            *update_stats,
             "samples_per_s", "iter_s", "wall_s")
-
-
-METRIC_COLUMNS = metric_columns("exploration")
-"""metrics.csv's columns for the thesis task."""
 
 
 def _fmt(v: Any) -> str:

@@ -17,7 +17,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from mjswarm.config import AlgoConfig
+from mjswarm.config import PPOConfig
 
 ACTIVATIONS = {"relu": nn.ReLU, "tanh": nn.Tanh}
 
@@ -49,7 +49,7 @@ def count_parameters(module: nn.Module) -> int:
 class Actor(nn.Module):
     """Policy input (LIDAR, then features) -> mean of a diagonal Gaussian over (dx, dy), deployed as is."""
 
-    def __init__(self, obs_dim: int, cfg: AlgoConfig) -> None:
+    def __init__(self, obs_dim: int, cfg: PPOConfig) -> None:
         super().__init__()
         self.net = mlp([obs_dim, *cfg.actor_hidden, 2], cfg.activation)
         log_std = torch.full((2,), 0.5 * math.log(cfg.action_var))
@@ -72,7 +72,7 @@ class Actor(nn.Module):
 class LidarCritic(nn.Module):
     """IPPO: V(o) on the rover's own policy input (thesis: its LIDAR, 108-64-64-1)."""
 
-    def __init__(self, obs_dim: int, cfg: AlgoConfig) -> None:
+    def __init__(self, obs_dim: int, cfg: PPOConfig) -> None:
         super().__init__()
         self.net = mlp([obs_dim, *cfg.lidar_critic_hidden, 1], cfg.activation)
         if cfg.ortho_init:
@@ -101,7 +101,7 @@ class ThesisCNNCritic(nn.Module):
     through five 3x3 convs (16..256, stride 1, no padding, ReLU, max-pool kernel 1 stride 2), FC 100-30-1."""
 
     def __init__(
-        self, grid_hw: tuple[int, int], map_size: tuple[float, float], rover_radius: float, cfg: AlgoConfig
+        self, grid_hw: tuple[int, int], map_size: tuple[float, float], rover_radius: float, cfg: PPOConfig
     ) -> None:
         super().__init__()
         self.grid_hw = grid_hw
@@ -139,7 +139,7 @@ class SharedGridCritic(nn.Module):
     Conv work is per env step, not per agent.
     """
 
-    def __init__(self, obs_dim: int, grid_hw: tuple[int, int], map_size: tuple[float, float], cfg: AlgoConfig) -> None:
+    def __init__(self, obs_dim: int, grid_hw: tuple[int, int], map_size: tuple[float, float], cfg: PPOConfig) -> None:
         super().__init__()
         self.map_size = map_size
         self.use_lidar = cfg.critic_agent_lidar
@@ -226,7 +226,7 @@ def _block_means(grid, p, out):
 
 
 def build_critic(
-    cfg: AlgoConfig, obs_dim: int, grid_hw: tuple[int, int] | None, map_size: tuple[float, float], rover_radius: float
+    cfg: PPOConfig, obs_dim: int, grid_hw: tuple[int, int] | None, map_size: tuple[float, float], rover_radius: float
 ) -> nn.Module:
     if cfg.name == "ippo":
         return LidarCritic(obs_dim, cfg)

@@ -21,14 +21,15 @@ from mjswarm.learn.checkpoint import (
     load_checkpoint,
     resolve_checkpoint,
 )
-from mjswarm.learn.networks import Actor
+from mjswarm.learn.learners import learner_type
 
 
 class Policy:
-    """The shared per-rover actor; works with any number of rovers and environments."""
+    """The shared per-rover actor (any learner's: a module with ``dist(policy_input)``); works with any number of
+    rovers and environments."""
 
     def __init__(
-        self, actor: Actor, config: Config | None = None, device: str | torch.device = "cpu", seed: int = 0
+        self, actor: torch.nn.Module, config: Config | None = None, device: str | torch.device = "cpu", seed: int = 0
     ) -> None:
         self.actor = actor.to(device).eval()
         self.config = config
@@ -49,7 +50,7 @@ def load_policy(path: str | Path, device: str | torch.device = "cpu") -> Policy:
     """Policy from a policy file, a checkpoint file or a run directory (final.pt, else best.pt, else last.pt)."""
     data = load_checkpoint(resolve_checkpoint(path), map_location=device, formats=(FORMAT, POLICY_FORMAT))
     cfg = config_from_dict(checkpoint_config(data))
-    actor = Actor(cfg.env.policy_dim, cfg.algo)
+    actor = learner_type(cfg.algo.name).build_actor(cfg.algo, cfg.env)
     try:
         actor.load_state_dict(data["actor"] if data["format"] == POLICY_FORMAT else data["learner"]["actor"])
     except (RuntimeError, KeyError) as exc:

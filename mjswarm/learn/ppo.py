@@ -3,21 +3,23 @@
 One actor and one critic are shared by all rovers, and every rover's experience goes into one
 buffer (the thesis's experience-based parallelisation). IPPO and MAPPO differ only in what the
 critic sees (``networks.build_critic``). Every improvement over Algorithm 1 is an
-``AlgoConfig`` switch; the thesis preset turns them all off.
+``PPOConfig`` switch; the thesis preset turns them all off.
 """
 
 from __future__ import annotations
 
 import math
+from typing import Any, ClassVar
 
 import numpy as np
 import torch
 from torch import nn
 
-from mjswarm.config import AlgoConfig
+from mjswarm.config import PPOConfig
 from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.core import Observation, SwarmEnv
 from mjswarm.learn.buffer import RolloutBuffer, gae, rewards_to_go
+from mjswarm.learn.checkpoint import POLICY_FORMAT
 from mjswarm.learn.networks import Actor, build_critic
 from mjswarm.learn.normalizer import ValueNormalizer
 
@@ -41,15 +43,19 @@ def resolve_device(name: str) -> torch.device:
 
 
 class PPO:
-    """Networks, optimisers, value normaliser and sampling RNG of one MAPPO / IPPO learner."""
+    """Networks, optimisers, value normaliser and sampling RNG of one MAPPO / IPPO learner (the ``Learner`` of
+    ``mjswarm/learn/learners.py``)."""
 
-    def __init__(self, cfg: AlgoConfig, env_cfg: EnvConfig, device: torch.device | str = "cpu", seed: int = 0) -> None:
+    update_stats: ClassVar[tuple[str, ...]] = (
+        "actor_loss", "critic_loss", "approx_kl", "clip_frac", "explained_variance", "action_std", "actor_lr")
+
+    def __init__(self, cfg: PPOConfig, env_cfg: EnvConfig, device: torch.device | str = "cpu", seed: int = 0) -> None:
         self.cfg = cfg
         self.device = torch.device(device)
         torch.manual_seed(seed)
         grid_hw = (env_cfg.grid_cells[1], env_cfg.grid_cells[0]) if env_cfg.occupancy_grid else None
         self.uses_grid = cfg.name == "mappo"
-        self.actor = Actor(env_cfg.policy_dim, cfg).to(self.device)
+        self.actor = self.build_actor(cfg, env_cfg).to(self.device)
         map_size = tuple(float(v) for v in env_cfg.layout.map_size)
         self.critic = build_critic(cfg, env_cfg.policy_dim, grid_hw, map_size, env_cfg.rover_radius).to(self.device)
         # fused: one kernel per step for all of a network's parameters, not a dozen small ops per tensor
@@ -58,6 +64,10 @@ class PPO:
         self.value_norm = ValueNormalizer(cfg.value_norm)
         self.gen = torch.Generator(device="cpu").manual_seed(seed + 1)
         self.np_rng = np.random.default_rng(seed + 2)
+
+    @staticmethod
+    def build_actor(cfg: PPOConfig, env_cfg: EnvConfig) -> Actor:
+        return Actor(env_cfg.policy_dim, cfg)
 
     # ------------------------------------------------------------------ acting
     def _t(self, x: np.ndarray) -> torch.Tensor:
@@ -234,6 +244,16 @@ class PPO:
             raise NonFiniteLossError(f"{name} parameters became non-finite after an Adam step")
 
     # ------------------------------------------------------------------ state
+    def init_from(self, data: dict[str, Any]) -> None:
+        """Fine-tuning: actor, critic and value normaliser of a checkpoint, or the actor of a policy file; the
+        optimisers stay fresh."""
+        if data["format"] == POLICY_FORMAT:
+            self.actor.load_state_dict(data["actor"])
+        else:
+            self.actor.load_state_dict(data["learner"]["actor"])
+            self.critic.load_state_dict(data["learner"]["critic"])
+            self.value_norm.load_state_dict(data["learner"]["value_norm"])
+
     def state_dict(self) -> dict:
         return {
             "actor": self.actor.state_dict(),

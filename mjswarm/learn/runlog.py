@@ -9,17 +9,22 @@ from typing import Any
 import numpy as np
 
 from mjswarm.config import Config
-from mjswarm.learn.metrics import UPDATE_STATS, append_row, metric_columns
+from mjswarm.learn.metrics import append_row, metric_columns
 from mjswarm.scenarios import scenario_type
+
+BAR_STATS = (("approx_kl", "kl", ".4f"), ("explained_variance", "ev", ".2f"))
+"""Update statistics the progress bar shows when the learner reports them: (key, label, format)."""
 
 
 class RunLog:
     """The per-iteration outputs of one run in ``run_dir`` (metrics.csv already holds the kept rows)."""
 
-    def __init__(self, cfg: Config, run_dir: Path, counters: dict[str, Any], resume: bool) -> None:
+    def __init__(self, cfg: Config, run_dir: Path, counters: dict[str, Any], resume: bool,
+                 update_stats: tuple[str, ...]) -> None:
         self.cfg = cfg
         self.scenario = scenario_type(cfg.env.scenario)
-        self.columns = metric_columns(cfg.env.scenario)
+        self.update_stats = update_stats
+        self.columns = metric_columns(cfg.env.scenario, update_stats)
         self.path = run_dir / "metrics.csv"
         self.tb = None
         if cfg.train.tensorboard:
@@ -50,7 +55,7 @@ class RunLog:
             "episodes": counters["episodes"], "return": ep_mean("return"), primary: ep_mean(primary),
             "agent_collisions": ep_mean("agent_collisions"), "obstacle_collisions": ep_mean("obstacle_collisions"),
             "episode_length": ep_mean("length"), "physics_resets": ep_mean("physics_resets"),
-            "worker_restarts": worker_restarts, **{k: stats[k] for k in UPDATE_STATS},
+            "worker_restarts": worker_restarts, **{k: stats[k] for k in self.update_stats},
             "samples_per_s": samples / dt, "iter_s": dt, "wall_s": counters["wall_s"],
         }
         append_row(self.path, row, self.columns)
@@ -63,8 +68,8 @@ class RunLog:
             self.shown = {self.scenario.short: f"{row[primary]:.1f}", "ret": f"{row['return']:.1f}"}
         if self.bar is not None:
             self.bar.update(min(samples, self.bar.total - self.bar.n))
-            self.bar.set_postfix(it=counters["iteration"], **self.shown, kl=f"{stats['approx_kl']:.4f}",
-                                 ev=f"{stats['explained_variance']:.2f}", sps=f"{row['samples_per_s']:.0f}")
+            shown = {short: f"{stats[key]:{spec}}" for key, short, spec in BAR_STATS if key in stats}
+            self.bar.set_postfix(it=counters["iteration"], **self.shown, **shown, sps=f"{row['samples_per_s']:.0f}")
         return row
 
     def close(self) -> None:

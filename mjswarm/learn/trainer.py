@@ -3,7 +3,7 @@
 Run directory::
 
     RUN/config.yaml            resolved config (plain YAML; also stored inside every checkpoint)
-    RUN/metrics.csv            one row per iteration (columns: metric_columns(env.scenario))
+    RUN/metrics.csv            one row per iteration (columns: metric_columns(env.scenario, the learner's stats))
     RUN/tb/                    TensorBoard events
     RUN/.lock                  held (flock) by the process training in RUN; a second one is refused
     RUN/checkpoints/last.pt    periodic (every train.checkpoint_every iterations) - resume point; it holds
@@ -51,9 +51,10 @@ from mjswarm.learn.checkpoint import (
     save_policy,
 )
 from mjswarm.learn.evaluate import evaluate
+from mjswarm.learn.learners import Learner, learner_type
 from mjswarm.learn.metrics import metric_columns, write_rows
 from mjswarm.learn.policy import Policy
-from mjswarm.learn.ppo import PPO, NonFiniteLossError, resolve_device
+from mjswarm.learn.ppo import NonFiniteLossError, resolve_device
 from mjswarm.learn.preemption import Preempted, stop_on_signals
 from mjswarm.learn.recovery import WorkerRestarts
 from mjswarm.learn.runlog import RunLog
@@ -174,177 +175,213 @@ def task_changes(cfg: Config, saved_yaml: str) -> list[str]:
     return changes
 
 
-def start_from(learner: PPO, path: str, device: torch.device | str = "cpu") -> None:
-    """Fine-tuning (``train.init_from``): the networks of another run's checkpoint - actor, critic and value
-    normaliser, or only the actor of a policy file; the optimisers stay fresh."""
+def start_from(learner: Learner, path: str, device: torch.device | str = "cpu") -> None:
+    """Fine-tuning (``train.init_from``): the learner starts from another run's checkpoint or policy file."""
     data = load_checkpoint(path, map_location=device, formats=(FORMAT, POLICY_FORMAT))
     try:
-        if data["format"] == POLICY_FORMAT:
-            learner.actor.load_state_dict(data["actor"])
-        else:
-            learner.actor.load_state_dict(data["learner"]["actor"])
-            learner.critic.load_state_dict(data["learner"]["critic"])
-            learner.value_norm.load_state_dict(data["learner"]["value_norm"])
+        learner.init_from(data)
     except (RuntimeError, KeyError, ValueError, TypeError) as exc:
         raise CheckpointError(f"train.init_from: {path} does not fit this run's networks: {exc}") from None
 
 
 def _train(cfg: Config, run_dir: Path, resume: bool,
            after_iteration: Callable[[dict[str, Any], Any], None] | None) -> dict[str, Any]:
-    ckpt_dir = run_dir / "checkpoints"
-    last = ckpt_dir / "last.pt"
-    metrics_path = run_dir / "metrics.csv"
-    torch.set_num_threads(cfg.train.torch_threads)
-    seed_everything(cfg.train.seed)
+    run = TrainingRun(cfg, run_dir, resume)
     try:
-        device = resolve_device(cfg.train.device)
-    except RuntimeError as exc:
-        raise ConfigError(str(exc)) from None
-    text = config_yaml(cfg)
-    scenario = scenario_type(cfg.env.scenario)
-    primary, columns = scenario.primary, metric_columns(cfg.env.scenario)
-    prepare_training_video(cfg)  # video on: choose the GL backend before mujoco is imported, fail early
+        run.loop(after_iteration)
+        run.save_final()  # the final checkpoints hold the environment's state, so they come before it closes
+    finally:
+        run.close()
+    return run.finish()
 
-    data = None
-    if last.is_file():
-        if not resume:
-            raise RunDirError(f"{run_dir} already holds a run; resume it with --resume {run_dir} or pick another --out")
-        data = load_checkpoint(last, map_location=device)
-    saved = data["config"] if data is not None else None
-    if saved is None and resume and (run_dir / "config.yaml").is_file():
-        saved = (run_dir / "config.yaml").read_text()
-    if resume and saved is not None:
-        changed = task_changes(cfg, saved)
-        if changed:
-            raise ConfigError(
-                f"--resume cannot change the task or the learner ({'; '.join(changed)}); only train.* may change, "
-                f"or start a new run with another --out"
-            )
 
-    env = make_env(cfg.env)
-    learner = PPO(cfg.algo, cfg.env, device, seed=cfg.train.seed)
-    counters = {"iteration": 0, "samples": 0, "env_steps": 0, "episodes": 0, "best": -math.inf, "wall_s": 0.0,
-                "worker_restarts": 0}
-    rows: list[dict[str, str]] = []
-    if data is not None:
+class TrainingRun:
+    """One run from its start (fresh, fine-tuned or resumed from ``checkpoints/last.pt``) to its outputs."""
+
+    def __init__(self, cfg: Config, run_dir: Path, resume: bool) -> None:
+        self.cfg, self.run_dir = cfg, run_dir
+        self.ckpt_dir = run_dir / "checkpoints"
+        self.last = self.ckpt_dir / "last.pt"
+        self.metrics_path = run_dir / "metrics.csv"
+        torch.set_num_threads(cfg.train.torch_threads)
+        seed_everything(cfg.train.seed)
         try:
-            learner.load_state_dict(data["learner"])
+            self.device = resolve_device(cfg.train.device)
+        except RuntimeError as exc:
+            raise ConfigError(str(exc)) from None
+        self.text = config_yaml(cfg)
+        self.scenario = scenario_type(cfg.env.scenario)
+        kind = learner_type(cfg.algo.name)
+        prepare_training_video(cfg)  # video on: choose the GL backend before mujoco is imported, fail early
+
+        data = self._saved_run(resume)
+        self.env = make_env(cfg.env)
+        self.learner: Learner = kind(cfg.algo, cfg.env, self.device, seed=cfg.train.seed)
+        self.counters: dict[str, Any] = {"iteration": 0, "samples": 0, "env_steps": 0, "episodes": 0,
+                                         "best": -math.inf, "wall_s": 0.0, "worker_restarts": 0}
+        rows = self._restore(data) if data is not None else self._start_fresh()
+        (run_dir / "config.yaml").write_text(self.text)
+        write_rows(self.metrics_path, rows, metric_columns(cfg.env.scenario, kind.update_stats))  # drops later rows
+        self.obs = self._restore_env(data)
+        self.restarts = WorkerRestarts(cfg.train.max_worker_restarts, cfg.train.seed, self.counters["worker_restarts"])
+        self.best_pending: tuple | None = None  # best.pt is written with last.pt: never from a discarded iteration
+        self.log = RunLog(cfg, run_dir, self.counters, resume, kind.update_stats)
+
+    # ------------------------------------------------------------------ start
+    def _saved_run(self, resume: bool) -> dict[str, Any] | None:
+        """The checkpoint to resume (None: a fresh start); refuses a resume that would change the task."""
+        data = None
+        if self.last.is_file():
+            if not resume:
+                raise RunDirError(f"{self.run_dir} already holds a run; resume it with --resume {self.run_dir} or "
+                                  "pick another --out")
+            data = load_checkpoint(self.last, map_location=self.device)
+        saved = data["config"] if data is not None else None
+        if saved is None and resume and (self.run_dir / "config.yaml").is_file():
+            saved = (self.run_dir / "config.yaml").read_text()
+        if resume and saved is not None:
+            changed = task_changes(self.cfg, saved)
+            if changed:
+                raise ConfigError(
+                    f"--resume cannot change the task or the learner ({'; '.join(changed)}); only train.* may "
+                    f"change, or start a new run with another --out"
+                )
+        return data
+
+    def _restore(self, data: dict[str, Any]) -> list[dict[str, str]]:
+        try:
+            self.learner.load_state_dict(data["learner"])
         except (RuntimeError, KeyError, ValueError, TypeError, AttributeError) as exc:
-            raise CheckpointError(f"{last} does not match the config (algo/env changed?): {exc}") from exc
-        counters.update(data["counters"])
-        rows = read_rows(metrics_path, counters["iteration"])
-        _drop_discarded_best(ckpt_dir / "best.pt", counters)
-    else:
-        if metrics_path.exists() or (ckpt_dir / "best.pt").exists():
-            (ckpt_dir / "best.pt").unlink(missing_ok=True)  # it came from iterations that are discarded now
-            print(f"note: {run_dir} was stopped before its first checkpoint; starting it over", file=sys.stderr)
-        if cfg.train.init_from is not None:
-            start_from(learner, cfg.train.init_from, device)
-    (run_dir / "config.yaml").write_text(text)
-    write_rows(metrics_path, rows, columns)  # a resumed run drops rows after its checkpoint
+            raise CheckpointError(f"{self.last} does not match the config (algo/env changed?): {exc}") from exc
+        self.counters.update(data["counters"])
+        rows = read_rows(self.metrics_path, self.counters["iteration"])
+        _drop_discarded_best(self.ckpt_dir / "best.pt", self.counters)
+        return rows
 
-    steps = cfg.algo.rollout_steps(cfg.env)
-    per_iter = steps * cfg.env.num_envs * cfg.env.num_agents
-    total = cfg.train.total_samples
-    saved_env = data.get("env") if data is not None else None
-    if saved_env is not None and env.resumable:
-        try:  # the environments exactly as they were: a bit-identical resume
-            env.load_state_dict(saved_env["env"])
-            obs = Observation.from_state_dict(saved_env["obs"])
-        except (KeyError, ValueError, TypeError, AttributeError) as exc:
-            raise CheckpointError(f"{last}: its environment state does not fit this config: {exc}") from exc
-    else:
+    def _start_fresh(self) -> list[dict[str, str]]:
+        if self.metrics_path.exists() or (self.ckpt_dir / "best.pt").exists():
+            (self.ckpt_dir / "best.pt").unlink(missing_ok=True)  # it came from iterations that are discarded now
+            print(f"note: {self.run_dir} was stopped before its first checkpoint; starting it over", file=sys.stderr)
+        if self.cfg.train.init_from is not None:
+            start_from(self.learner, self.cfg.train.init_from, self.device)
+        return []
+
+    def _restore_env(self, data: dict[str, Any] | None) -> Observation:
+        saved_env = data.get("env") if data is not None else None
+        if saved_env is not None and self.env.resumable:
+            try:  # the environments exactly as they were: a bit-identical resume
+                self.env.load_state_dict(saved_env["env"])
+                return Observation.from_state_dict(saved_env["obs"])
+            except (KeyError, ValueError, TypeError, AttributeError) as exc:
+                raise CheckpointError(f"{self.last}: its environment state does not fit this config: {exc}") from exc
         if data is not None:
-            print(f"note: {last} holds no environment state ({cfg.env.backend} backend): the in-progress episodes "
-                  "restart, so this resume is not bit-identical to an uninterrupted run", file=sys.stderr)
+            print(f"note: {self.last} holds no environment state ({self.cfg.env.backend} backend): the in-progress "
+                  "episodes restart, so this resume is not bit-identical to an uninterrupted run", file=sys.stderr)
         # the episodes restart from a seed tied to the iteration
-        obs = env.reset(cfg.train.seed + 1_000_003 * counters["iteration"])
+        return self.env.reset(self.cfg.train.seed + 1_000_003 * self.counters["iteration"])
 
-    restarts = WorkerRestarts(cfg.train.max_worker_restarts, cfg.train.seed, counters["worker_restarts"])
+    # ------------------------------------------------------------------ checkpoints
+    def kept(self) -> str:
+        return f"last good checkpoint kept: {self.last}" if self.last.exists() else "no checkpoint was written yet"
 
-    def kept() -> str:
-        return f"last good checkpoint kept: {last}" if last.exists() else "no checkpoint was written yet"
-
-    def env_state() -> dict[str, Any] | None:
-        nonlocal obs
+    def env_state(self) -> dict[str, Any] | None:
         while True:
             try:
-                return {"env": env.state_dict(), "obs": obs.state_dict()} if env.resumable else None
+                return {"env": self.env.state_dict(), "obs": self.obs.state_dict()} if self.env.resumable else None
             except WorkerDied as exc:  # the shard starts over; its fresh episodes are what the checkpoint holds
-                obs = restarts.recover(env, exc, counters["iteration"], kept())
+                self.obs = self.restarts.recover(self.env, exc, self.counters["iteration"], self.kept())
 
-    best_pending: tuple | None = None  # best.pt is written with last.pt, so it never holds a discarded iteration
+    def checkpoint(self, name: str) -> None:
+        if self.best_pending is not None:
+            save_checkpoint(self.ckpt_dir / "best.pt", self.text, *self.best_pending)
+            self.best_pending = None
+        save_checkpoint(self.ckpt_dir / name, self.text, self.learner.state_dict(), dict(self.counters),
+                        self.env_state())
 
-    def checkpoint(name: str) -> None:
-        nonlocal best_pending
-        if best_pending is not None:
-            save_checkpoint(ckpt_dir / "best.pt", text, *best_pending)
-            best_pending = None
-        save_checkpoint(ckpt_dir / name, text, learner.state_dict(), dict(counters), env_state())
+    def policy(self, copy_actor: bool = False) -> Policy:
+        """The learner's current actor as a deployable policy (a copy, for use while training goes on)."""
+        actor = copy.deepcopy(self.learner.actor) if copy_actor else self.learner.actor
+        return Policy(actor, self.cfg, self.device)
 
-    log = RunLog(cfg, run_dir, counters, resume)
-    try:
+    # ------------------------------------------------------------------ loop
+    def loop(self, after_iteration: Callable[[dict[str, Any], Any], None] | None) -> None:
+        """Iterations until ``train.total_samples``; a signal ends the loop with a checkpoint (Preempted)."""
+        cfg, counters, learner = self.cfg, self.counters, self.learner
+        steps = cfg.algo.rollout_steps(cfg.env)
+        per_iter = steps * cfg.env.num_envs * cfg.env.num_agents
+        total = cfg.train.total_samples
         with stop_on_signals() as stop:
             while counters["samples"] < total:
                 if stop:
-                    checkpoint("last.pt")
-                    raise Preempted(stop.signum, counters["iteration"], str(last))
+                    self.checkpoint("last.pt")
+                    raise Preempted(stop.signum, counters["iteration"], str(self.last))
                 learner.set_progress(counters["samples"] / total)
                 t0 = time.perf_counter()
                 try:
-                    buf, obs, episodes = learner.collect(env, obs, steps)
+                    batch, self.obs, episodes = learner.collect(self.env, self.obs, steps)
                 except WorkerDied as exc:  # the iteration in flight is dropped and collected again
-                    obs = restarts.recover(env, exc, counters["iteration"] + 1, kept())
+                    self.obs = self.restarts.recover(self.env, exc, counters["iteration"] + 1, self.kept())
                     continue
                 try:
-                    stats = learner.update(buf)
+                    stats = learner.update(batch)
                 except NonFiniteLossError as exc:
                     at = counters["iteration"] + 1
-                    raise TrainingDiverged(f"iteration {at}: {exc}; stopping ({kept()})") from exc
+                    raise TrainingDiverged(f"iteration {at}: {exc}; stopping ({self.kept()})") from exc
                 dt = time.perf_counter() - t0
                 counters["iteration"] += 1
                 counters["samples"] += per_iter
                 counters["env_steps"] += steps * cfg.env.num_envs
                 counters["episodes"] += len(episodes)
                 counters["wall_s"] += dt
-                iteration_restarts = restarts.completed()
-                counters["worker_restarts"] = restarts.total
-
-                row = log.iteration(counters, episodes, stats, per_iter, dt, iteration_restarts)
-                _check_physics(cfg, env, episodes, counters["iteration"], last)
-                if episodes and row[primary] > counters["best"]:
-                    counters["best"] = row[primary]
-                    best_pending = (copy.deepcopy(learner.state_dict()), dict(counters), env_state())
-                if counters["iteration"] % cfg.train.checkpoint_every == 0:
-                    checkpoint("last.pt")
-                maybe_record_training_video(cfg, run_dir, counters["iteration"],
-                                            lambda: Policy(copy.deepcopy(learner.actor), cfg, device))
-                release_free_memory()  # glibc keeps freed buffers otherwise: RSS would climb every iteration
+                iteration_restarts = self.restarts.completed()
+                counters["worker_restarts"] = self.restarts.total
+                self._after(episodes, stats, per_iter, dt, iteration_restarts)
                 if after_iteration is not None:
-                    after_iteration(counters, env)
-        # the final checkpoints hold the environment's state, so they are written before it closes
-        checkpoint("last.pt")
-        save_checkpoint(ckpt_dir / "final.pt", text, learner.state_dict(), dict(counters), env_state())
-        save_policy(run_dir / "policy.pt", text, learner.actor.state_dict(), dict(counters))
-    finally:
-        log.close()
-        env.close()
+                    after_iteration(counters, self.env)
 
-    from mjswarm.record.plots import plot_episode, plot_learning_curve
+    def _after(self, episodes: list[dict], stats: dict[str, float], per_iter: int, dt: float,
+               iteration_restarts: int) -> None:
+        """An iteration's row, physics check, best and periodic checkpoints, video and memory release."""
+        cfg, counters = self.cfg, self.counters
+        row = self.log.iteration(counters, episodes, stats, per_iter, dt, iteration_restarts)
+        _check_physics(cfg, self.env, episodes, counters["iteration"], self.last)
+        if episodes and row[self.scenario.primary] > counters["best"]:
+            counters["best"] = row[self.scenario.primary]
+            self.best_pending = (copy.deepcopy(self.learner.state_dict()), dict(counters), self.env_state())
+        if counters["iteration"] % cfg.train.checkpoint_every == 0:
+            self.checkpoint("last.pt")
+        maybe_record_training_video(cfg, self.run_dir, counters["iteration"], lambda: self.policy(copy_actor=True))
+        release_free_memory()  # glibc keeps freed buffers otherwise: RSS would climb every iteration
 
-    plot_learning_curve(metrics_path, run_dir / "learning_curve.png", title=run_dir.name, scenario=scenario.name)
-    result: dict[str, Any] = {k: v for k, v in counters.items()}
-    if cfg.train.final_eval_episodes > 0:
-        policy = Policy(learner.actor, cfg, device)
-        ev = evaluate(policy, cfg.env, cfg.train.final_eval_episodes, seed=cfg.train.seed + 10_000)
-        summary = ev.summary()
-        (run_dir / "eval.json").write_text(json.dumps({"summary": summary, "episodes": ev.records}, indent=1))
-        plot_episode(ev.trajectories[0], run_dir / "trace.png")
-        result["eval"] = summary
-        te = summary[primary]
-        print(
-            f"final eval ({cfg.train.final_eval_episodes} episodes): {scenario.label(primary)} {te['mean']:.1f} "
-            f"+- {te['ci95']:.1f} (95% CI); trace: {run_dir / 'trace.png'}",
-            file=sys.stderr,
-        )
-    return result
+    # ------------------------------------------------------------------ finish
+    def save_final(self) -> None:
+        self.checkpoint("last.pt")
+        save_checkpoint(self.ckpt_dir / "final.pt", self.text, self.learner.state_dict(), dict(self.counters),
+                        self.env_state())
+        save_policy(self.run_dir / "policy.pt", self.text, self.learner.actor.state_dict(), dict(self.counters))
+
+    def close(self) -> None:
+        self.log.close()
+        self.env.close()
+
+    def finish(self) -> dict[str, Any]:
+        """The learning curve and, when ``train.final_eval_episodes`` > 0, the final evaluation; the counters."""
+        from mjswarm.record.plots import plot_episode, plot_learning_curve
+
+        cfg, run_dir, primary = self.cfg, self.run_dir, self.scenario.primary
+        plot_learning_curve(self.metrics_path, run_dir / "learning_curve.png", title=run_dir.name,
+                            scenario=self.scenario.name)
+        result: dict[str, Any] = dict(self.counters)
+        if cfg.train.final_eval_episodes > 0:
+            ev = evaluate(self.policy(), cfg.env, cfg.train.final_eval_episodes, seed=cfg.train.seed + 10_000)
+            summary = ev.summary()
+            (run_dir / "eval.json").write_text(json.dumps({"summary": summary, "episodes": ev.records}, indent=1))
+            plot_episode(ev.trajectories[0], run_dir / "trace.png")
+            result["eval"] = summary
+            te = summary[primary]
+            print(
+                f"final eval ({cfg.train.final_eval_episodes} episodes): {self.scenario.label(primary)} "
+                f"{te['mean']:.1f} +- {te['ci95']:.1f} (95% CI); trace: {run_dir / 'trace.png'}",
+                file=sys.stderr,
+            )
+        return result
