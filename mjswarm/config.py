@@ -62,6 +62,14 @@ class PPOConfig:
     each rover's features; per_agent: the thesis CNN (Table A.2) on a 4-channel tensor per agent-sample."""
     actor_hidden: tuple[int, ...] = (64, 64)
     """Hidden layer sizes of the actor MLP (thesis: 108-64-64-2)."""
+    actor_memory: Literal["none", "gru"] = "none"
+    """none: the actor sees the current step only; gru: its MLP feeds a GRU whose state carries over the episode
+    (reset at each episode start), trained by truncated backpropagation through time (algo.bptt_steps)."""
+    actor_memory_size: int = 64
+    """gru: units of the actor's recurrent state."""
+    bptt_steps: int = 16
+    """gru: length of the sequences the update cuts each environment's rollout into (the last may be shorter);
+    a sequence starts from the memory the rollout had there and resets it where an episode starts inside it."""
     lidar_critic_hidden: tuple[int, ...] = (64, 64)
     """Hidden layer sizes of the IPPO LIDAR critic MLP."""
     activation: Literal["relu", "tanh"] = "relu"
@@ -128,6 +136,9 @@ class PPOConfig:
                     f"sizes must lie in [1, {MAX_WIDTH}], got {sizes}")
         require(1 <= self.shared_critic_hidden <= MAX_WIDTH, "algo.shared_critic_hidden",
                 f"must lie in [1, {MAX_WIDTH}], got {self.shared_critic_hidden}")
+        require(1 <= self.actor_memory_size <= MAX_WIDTH, "algo.actor_memory_size",
+                f"must lie in [1, {MAX_WIDTH}], got {self.actor_memory_size}")
+        require(self.bptt_steps >= 1, "algo.bptt_steps", f"must be >= 1, got {self.bptt_steps}")
         require(self.shared_critic_pool >= 1, "algo.shared_critic_pool", f"must be >= 1, got {self.shared_critic_pool}")
         require(self.shared_critic_stem >= 1, "algo.shared_critic_stem", "must be >= 1")
         require(self.action_var > 0, "algo.action_var", f"must be > 0, got {self.action_var}")

@@ -48,6 +48,9 @@ class Observation:
     """[E, 3, H, W] uint8 occupancy (agents, targets, rocks), or None when not computed."""
     features: np.ndarray | None = None
     """[E, N, F] float32 policy inputs beyond the LIDAR (``env.features``), or None when all are off."""
+    elapsed: np.ndarray | None = None
+    """[E] int64 guidance steps elapsed in each environment's episode: 0 at its first observation, where a
+    policy with memory starts afresh (None: not known, e.g. an observation saved before the field existed)."""
 
     def copy(self) -> Observation:
         return Observation(
@@ -55,6 +58,7 @@ class Observation:
             self.positions.copy(),
             None if self.grid is None else self.grid.copy(),
             None if self.features is None else self.features.copy(),
+            None if self.elapsed is None else self.elapsed.copy(),
         )
 
     def policy_input(self) -> np.ndarray:
@@ -81,6 +85,8 @@ class Observation:
             self.grid[mask] = source.grid[mask]
         if self.features is not None and source.features is not None:
             self.features[mask] = source.features[mask]
+        if self.elapsed is not None and source.elapsed is not None:
+            self.elapsed[mask] = source.elapsed[mask]
 
 
 @dataclass
@@ -280,7 +286,7 @@ class SwarmEnv:
         self.faults.degrade_lidar(lidar)
         grid = self._observe_grid() if self.raster is not None else None
         features = self.memory.observe(self.faults.believed_positions(self.positions), self.step_count)
-        return Observation(lidar, self.positions.astype(np.float32), grid, features)
+        return Observation(lidar, self.positions.astype(np.float32), grid, features, self.step_count.copy())
 
     def close(self) -> None:
         """Release backend resources (nothing for the kinematic backend)."""

@@ -34,7 +34,7 @@ from mjswarm.scenarios import make_scenario, scenario_type
 from mjswarm.sensing.occupancy import OccupancyRaster
 from mjswarm.typedconfig import from_dict, to_dict
 
-OBS_FIELDS = ("lidar", "positions", "grid", "features")
+OBS_FIELDS = ("lidar", "positions", "grid", "features", "elapsed")
 INFO_FIELDS = ("found", "collided", "agent_collisions", "obstacle_collisions", "physics_reset")
 STEP_FIELDS = ("rewards", "terminated", "truncated", *INFO_FIELDS)
 THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
@@ -90,6 +90,7 @@ def block_layout(cfg: EnvConfig) -> tuple[list[Field], int]:
         obs.append(("grid", "uint8", (3, *raster.shape)))
     if cfg.features.dim:
         obs.append(("features", "float32", (n, cfg.features.dim)))
+    obs.append(("elapsed", "int64", ()))
     specs = [*obs, *[(f"final_{name}", dt, shape) for name, dt, shape in obs],
              ("actions", "float64", (n, 2)), ("rewards", "float32", (n,)), ("terminated", "bool", ()),
              ("truncated", "bool", ()), ("found", "int64", (n,)), ("collided", "bool", (n,)),
@@ -428,7 +429,7 @@ class WorkerPoolEnv:
 
     def _obs(self, prefix: str = "") -> Observation:
         get = lambda name: self._views[prefix + name].copy() if prefix + name in self._views else None  # noqa: E731
-        return Observation(get("lidar"), get("positions"), get("grid"), get("features"))
+        return Observation(get("lidar"), get("positions"), get("grid"), get("features"), get("elapsed"))
 
     # ------------------------------------------------------------------ SwarmEnv interface
     def reset(self, seed: int | None = None) -> Observation:

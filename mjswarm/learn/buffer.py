@@ -17,7 +17,8 @@ class RolloutBuffer:
     """T env steps x E environments x N rovers."""
 
     def __init__(
-        self, steps: int, num_envs: int, num_agents: int, own_dim: int, grid_shape: tuple[int, ...] | None
+        self, steps: int, num_envs: int, num_agents: int, own_dim: int, grid_shape: tuple[int, ...] | None,
+        memory_size: int = 0,
     ) -> None:
         t, e, n = steps, num_envs, num_agents
         self.steps, self.num_envs, self.num_agents = t, e, n
@@ -30,6 +31,10 @@ class RolloutBuffer:
         self.rewards = np.zeros((t, e, n), dtype=np.float32)
         self.terminated = np.zeros((t, e), dtype=bool)
         self.truncated = np.zeros((t, e), dtype=bool)
+        self.memory = np.zeros((t, e, n, memory_size), dtype=np.float32) if memory_size else None
+        """A recurrent actor's memory at the start of each step (after the reset where an episode starts)."""
+        self.starts = np.zeros((t, e), dtype=bool)
+        """The step's observation is its episode's first (``Observation.elapsed == 0``)."""
         self.final_index: list[tuple[int, int]] = []  # (t, e) of each truncated episode
         self.final_obs: list[Observation] = []  # single-env observations [1, ...]
         self.last_obs: Observation | None = None
@@ -44,9 +49,14 @@ class RolloutBuffer:
         terminated: np.ndarray,
         truncated: np.ndarray,
         final_obs: Observation | None,
+        memory: np.ndarray | None = None,
     ) -> None:
         t = self.ptr
         self.own[t] = obs.policy_input()
+        if obs.elapsed is not None:
+            self.starts[t] = obs.elapsed == 0
+        if self.memory is not None:
+            self.memory[t] = memory
         self.positions[t] = obs.positions
         if self.grid is not None:
             self.grid[t] = obs.grid
@@ -64,6 +74,7 @@ class RolloutBuffer:
                         final_obs.positions[e : e + 1].copy(),
                         None if final_obs.grid is None or self.grid is None else final_obs.grid[e : e + 1].copy(),
                         None if final_obs.features is None else final_obs.features[e : e + 1].copy(),
+                        None if final_obs.elapsed is None else final_obs.elapsed[e : e + 1].copy(),
                     )
                 )
         self.ptr += 1

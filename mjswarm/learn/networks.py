@@ -69,6 +69,73 @@ class Actor(nn.Module):
         return torch.distributions.Normal(mean, self.log_std.exp().expand_as(mean), validate_args=False)
 
 
+class RecurrentActor(nn.Module):
+    """An actor with memory: the MLP trunk (``algo.actor_hidden``) feeds a GRU cell of ``algo.actor_memory_size``
+    units whose state, carried from step to step and zeroed where an episode starts, the Gaussian head reads.
+    States are [..., N, H]: one per rover, so one policy still runs with any number of rovers."""
+
+    def __init__(self, obs_dim: int, cfg: PPOConfig) -> None:
+        super().__init__()
+        self.memory_size = cfg.actor_memory_size
+        self.trunk = mlp([obs_dim, *cfg.actor_hidden], cfg.activation, last_activation=True)
+        self.gru = nn.GRU(cfg.actor_hidden[-1], self.memory_size)
+        self.head = nn.Linear(self.memory_size, 2)
+        log_std = torch.full((2,), 0.5 * math.log(cfg.action_var))
+        if cfg.learn_log_std:
+            self.log_std = nn.Parameter(log_std)
+        else:
+            self.register_buffer("log_std", log_std)
+        if cfg.ortho_init:
+            orthogonal_init(self.trunk, None, 1.0)
+            orthogonal_init(self.head, self.head, 0.01)
+
+    def initial_state(self, *batch: int) -> torch.Tensor:
+        """Zero memory [*batch, H] (batch: environments and rovers)."""
+        return torch.zeros(*batch, self.memory_size, device=self.head.weight.device)
+
+    def carried(self, memory: torch.Tensor | None, elapsed: np.ndarray | None, num_agents: int) -> torch.Tensor:
+        """The memory a step starts from: ``memory`` [E, N, H] carried over (zeros when there is none yet or the
+        batch changed shape), zeroed in the environments whose episode starts (``Observation.elapsed`` == 0)."""
+        if elapsed is None:
+            raise ValueError("a recurrent actor needs Observation.elapsed to know where episodes start")
+        if memory is None or memory.shape[:2] != (len(elapsed), num_agents):
+            memory = self.initial_state(len(elapsed), num_agents)
+        fresh = torch.as_tensor(elapsed == 0, device=memory.device)
+        return memory * (~fresh).to(memory.dtype)[:, None, None]
+
+    def _normal(self, mean: torch.Tensor) -> torch.distributions.Normal:
+        return torch.distributions.Normal(mean, self.log_std.exp().expand_as(mean), validate_args=False)
+
+    def step(self, own: torch.Tensor, state: torch.Tensor) -> tuple[torch.distributions.Normal, torch.Tensor]:
+        """One step: own [..., N, D] and the state it starts from [..., N, H] -> (action distribution, next state)."""
+        z = self.trunk(own)
+        _, h = self.gru(z.reshape(1, -1, z.shape[-1]), state.reshape(1, -1, self.memory_size))
+        h = h.reshape(state.shape)
+        return self._normal(self.head(h)), h
+
+    def unroll(self, own: torch.Tensor, state: torch.Tensor, starts: torch.Tensor) -> torch.distributions.Normal:
+        """A sequence: own [L, B, N, D] from the states [B, N, H] before its first step, memory zeroed at the
+        steps where ``starts`` [L, B] (an episode's first observation; the first step's state is as given).
+        One GRU call per stretch of steps in which no sequence starts an episode (episodes of a batch mostly
+        start together, so a 16-step sequence is one or two calls, not 16)."""
+        length, b, n = own.shape[:3]
+        z = self.trunk(own).reshape(length, b * n, -1)
+        h = state.reshape(1, b * n, self.memory_size)
+        cuts = [0, *(t for t in range(1, length) if bool(starts[t].any())), length]
+        out = []
+        for lo, hi in zip(cuts, cuts[1:], strict=False):
+            if lo > 0:
+                h = h * (~starts[lo]).to(h.dtype).repeat_interleave(n)[None, :, None]
+            seq, h = self.gru(z[lo:hi], h)
+            out.append(seq)
+        return self._normal(self.head(torch.cat(out).reshape(length, b, n, self.memory_size)))
+
+
+def build_actor(cfg: PPOConfig, obs_dim: int) -> Actor | RecurrentActor:
+    """The actor of ``algo.actor_memory``: a feed-forward MLP (none) or the GRU actor (gru)."""
+    return RecurrentActor(obs_dim, cfg) if cfg.actor_memory == "gru" else Actor(obs_dim, cfg)
+
+
 class LidarCritic(nn.Module):
     """IPPO: V(o) on the rover's own policy input (thesis: its LIDAR, 108-64-64-1)."""
 

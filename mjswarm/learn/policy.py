@@ -35,11 +35,18 @@ class Policy:
         self.config = config
         self.device = torch.device(device)
         self.gen = torch.Generator().manual_seed(seed)
+        self.memory: torch.Tensor | None = None
+        """A recurrent actor's memory after the last call, [E, N, H]; it restarts where ``obs.elapsed`` is 0."""
 
     @torch.no_grad()
     def act(self, obs: Observation, deterministic: bool = True) -> np.ndarray:
-        """Actions [E, N, 2]: the Gaussian mean (deployment) or a sample from it."""
-        dist = self.actor.dist(torch.as_tensor(obs.policy_input(), device=self.device))
+        """Actions [E, N, 2]: the Gaussian mean (deployment) or a sample from it. A recurrent actor carries its
+        memory from call to call (one call per step of the same batch), starting afresh with each episode."""
+        own = torch.as_tensor(obs.policy_input(), device=self.device)
+        if hasattr(self.actor, "carried"):  # an actor with memory (RecurrentActor)
+            dist, self.memory = self.actor.step(own, self.actor.carried(self.memory, obs.elapsed, own.shape[1]))
+        else:
+            dist = self.actor.dist(own)
         if deterministic:
             return dist.mean.cpu().numpy()
         noise = torch.randn(dist.mean.shape, generator=self.gen).to(self.device)

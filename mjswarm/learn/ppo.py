@@ -20,7 +20,7 @@ from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.core import Observation, SwarmEnv
 from mjswarm.learn.buffer import RolloutBuffer, gae, rewards_to_go
 from mjswarm.learn.checkpoint import POLICY_FORMAT
-from mjswarm.learn.networks import Actor, build_critic
+from mjswarm.learn.networks import Actor, RecurrentActor, build_actor, build_critic
 from mjswarm.learn.normalizer import ValueNormalizer
 
 
@@ -56,6 +56,11 @@ class PPO:
         grid_hw = (env_cfg.grid_cells[1], env_cfg.grid_cells[0]) if env_cfg.occupancy_grid else None
         self.uses_grid = cfg.name == "mappo"
         self.actor = self.build_actor(cfg, env_cfg).to(self.device)
+        self.recurrent = isinstance(self.actor, RecurrentActor)
+        self.memory: torch.Tensor | None = None
+        """recurrent: the actor's memory after the last step collected [E, N, H], carried into the next iteration."""
+        self.memory_in: torch.Tensor | None = None
+        """recurrent: the memory the last ``act`` started from (what the rollout buffer stores)."""
         map_size = tuple(float(v) for v in env_cfg.layout.map_size)
         self.critic = build_critic(cfg, env_cfg.policy_dim, grid_hw, map_size, env_cfg.rover_radius).to(self.device)
         # fused: one kernel per step for all of a network's parameters, not a dozen small ops per tensor
@@ -66,8 +71,8 @@ class PPO:
         self.np_rng = np.random.default_rng(seed + 2)
 
     @staticmethod
-    def build_actor(cfg: PPOConfig, env_cfg: EnvConfig) -> Actor:
-        return Actor(env_cfg.policy_dim, cfg)
+    def build_actor(cfg: PPOConfig, env_cfg: EnvConfig) -> Actor | RecurrentActor:
+        return build_actor(cfg, env_cfg.policy_dim)
 
     # ------------------------------------------------------------------ acting
     def _t(self, x: np.ndarray) -> torch.Tensor:
@@ -83,8 +88,14 @@ class PPO:
 
     @torch.inference_mode()
     def act(self, obs: Observation, deterministic: bool = False) -> tuple[np.ndarray, np.ndarray]:
-        """Actions [E, N, 2] and their log-probabilities [E, N] under the current policy."""
-        dist = self.actor.dist(self._t(obs.policy_input()))
+        """Actions [E, N, 2] and their log-probabilities [E, N] under the current policy (a recurrent actor
+        steps its memory)."""
+        own = self._t(obs.policy_input())
+        if self.recurrent:
+            self.memory_in = self.actor.carried(self.memory, obs.elapsed, own.shape[1])
+            dist, self.memory = self.actor.step(own, self.memory_in)
+        else:
+            dist = self.actor.dist(own)
         if deterministic:
             action = dist.mean
         else:
@@ -110,13 +121,15 @@ class PPO:
     def collect(self, env: SwarmEnv, obs: Observation, steps: int) -> tuple[RolloutBuffer, Observation, list[dict]]:
         """Run the stochastic policy for ``steps`` env steps; returns (buffer, next obs, finished episodes)."""
         grid_shape = env.grid_shape if self.uses_grid else None
-        buf = RolloutBuffer(steps, env.num_envs, env.num_agents, env.cfg.policy_dim, grid_shape)
+        memory_size = self.actor.memory_size if self.recurrent else 0
+        buf = RolloutBuffer(steps, env.num_envs, env.num_agents, env.cfg.policy_dim, grid_shape, memory_size)
         episodes: list[dict] = []
         for _ in range(steps):
             actions, logp = self.act(obs)
             res = env.step(actions)
             final = res.info["final_obs"] if self.cfg.bootstrap_truncation else None
-            buf.add(obs, actions, logp, res.rewards, res.terminated, res.truncated, final)
+            memory = self.memory_in.cpu().numpy() if self.recurrent else None
+            buf.add(obs, actions, logp, res.rewards, res.terminated, res.truncated, final, memory)
             ep = res.info["episode"]
             if ep is not None:
                 for e in np.flatnonzero(ep["done"]):
@@ -180,16 +193,14 @@ class PPO:
         own, positions = flat(buf.own), flat(buf.positions)
         grid = None if prepared is None else self._t(prepared)
         actions, old_logp = flat(buf.actions), flat(buf.logp)
+        memory, starts = flat(buf.memory), flat(buf.starts)
         adv_t = flat(adv)
         target = self.value_norm.normalize(flat(returns))
-        chunk = max(1, cfg.chunk_size // n)
 
         stats: dict[str, list[float]] = {k: [] for k in ("actor_loss", "critic_loss", "approx_kl", "clip_frac")}
         for _epoch in range(cfg.epochs):
-            order = self.np_rng.permutation(steps) if cfg.minibatches > 1 else np.arange(steps)
-            for mb in np.array_split(order, cfg.minibatches):
-                mb = torch.as_tensor(mb, device=self.device)
-                count = len(mb) * n
+            for chunks in self._minibatches(t, e, n):
+                count = sum(len(idx) for idx, _ in chunks) * n
 
                 # actor: maximise min(ratio * A, clip(ratio, 1 - eps, 1 + eps) * A); critic: MSE to the
                 # (normalised) returns. The two share no parameters, so one backward pass of their sum gives
@@ -197,14 +208,17 @@ class PPO:
                 self.actor_opt.zero_grad(set_to_none=True)
                 self.critic_opt.zero_grad(set_to_none=True)
                 actor_loss = critic_loss = kl = clipped = 0.0
-                for idx in mb.split(chunk):
+                for idx, length in chunks:
                     own_mb = own[idx]  # gathered once for the actor and the critic
-                    dist = self.actor.dist(own_mb)
-                    logp = dist.log_prob(actions[idx]).sum(-1)
+                    if length is None:
+                        dist = self.actor.dist(own_mb)
+                        logp = dist.log_prob(actions[idx]).sum(-1)
+                    else:  # idx runs time-major over sequences of ``length`` steps: [length, B] flattened
+                        dist, logp = self._unroll(own_mb, actions[idx], memory, starts[idx], idx, length)
                     log_ratio = logp - old_logp[idx]
                     surrogate, ratio = clipped_surrogate(log_ratio, adv_t[idx], cfg.clip)
                     if cfg.entropy_coef > 0:
-                        surrogate = surrogate + cfg.entropy_coef * dist.entropy().sum(-1)
+                        surrogate = surrogate + cfg.entropy_coef * dist.entropy().sum(-1).reshape(len(idx), n)
                     a_loss = -surrogate.sum() / count
                     v = self.critic(own_mb, positions[idx], None if grid is None else grid[idx])
                     c_loss = ((v - target[idx]) ** 2).sum() / count
@@ -233,6 +247,43 @@ class PPO:
             actor_lr=self.actor_opt.param_groups[0]["lr"],
         )
         return out
+
+    def _unroll(self, own: torch.Tensor, actions: torch.Tensor, memory: torch.Tensor, starts: torch.Tensor,
+                idx: torch.Tensor, length: int) -> tuple[torch.distributions.Normal, torch.Tensor]:
+        """The recurrent actor over sequences (rows of ``idx`` time-major, [length * B]): its distribution
+        [length, B, N, 2] and the actions' log-probabilities in ``idx``'s order [length * B, N]."""
+        seq = lambda x: x.reshape(length, -1, *x.shape[1:])  # noqa: E731
+        dist = self.actor.unroll(seq(own), memory[idx[: len(idx) // length]], seq(starts))
+        return dist, dist.log_prob(seq(actions)).sum(-1).reshape(len(idx), -1)
+
+    def _minibatches(self, t: int, e: int, n: int) -> list[list[tuple[torch.Tensor, int | None]]]:
+        """One epoch's minibatches, each a list of (flat step indices, sequence length) chunks whose gradients
+        add up: env steps for a feed-forward actor (length None); for a recurrent one, whole sequences of up to
+        ``bptt_steps`` consecutive steps of one environment, indexed time-major, chunks holding one length."""
+        cfg = self.cfg
+        if not self.recurrent:
+            chunk = max(1, cfg.chunk_size // n)
+            order = self.np_rng.permutation(t * e) if cfg.minibatches > 1 else np.arange(t * e)
+            return [[(c, None) for c in torch.as_tensor(mb, device=self.device).split(chunk)]
+                    for mb in np.array_split(order, cfg.minibatches)]
+        starts = np.arange(0, t, cfg.bptt_steps)
+        units = [(int(t0), env) for t0 in starts for env in range(e)]  # (first step, environment)
+        order = self.np_rng.permutation(len(units)) if cfg.minibatches > 1 else np.arange(len(units))
+        plan = []
+        for mb in np.array_split(order, cfg.minibatches):
+            chunks = []
+            by_length: dict[int, list[tuple[int, int]]] = {}
+            for u in mb:
+                t0, env = units[u]
+                by_length.setdefault(min(cfg.bptt_steps, t - t0), []).append((t0, env))
+            for length, seqs in by_length.items():
+                per_chunk = max(1, cfg.chunk_size // (n * length))
+                for k in range(0, len(seqs), per_chunk):
+                    part = np.array(seqs[k : k + per_chunk])  # [B, 2]
+                    idx = (part[None, :, 0] + np.arange(length)[:, None]) * e + part[None, :, 1]  # [length, B]
+                    chunks.append((torch.as_tensor(idx.reshape(-1), device=self.device), length))
+            plan.append(chunks)
+        return plan
 
     def _step(self, net: nn.Module, opt: torch.optim.Optimizer, loss: float, name: str) -> None:
         grad_norm = nn.utils.clip_grad_norm_(net.parameters(), self.cfg.max_grad_norm)
@@ -264,6 +315,7 @@ class PPO:
             "torch_gen": self.gen.get_state(),
             "torch_rng": torch.get_rng_state(),
             "np_rng": self.np_rng.bit_generator.state,
+            **({"actor_memory": None if self.memory is None else self.memory.clone()} if self.recurrent else {}),
         }
 
     def load_state_dict(self, state: dict) -> None:
@@ -278,3 +330,5 @@ class PPO:
         self.gen.set_state(state["torch_gen"])
         torch.set_rng_state(state["torch_rng"])
         self.np_rng.bit_generator.state = state["np_rng"]
+        if self.recurrent:
+            self.memory = state["actor_memory"]
