@@ -98,12 +98,69 @@ def test_coverage_forgets_at_reset_and_shrinks_while_exploring():
     assert r.info["final_obs"].features.shape == (2, 7, 24)
 
 
+def brute_force_targets(state: FeatureState, positions: np.ndarray, targets: np.ndarray, alive: np.ndarray,
+                        tracks: list[np.ndarray], valid: np.ndarray) -> np.ndarray:
+    """Remembered targets (ever within the radius of a rover, valid, alive) per bin, from the definition."""
+    cfg = state.cfg
+    known = np.zeros(alive.shape, dtype=bool)
+    for pos in tracks:
+        known |= (((targets[:, None] - pos[:, :, None]) ** 2).sum(-1) <= cfg.target_memory_radius**2).any(axis=1)
+    known &= valid & alive
+    rings = len(cfg.coverage_rings) + 1
+    out = np.zeros((*positions.shape[:2], state.num_bins))
+    width = 2 * math.pi / cfg.coverage_sectors
+    for e, i, t in np.argwhere(np.broadcast_to(known[:, None, :], (*positions.shape[:2], known.shape[1]))):
+        dx, dy = targets[e, t] - positions[e, i]
+        sector = int(math.floor((math.atan2(dy, dx) + width / 2) / width)) % cfg.coverage_sectors
+        ring = int(np.searchsorted(cfg.coverage_rings, math.hypot(dx, dy), side="right"))
+        out[e, i, sector * rings + ring] += 1
+    return np.minimum(out / cfg.target_memory_scale, 1.0)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_target_memory_matches_brute_force(seed):
+    rng = np.random.default_rng(seed)
+    cfg = FeatureConfig(target_memory=True, target_memory_radius=float(rng.uniform(5, 25)),
+                        target_memory_scale=float(rng.uniform(1, 5)), coverage_sectors=int(rng.integers(1, 12)),
+                        coverage_rings=(float(rng.uniform(5, 20)), 45.0))
+    state = FeatureState(cfg, 3, 4, (100.0, 80.0), 2.0, 100, num_targets=30)
+    targets = rng.uniform(0, [100, 80], (3, 30, 2))
+    valid = rng.random((3, 30)) < 0.9
+    tracks = [rng.uniform(0, [100, 80], (3, 4, 2))]
+    state.reset(np.arange(3), tracks[0], targets, valid)
+    for _ in range(3):
+        tracks.append(np.clip(tracks[-1] + rng.uniform(-6, 6, (3, 4, 2)), 0, [100, 80]))
+        state.record_step(tracks[-1], np.zeros((3, 4, 2)), targets, valid)
+    alive = valid & (rng.random((3, 30)) < 0.7)  # some collected since
+    features = state.observe(tracks[-1], np.zeros(3, dtype=np.int64), targets, alive)
+    assert features.shape == (3, 4, cfg.dim) and state.known.any()
+    np.testing.assert_allclose(features, brute_force_targets(state, tracks[-1], targets, alive, tracks, valid),
+                               atol=1e-6)
+
+
+def test_target_memory_remembers_what_the_swarm_passed_until_it_is_collected():
+    cfg = small_env_config(num_agents=2, max_action=2.0)
+    cfg.features = FeatureConfig(target_memory=True, target_memory_radius=5.0)
+    env = make_env(cfg)
+    # rover 0 starts 2.5 m from a target, rover 1 far from everything; a second target nobody has been near
+    env.set_layout(0, make_layout([[20.0, 30.0], [80.0, 80.0]], targets=[[22.5, 30], [50, 50]]))
+    obs = env.observe()
+    np.testing.assert_array_equal(env.memory.known[0, :2], [True, False])
+    assert obs.features[0, 1].sum() > 0  # rover 1 reads the target rover 0 sensed, 69 m away from it
+    r = env.step(np.array([[[2.0, 0.0], [0.0, 0.0]]]))  # rover 0 drives onto it: collected, gone from the memory
+    assert r.info["found"][0, 0] == 1
+    np.testing.assert_array_equal(r.obs.features[0], 0.0)
+    assert env.memory.state_dict()["known"].shape == (1, env.targets.shape[1])
+
+
 @pytest.mark.parametrize(
     ("override", "field"),
     [("env.features.coverage_cell=0", "env.features.coverage_cell"),
      ("env.features.coverage_sectors=0", "env.features.coverage_sectors"),
      ("env.features.coverage_rings=[40,15]", "env.features.coverage_rings"),
-     ("env.features.coverage_radius=-1", "env.features.coverage_radius")],
+     ("env.features.coverage_radius=-1", "env.features.coverage_radius"),
+     ("env.features.target_memory_scale=0", "env.features.target_memory_scale"),
+     ("env.features.target_memory_radius=-1", "env.features.target_memory_radius")],
 )
 def test_bad_feature_settings_name_the_field(override, field):
     with pytest.raises(ConfigError, match=field.replace(".", r"\.")):

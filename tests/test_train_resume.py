@@ -190,11 +190,12 @@ def test_nan_stop_keeps_the_last_good_checkpoint(tmp_path, monkeypatch, capsys):
     ("config", "extra"),
     [("configs/default.yaml", []),
      ("configs/default.yaml", ["env.action_latency=2"]),
-     ("configs/ippo.yaml", ["algo.actor_memory=gru", "algo.bptt_steps=8"]),  # the memory carried over
+     # the actor's memory and the swarm's target memory carried over
+     ("configs/ippo.yaml", ["algo.actor_memory=gru", "algo.bptt_steps=8", "env.features.target_memory=true"]),
      ("configs/mujoco/slide.yaml", ["env.mujoco.workers=1"]),  # rendered occupancy: marker state matters
      ("configs/mujoco/diffdrive.yaml", ["env.occupancy=raster", "env.num_envs=1"]),
      ("configs/mujoco/terrain.yaml", ["env.mujoco.workers=1", "env.occupancy=raster"])],  # the heightfield rung
-    ids=["kinematic", "kinematic-latency", "kinematic-recurrent",
+    ids=["kinematic", "kinematic-latency", "kinematic-memories",
          "mujoco-slide-rendered", "mujoco-diffdrive", "mujoco-slide-terrain"],
 )
 def test_resume_is_bit_identical(tmp_path, config, extra):

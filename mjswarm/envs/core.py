@@ -152,7 +152,8 @@ class SwarmEnv:
         self._rock_grid = None if self.raster is None else np.zeros((e, *self.raster.shape), dtype=np.uint8)
         self._target_count = None if self.raster is None else np.zeros((e, *self.raster.shape), dtype=np.uint8)
         self._stats = {k: np.zeros(e) for k in episode_keys(self.scenario)}
-        self.memory = FeatureState(cfg.features, e, n, self.map_size, cfg.max_action, cfg.max_steps)
+        self.memory = FeatureState(cfg.features, e, n, self.map_size, cfg.max_action, cfg.max_steps,
+                                   self.scenario.targets.shape[1])
         self.faults = FaultState(cfg.faults, e, n, cfg.lidar_beams)
         self.seed_slots = (0, e)
         """(first slot, slots): where these environments sit in the seed tree of ``reset`` - a worker of a
@@ -224,7 +225,8 @@ class SwarmEnv:
         unstable = np.zeros(e, dtype=bool) if outcome.unstable is None else outcome.unstable.astype(bool)
         positions = np.where(unstable[:, None, None], previous, outcome.positions)
         self.positions = positions
-        self.memory.record_step(positions, np.where(unstable[:, None, None], 0.0, clipped))
+        self.memory.record_step(positions, np.where(unstable[:, None, None], 0.0, clipped), self.targets,
+                                self.targets_valid)
         obstacle_flag = outcome.obstacle_contact.astype(bool) & ~unstable[:, None]
 
         if outcome.agent_contact is None or outcome.agent_pairs is None:
@@ -285,7 +287,8 @@ class SwarmEnv:
             np.clip(lidar, 0.0, 1.0, out=lidar)
         self.faults.degrade_lidar(lidar)
         grid = self._observe_grid() if self.raster is not None else None
-        features = self.memory.observe(self.faults.believed_positions(self.positions), self.step_count)
+        features = self.memory.observe(self.faults.believed_positions(self.positions), self.step_count,
+                                       self.targets, self.targets_alive)
         return Observation(lidar, self.positions.astype(np.float32), grid, features, self.step_count.copy())
 
     def close(self) -> None:
@@ -369,7 +372,7 @@ class SwarmEnv:
         for k in self._stats:
             self._stats[k][env_ids] = 0.0
         self.step_count[env_ids] = 0
-        self.memory.reset(np.asarray(env_ids), self.positions)
+        self.memory.reset(np.asarray(env_ids), self.positions, self.targets, self.targets_valid)
         self.faults.reset(np.asarray(env_ids))
         if self.raster is not None:
             ids = np.asarray(env_ids)

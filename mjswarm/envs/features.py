@@ -51,6 +51,16 @@ class FeatureConfig:
     """Angular sectors of the egocentric grid (the first centred on +x, counter-clockwise)."""
     coverage_rings: tuple[float, ...] = (15.0, 40.0)
     """Inner ring edges in metres; the last ring reaches the map's far corner."""
+    target_memory: bool = False
+    """The swarm's memory of the targets it has sensed: a target is remembered once any rover's centre comes
+    within target_memory_radius of it, until it is collected; each rover reads how many remembered targets lie in
+    each egocentric (sector, ring) bin of the coverage grid, over target_memory_scale, clipped to 1 (sectors x
+    rings values). The planner knows every target; a swarm sharing what it sensed knows those it passed."""
+    target_memory_radius: float = 10.0
+    """A target is sensed, and remembered, once a rover's centre passes this close (the coverage radius: about
+    where 36 beams stop missing a 1 m target)."""
+    target_memory_scale: float = 4.0
+    """Remembered targets in a bin that read as 1.0."""
 
     def validate(self) -> None:
         require(self.coverage_cell > 0, "env.features.coverage_cell", f"must be > 0, got {self.coverage_cell}")
@@ -60,6 +70,10 @@ class FeatureConfig:
             "env.features.coverage_sectors",
             f"must lie in [1, 64], got {self.coverage_sectors}",
         )
+        require(self.target_memory_radius >= 0, "env.features.target_memory_radius",
+                f"must be >= 0, got {self.target_memory_radius}")
+        require(self.target_memory_scale > 0, "env.features.target_memory_scale",
+                f"must be > 0, got {self.target_memory_scale}")
         edges = list(self.coverage_rings)
         require(
             all(e > 0 for e in edges) and edges == sorted(set(edges)),
@@ -71,9 +85,8 @@ class FeatureConfig:
     def dim(self) -> int:
         """Number of feature values per rover."""
         n = 2 * self.position + 2 * self.last_action + self.time
-        if self.coverage:
-            n += self.coverage_sectors * (len(self.coverage_rings) + 1)
-        return n
+        bins = self.coverage_sectors * (len(self.coverage_rings) + 1)
+        return n + bins * self.coverage + bins * self.target_memory
 
 
 def as_seen_by(policy: Any, env_cfg: Any) -> Any:
@@ -84,11 +97,14 @@ def as_seen_by(policy: Any, env_cfg: Any) -> Any:
 
 
 class FeatureState:
-    """Per-environment memory behind the features (the coverage grid, last actions) for E x N rovers."""
+    """Per-environment memory behind the features (the coverage grid, last actions, remembered targets) for E x N
+    rovers and up to T targets."""
 
     def __init__(self, cfg: FeatureConfig, num_envs: int, num_agents: int, map_size: tuple[float, float],
-                 max_action: float, max_steps: int) -> None:
+                 max_action: float, max_steps: int, num_targets: int = 0) -> None:
         self.cfg = cfg
+        self.known = np.zeros((num_envs, num_targets), dtype=bool)
+        """target_memory: the targets the swarm has sensed this episode (collected ones are dropped when read)."""
         self.map_size = map_size
         self.max_action = max_action
         self.max_steps = max_steps
@@ -113,18 +129,25 @@ class FeatureState:
         self.tiles = (max(1, math.ceil(w / TILE)), max(1, math.ceil(h / TILE)))
         self.bin_table = self._bin_table() if cfg.coverage else None  # [tiles_y * tiles_x, C]
 
-    def reset(self, env_ids: np.ndarray, positions: np.ndarray) -> None:
-        """New episodes in ``env_ids``: forget the coverage and last actions, cover the start cells."""
+    def reset(self, env_ids: np.ndarray, positions: np.ndarray, targets: np.ndarray | None = None,
+              targets_valid: np.ndarray | None = None) -> None:
+        """New episodes in ``env_ids``: forget the coverage, last actions and targets, cover the start cells and
+        remember the targets in sensing range of the start (``targets`` [E, T, 2], ``targets_valid`` [E, T])."""
         self.covered[env_ids] = False
         self.last_action[env_ids] = 0.0
+        self.known[env_ids] = False
         self._cover(env_ids, positions[env_ids])
+        self._remember(env_ids, positions, targets, targets_valid)
 
     def state_dict(self) -> dict:
-        """The memory (coverage, last actions) as tensors, for a bit-identical resume."""
+        """The memory (coverage, last actions, remembered targets) as tensors, for a bit-identical resume."""
         import torch
 
-        return {"covered": torch.from_numpy(self.covered.copy()),
-                "last_action": torch.from_numpy(self.last_action.copy())}
+        state = {"covered": torch.from_numpy(self.covered.copy()),
+                 "last_action": torch.from_numpy(self.last_action.copy())}
+        if self.cfg.target_memory:
+            state["known"] = torch.from_numpy(self.known.copy())
+        return state
 
     def load_state_dict(self, state: dict) -> None:
         covered, last_action = state["covered"].numpy(), state["last_action"].numpy()
@@ -132,11 +155,28 @@ class FeatureState:
             raise ValueError(f"saved feature memory {tuple(covered.shape)} does not fit {self.covered.shape}")
         self.covered = covered.copy()
         self.last_action = last_action.copy()
+        if self.cfg.target_memory:
+            known = state["known"].numpy()
+            if known.shape != self.known.shape:
+                raise ValueError(f"saved target memory {tuple(known.shape)} does not fit {self.known.shape}")
+            self.known = known.copy()
 
-    def record_step(self, positions: np.ndarray, actions: np.ndarray) -> None:
-        """After a step: remember the executed actions and cover the cells around the new positions."""
+    def record_step(self, positions: np.ndarray, actions: np.ndarray, targets: np.ndarray | None = None,
+                    targets_valid: np.ndarray | None = None) -> None:
+        """After a step: remember the executed actions, cover the cells around the new positions and remember
+        the targets now in sensing range."""
         self.last_action[:] = actions / self.max_action
-        self._cover(np.arange(len(positions)), positions)
+        all_envs = np.arange(len(positions))
+        self._cover(all_envs, positions)
+        self._remember(all_envs, positions, targets, targets_valid)
+
+    def _remember(self, env_ids: np.ndarray, positions: np.ndarray, targets: np.ndarray | None,
+                  targets_valid: np.ndarray | None) -> None:
+        if not self.cfg.target_memory or targets is None or targets.shape[1] == 0 or len(env_ids) == 0:
+            return
+        rel = targets[env_ids, None, :, :] - positions[env_ids, :, None, :]  # [e, N, T, 2]
+        near = ((rel**2).sum(-1) <= self.cfg.target_memory_radius**2).any(axis=1)
+        self.known[env_ids] |= near & targets_valid[env_ids]
 
     def _cover(self, env_ids: np.ndarray, positions: np.ndarray) -> None:
         if not self.cfg.coverage or len(env_ids) == 0:
@@ -146,8 +186,10 @@ class FeatureState:
         _cover_cells(self.covered, ids, np.ascontiguousarray(positions, dtype=np.float64), self.window,
                      self.centres, gx, gy, self.map_size[0] / gx, self.map_size[1] / gy, self.cfg.coverage_radius**2)
 
-    def observe(self, positions: np.ndarray, step_count: np.ndarray) -> np.ndarray | None:
-        """Features [E, N, dim] float32 in [-1, 1], or None when every feature is off."""
+    def observe(self, positions: np.ndarray, step_count: np.ndarray, targets: np.ndarray | None = None,
+                targets_alive: np.ndarray | None = None) -> np.ndarray | None:
+        """Features [E, N, dim] float32 in [-1, 1], or None when every feature is off (``targets`` [E, T, 2] and
+        ``targets_alive`` [E, T]: what target_memory reads the remembered targets from)."""
         cfg = self.cfg
         if cfg.dim == 0:
             return None
@@ -162,7 +204,19 @@ class FeatureState:
             parts.append(np.broadcast_to((step_count / self.max_steps)[:, None, None], (e, n, 1)))
         if cfg.coverage:
             parts.append(self._coverage_bins(positions))
+        if cfg.target_memory:
+            parts.append(self._target_bins(positions, targets, targets_alive))
         return np.concatenate(parts, axis=-1).astype(np.float32)
+
+    def _target_bins(self, positions: np.ndarray, targets: np.ndarray | None,
+                     targets_alive: np.ndarray | None) -> np.ndarray:
+        e, n = positions.shape[:2]
+        counts = np.zeros((e, n, self.num_bins))
+        if targets is not None and targets.shape[1] > 0:
+            _count_remembered(self.known & targets_alive, np.ascontiguousarray(targets, dtype=np.float64),
+                              np.ascontiguousarray(positions, dtype=np.float64), self.cfg.coverage_sectors,
+                              np.asarray(self.cfg.coverage_rings, dtype=np.float64), counts)
+        return np.minimum(counts / self.cfg.target_memory_scale, 1.0)
 
     def _bin_table(self) -> np.ndarray:
         """Bin (sector * rings + ring) of every cell, seen from the centre of every 1 m position tile."""
@@ -223,3 +277,23 @@ def _count_uncovered(covered, positions, bin_table, tx, ty, sx, sy, counts):
             for c in range(bins.shape[0]):
                 if not covered[e, c]:
                     counts[e, i, bins[c]] += 1.0
+
+
+@numba.njit(cache=True)
+def _count_remembered(known, targets, positions, sectors, edges, counts):
+    """counts[e, i, bin] = remembered targets in each (sector, ring) bin around rover i (bins as _bin_table's)."""
+    width = 2.0 * np.pi / sectors
+    rings = edges.shape[0] + 1
+    for e in range(positions.shape[0]):
+        for i in range(positions.shape[1]):
+            for t in range(targets.shape[1]):
+                if not known[e, t]:
+                    continue
+                dx = targets[e, t, 0] - positions[e, i, 0]
+                dy = targets[e, t, 1] - positions[e, i, 1]
+                sector = np.int64(np.floor((np.arctan2(dy, dx) + width / 2) / width)) % sectors
+                r = np.sqrt(dx * dx + dy * dy)
+                ring = 0
+                while ring < edges.shape[0] and edges[ring] <= r:
+                    ring += 1
+                counts[e, i, sector * rings + ring] += 1.0
