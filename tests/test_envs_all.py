@@ -24,7 +24,10 @@ VARIANTS = {
     "mujoco-slide-rendered": ["env.backend=mujoco", "env.mujoco.rover=slide", "env.occupancy=rendered",
                               "env.layout.mode=rich"],
     "mujoco-diffdrive": ["env.backend=mujoco", "env.mujoco.rover=diffdrive", "env.occupancy=raster"],
+    "warp-slide": ["env.backend=warp", "env.mujoco.rover=slide"],
 }
+SLOW = {"warp-slide"}
+"""Variants that compile kernels on first use (MuJoCo Warp: ~1-2 min on a CPU, then cached)."""
 
 
 def test_every_backend_is_covered():
@@ -32,7 +35,8 @@ def test_every_backend_is_covered():
     assert covered == set(BACKENDS)
 
 
-@pytest.mark.parametrize("name", sorted(VARIANTS))
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n in SLOW else n
+                                  for n in sorted(VARIANTS)])
 def test_reset_step_shapes_and_values(name):
     cfg = load_config(None, VARIANTS[name] + ["env.num_envs=2", "env.num_agents=4", "env.max_steps=4",
                                               "env.layout.num_targets=30", "env.layout.num_obstacles=6",

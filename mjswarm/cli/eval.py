@@ -26,6 +26,7 @@ from pathlib import Path
 
 from mjswarm.cli.common import add_set_arg, check_output, check_seed
 from mjswarm.config import ConfigError, load_config
+from mjswarm.envs import BACKENDS
 from mjswarm.learn.checkpoint import CheckpointError
 from mjswarm.learn.evaluate import eval_metrics, evaluate
 from mjswarm.learn.named_policy import load_named_policy
@@ -53,7 +54,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", type=int, help="episode length (default: as trained)")
     p.add_argument("--layout", choices=["fixed", "rich"], help="layout mode (default: as trained)")
     p.add_argument("--seed", type=int, help="evaluation seed (default: the task's, else 0)")
-    p.add_argument("--backend", choices=["kinematic", "mujoco"], help="env.backend (default: as trained)")
+    p.add_argument("--backend", choices=BACKENDS, help="env.backend (default: as trained)")
     p.add_argument("--json", help="write per-episode records and the summary here")
     p.add_argument("--trace", help="draw the first episode's trajectories to this PNG")
     p.add_argument("--mcap", help="also log --episodes episodes (seeds S, S+1, ...) for Foxglove to this MCAP file")

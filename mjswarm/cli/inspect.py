@@ -16,7 +16,7 @@ import numpy as np
 
 from mjswarm.cli.common import add_config_args, check_output, check_seed, run_cli
 from mjswarm.config import load_config
-from mjswarm.envs import make_env
+from mjswarm.envs import BACKENDS, make_env
 from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.features import as_seen_by
 from mjswarm.learn.named_policy import load_named_policy
@@ -31,7 +31,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="environment (and random policy) seed")
     p.add_argument("--steps", type=int, default=10, help="steps to run (stops early when the episode ends)")
     p.add_argument("--policy", default="random", help=f"{', '.join(SCRIPTED)} or a checkpoint / run directory")
-    p.add_argument("--backend", choices=["kinematic", "mujoco"], help="override env.backend")
+    p.add_argument("--backend", choices=BACKENDS, help="override env.backend")
     p.add_argument("--json", required=True, type=Path, help="where to write the episode record")
     p.add_argument("--png", type=Path, help="draw the final scene with one rover's LIDAR beams")
     p.add_argument("--beams-of", type=int, default=0, help="rover whose beams --png draws")

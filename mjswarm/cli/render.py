@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 from mjswarm.cli.common import add_config_args, check_seed
+from mjswarm.envs import BACKENDS
 from mjswarm.policies import SCRIPTED
 from mjswarm.typedconfig import ConfigError
 
@@ -30,7 +31,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--policy", choices=SCRIPTED, help="a scripted policy instead of a checkpoint")
     add_config_args(p)
     p.add_argument("--out", required=True, type=Path, help="the mp4 to write")
-    p.add_argument("--backend", choices=["kinematic", "mujoco"], help="override env.backend")
+    p.add_argument("--backend", choices=BACKENDS, help="override env.backend")
     p.add_argument("--camera", choices=["top", "follow", "orbit"], default="top")
     p.add_argument("--size", type=int, default=480, help="frame width and height in pixels (even)")
     p.add_argument("--episodes", type=int, default=1)

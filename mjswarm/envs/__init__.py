@@ -5,7 +5,7 @@ from __future__ import annotations
 from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.core import GuidanceOutcome, Observation, StepResult, SwarmEnv
 
-BACKENDS = ("kinematic", "mujoco")
+BACKENDS = ("kinematic", "mujoco", "warp")
 
 
 def make_env(cfg: EnvConfig, autoreset: bool = True) -> SwarmEnv:
@@ -23,6 +23,10 @@ def make_env(cfg: EnvConfig, autoreset: bool = True) -> SwarmEnv:
         from mjswarm.envs.mujoco import MujocoSwarmEnv
 
         env = MujocoSwarmEnv(cfg, autoreset=autoreset)
+    elif cfg.backend == "warp":
+        from mjswarm.envs.warp_env import WarpSwarmEnv
+
+        env = WarpSwarmEnv(cfg, autoreset=autoreset)
     else:
         raise ValueError(f"env.backend: {cfg.backend!r} is not one of {list(BACKENDS)}")
     if cfg.action_latency > 0:

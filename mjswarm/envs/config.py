@@ -26,8 +26,9 @@ MAX_GRID_CELLS = 2000
 class EnvConfig:
     """Swarm exploration environment (defaults: thesis Table 1)."""
 
-    backend: Literal["kinematic", "mujoco"] = "kinematic"
-    """kinematic: the thesis model, vectorised; mujoco: MJCF physics with a low-level controller."""
+    backend: Literal["kinematic", "mujoco", "warp"] = "kinematic"
+    """kinematic: the thesis model, vectorised; mujoco: MJCF physics with a low-level controller; warp: the same
+    MJCF physics, every environment a world of one batched MuJoCo Warp model (slide rover, flat ground)."""
     scenario: ScenarioName = "exploration"
     """The task (mjswarm/scenarios): exploration (the thesis's: collect targets) or coverage (sweep the free
     ground with the rovers' sensor footprints); its settings are env.scenarios.<name>."""
@@ -141,6 +142,10 @@ class EnvConfig:
             "perturbs the policy's own-position inputs; it needs env.features.position or env.features.coverage "
             f"(both off), got {self.faults.pose_noise}",
         )
+        if self.backend == "warp":
+            require(self.mujoco.rover == "slide" and self.mujoco.world == "flat", "env.backend",
+                    "warp runs the slide rover on flat ground so far (env.mujoco.rover=slide, env.mujoco.world=flat); "
+                    f"got rover {self.mujoco.rover!r} on {self.mujoco.world!r}: use env.backend=mujoco for it")
         if self.backend == "mujoco" and self.mujoco.world == "terrain":
             self.mujoco.terrain.check_map(self.layout.map_size)
         SCENARIOS[self.scenario].check_env(self)
