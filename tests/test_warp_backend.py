@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -28,3 +33,14 @@ def test_warp_reproduces_the_mujoco_backend() -> None:
         np.testing.assert_allclose(rw.obs.lidar, rm.obs.lidar, atol=0.01)
         np.testing.assert_array_equal(rw.info["found"], rm.info["found"])
         np.testing.assert_array_equal(warp_env.targets_alive, mujoco_env.targets_alive)
+
+
+@pytest.mark.slow
+def test_the_gpu_check_benchmark_runs_on_the_cpu(tmp_path: Path) -> None:
+    out = tmp_path / "warp.json"
+    root = Path(__file__).resolve().parents[1]
+    subprocess.run([sys.executable, "scripts/bench_warp.py", "--sizes", "2", "--steps", "1", "--learner-samples", "0",
+                    "--out", str(out)], cwd=root, check=True, timeout=600)
+    data = json.loads(out.read_text())
+    assert data["device"].startswith("cpu") and data["peak_gpu_memory_mib"] is None
+    assert [r["num_envs"] for r in data["rows"]] == [2] and data["rows"][0]["guidance_steps_per_s"] > 0

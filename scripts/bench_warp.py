@@ -1,0 +1,111 @@
+"""Guidance steps per second of the MuJoCo Warp backend (``env.backend: warp``) at several batch sizes, and the
+default learner's agent-samples per second on it: what ``scripts/gpu_check.sh`` records on a CUDA device.
+
+Per batch size E: the slide scene with 7 rovers on flat ground, LIDAR and the task included (the core's rules
+run on the host today), random guidance actions, ``--steps`` timed steps after one warm-up step (the first call
+compiles Warp's kernels, cached afterwards). The learner: a short ``mjswarm-train`` run of the default MAPPO on
+the same backend and device, its samples_per_s from metrics.csv.
+
+    .venv/bin/python scripts/bench_warp.py --sizes 4 16 --steps 2 --learner-samples 0 --out /tmp/warp.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def device_name() -> str:
+    import warp as wp
+
+    device = wp.get_device()
+    return f"{device.alias}: {getattr(device, 'name', platform.processor() or 'cpu')}"
+
+
+def guidance_steps_per_s(num_envs: int, steps: int) -> dict:
+    from mjswarm.config import load_config
+    from mjswarm.envs import make_env
+
+    cfg = load_config("configs/mujoco/slide.yaml", [f"env.num_envs={num_envs}", "env.backend=warp",
+                                                    "env.occupancy=raster"])
+    t0 = time.perf_counter()
+    env = make_env(cfg.env)
+    env.reset(0)
+    rng = np.random.default_rng(0)
+    shape = (num_envs, cfg.env.num_agents, 2)
+    env.step(rng.uniform(-2, 2, shape))  # warm-up: kernel loads, first launches
+    build = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        env.step(rng.uniform(-2, 2, shape))
+    dt = time.perf_counter() - t0
+    env.close()
+    return {"num_envs": num_envs, "env_steps": steps, "seconds": dt, "build_and_warmup_s": build,
+            "guidance_steps_per_s": num_envs * steps / dt}
+
+
+def learner_samples_per_s(samples: int, device: str, num_envs: int) -> float:
+    """The default MAPPO on ``num_envs`` Warp worlds, 16 env steps an iteration."""
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [sys.executable, "-m", "mjswarm.cli.train", "--config", "configs/default.yaml", "--out", f"{tmp}/run",
+               "--device", device, "--set", "env.backend=warp", f"env.num_envs={num_envs}",
+               f"algo.batch_size={num_envs * 7 * 16}", f"train.total_samples={samples}",
+               "train.progress=false", "train.tensorboard=false", "train.final_eval_episodes=0"]
+        subprocess.run(cmd, cwd=ROOT, check=True)
+        with open(f"{tmp}/run/metrics.csv", newline="") as f:
+            rows = list(csv.DictReader(f))
+    later = rows[1:] or rows  # the first iteration includes the kernel loads
+    return float(np.mean([float(r["samples_per_s"]) for r in later]))
+
+
+def gpu_memory_used_mib() -> float | None:
+    """Memory in use on the Warp device now (None on a CPU)."""
+    import warp as wp
+
+    device = wp.get_device()
+    return (device.total_memory - device.free_memory) / 2**20 if device.is_cuda else None
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--sizes", type=int, nargs="+", default=[256, 1024, 4096, 8192], help="batch sizes E")
+    p.add_argument("--steps", type=int, default=5, help="timed guidance steps per size")
+    p.add_argument("--learner-samples", type=int, default=200_000, help="0: skip the learner run")
+    p.add_argument("--learner-envs", type=int, default=1024, help="Warp worlds of the learner run")
+    p.add_argument("--device", default="auto", help="the learner's train.device")
+    p.add_argument("--out", type=Path, default=ROOT / "results" / "benchmarks" / "gpu.json")
+    args = p.parse_args()
+    out = {"device": device_name(), "command": " ".join(sys.argv), "rows": [], "peak_gpu_memory_mib": None}
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+
+    def save() -> None:  # after every measurement: a run cut short by its time limit keeps what it measured
+        args.out.write_text(json.dumps(out, indent=1) + "\n")
+
+    for e in args.sizes:
+        row = guidance_steps_per_s(e, args.steps)
+        row["gpu_memory_used_mib"] = gpu_memory_used_mib()
+        out["rows"].append(row)
+        used = [r["gpu_memory_used_mib"] for r in out["rows"] if r["gpu_memory_used_mib"] is not None]
+        out["peak_gpu_memory_mib"] = max(used) if used else None
+        print(json.dumps(row), flush=True)
+        save()
+    if args.learner_samples:
+        out["learner_agent_samples_per_s"] = learner_samples_per_s(args.learner_samples, args.device,
+                                                                   args.learner_envs)
+        save()
+    print(json.dumps(out, indent=1))
+
+
+if __name__ == "__main__":
+    main()
