@@ -48,7 +48,7 @@ def test_every_scenario_is_registered_covered_and_configured():
             assert getattr(getattr(got.env.scenarios, name), f.name) == value
 
 
-@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("backend", [pytest.param(b, marks=pytest.mark.slow) if b == "warp" else b for b in BACKENDS])
 @pytest.mark.parametrize("name", sorted(SCENARIOS))
 def test_scenario_on_backend(name, backend):
     cfg = load_config(None, [f"env.scenario={name}", f"env.backend={backend}", "env.occupancy=raster",
@@ -82,6 +82,10 @@ def test_scenario_on_backend(name, backend):
             assert lo <= ep[primary] <= hi, (primary, ep)
         if name == "coverage":  # no targets: nothing for the target channel or the markers
             assert env.targets.shape[1] == 0 and (o.lidar[..., 36:72] == 1.0).all() and not o.grid[:, 1].any()
+        if not env.resumable:  # the warp backend keeps no physics state yet: its state is refused
+            with pytest.raises(ValueError, match="does not fit this"):
+                env.load_state_dict(env.state_dict())
+            return
         # the scenario's state resumes bit for bit, an auto-reset included
         state = env.state_dict()
         first = [env.step(a) for a in actions[5:8]]

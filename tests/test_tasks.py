@@ -73,8 +73,8 @@ def test_unknown_and_unavailable_tasks_are_clear_errors():
 
 def test_held_out_evaluation_seeds_are_never_training_seeds():
     # the strides the proof rests on are the ones training and evaluation use
-    assert f"cfg.train.seed + {TRAIN_RESET_STRIDE:_} * counters" in inspect.getsource(
-        __import__("mjswarm.learn.trainer", fromlist=["_train"])._train)
+    assert f"cfg.train.seed + {TRAIN_RESET_STRIDE:_} * self.counters" in inspect.getsource(
+        __import__("mjswarm.learn.trainer", fromlist=["TrainingRun"]).TrainingRun._restore_env)
     from mjswarm.learn import evaluate
 
     assert f"seed + {EVAL_CHUNK_STRIDE} * chunk" in inspect.getsource(evaluate.evaluate)
