@@ -24,10 +24,17 @@ def brute_force_covered(state: FeatureState, tracks: list[np.ndarray]) -> np.nda
     return covered
 
 
+def bin_of(dx: float, dy: float, cfg: FeatureConfig) -> int:
+    """The (sector, ring) bin, sector * rings + ring, of an offset (dx, dy), from the definition."""
+    width = 2 * math.pi / cfg.coverage_sectors
+    sector = int(math.floor((math.atan2(dy, dx) + width / 2) / width)) % cfg.coverage_sectors
+    ring = int(np.searchsorted(cfg.coverage_rings, math.hypot(dx, dy), side="right"))
+    return sector * (len(cfg.coverage_rings) + 1) + ring
+
+
 def brute_force_bins(state: FeatureState, positions: np.ndarray) -> np.ndarray:
     """Uncovered cells per (sector, ring) bin seen from each rover's 1 m tile centre, over the expected count."""
     cfg = state.cfg
-    rings = len(cfg.coverage_rings) + 1
     e, n = positions.shape[:2]
     out = np.zeros((e, n, state.num_bins))
     for i in range(e):
@@ -36,11 +43,7 @@ def brute_force_bins(state: FeatureState, positions: np.ndarray) -> np.ndarray:
             for c, centre in enumerate(state.centres):
                 if state.covered[i, c]:
                     continue
-                dx, dy = centre - origin
-                width = 2 * math.pi / cfg.coverage_sectors
-                sector = int(math.floor((math.atan2(dy, dx) + width / 2) / width)) % cfg.coverage_sectors
-                ring = int(np.searchsorted(cfg.coverage_rings, math.hypot(dx, dy), side="right"))
-                out[i, j, sector * rings + ring] += 1
+                out[i, j, bin_of(*(centre - origin), cfg)] += 1
     return np.minimum(out / state.expected, 1.0)
 
 
@@ -106,14 +109,9 @@ def brute_force_targets(state: FeatureState, positions: np.ndarray, targets: np.
     for pos in tracks:
         known |= (((targets[:, None] - pos[:, :, None]) ** 2).sum(-1) <= cfg.target_memory_radius**2).any(axis=1)
     known &= valid & alive
-    rings = len(cfg.coverage_rings) + 1
     out = np.zeros((*positions.shape[:2], state.num_bins))
-    width = 2 * math.pi / cfg.coverage_sectors
     for e, i, t in np.argwhere(np.broadcast_to(known[:, None, :], (*positions.shape[:2], known.shape[1]))):
-        dx, dy = targets[e, t] - positions[e, i]
-        sector = int(math.floor((math.atan2(dy, dx) + width / 2) / width)) % cfg.coverage_sectors
-        ring = int(np.searchsorted(cfg.coverage_rings, math.hypot(dx, dy), side="right"))
-        out[e, i, sector * rings + ring] += 1
+        out[e, i, bin_of(*(targets[e, t] - positions[e, i]), cfg)] += 1
     return np.minimum(out / cfg.target_memory_scale, 1.0)
 
 

@@ -46,17 +46,27 @@ def count_parameters(module: nn.Module) -> int:
     return sum(p.numel() for p in module.parameters())
 
 
+def add_log_std(actor: nn.Module, cfg: PPOConfig) -> None:
+    """The state-independent log-std of an actor's Gaussian: learned (algo.learn_log_std) or a fixed buffer."""
+    log_std = torch.full((2,), 0.5 * math.log(cfg.action_var))
+    if cfg.learn_log_std:
+        actor.log_std = nn.Parameter(log_std)
+    else:
+        actor.register_buffer("log_std", log_std)
+
+
+def gaussian(mean: torch.Tensor, log_std: torch.Tensor) -> torch.distributions.Normal:
+    # no argument validation: a NaN mean must reach the loss check (NonFiniteLossError), not raise here
+    return torch.distributions.Normal(mean, log_std.exp().expand_as(mean), validate_args=False)
+
+
 class Actor(nn.Module):
     """Policy input (LIDAR, then features) -> mean of a diagonal Gaussian over (dx, dy), deployed as is."""
 
     def __init__(self, obs_dim: int, cfg: PPOConfig) -> None:
         super().__init__()
         self.net = mlp([obs_dim, *cfg.actor_hidden, 2], cfg.activation)
-        log_std = torch.full((2,), 0.5 * math.log(cfg.action_var))
-        if cfg.learn_log_std:
-            self.log_std = nn.Parameter(log_std)
-        else:
-            self.register_buffer("log_std", log_std)
+        add_log_std(self, cfg)
         if cfg.ortho_init:
             orthogonal_init(self.net, self.net[-1], 0.01)
 
@@ -64,9 +74,7 @@ class Actor(nn.Module):
         return self.net(own)
 
     def dist(self, own: torch.Tensor) -> torch.distributions.Normal:
-        mean = self.net(own)
-        # no argument validation: a NaN mean must reach the loss check (NonFiniteLossError), not raise here
-        return torch.distributions.Normal(mean, self.log_std.exp().expand_as(mean), validate_args=False)
+        return gaussian(self.net(own), self.log_std)
 
 
 class RecurrentActor(nn.Module):
@@ -80,11 +88,7 @@ class RecurrentActor(nn.Module):
         self.trunk = mlp([obs_dim, *cfg.actor_hidden], cfg.activation, last_activation=True)
         self.gru = nn.GRU(cfg.actor_hidden[-1], self.memory_size)
         self.head = nn.Linear(self.memory_size, 2)
-        log_std = torch.full((2,), 0.5 * math.log(cfg.action_var))
-        if cfg.learn_log_std:
-            self.log_std = nn.Parameter(log_std)
-        else:
-            self.register_buffer("log_std", log_std)
+        add_log_std(self, cfg)
         if cfg.ortho_init:
             orthogonal_init(self.trunk, None, 1.0)
             orthogonal_init(self.head, self.head, 0.01)
@@ -103,15 +107,12 @@ class RecurrentActor(nn.Module):
         fresh = torch.as_tensor(elapsed == 0, device=memory.device)
         return memory * (~fresh).to(memory.dtype)[:, None, None]
 
-    def _normal(self, mean: torch.Tensor) -> torch.distributions.Normal:
-        return torch.distributions.Normal(mean, self.log_std.exp().expand_as(mean), validate_args=False)
-
     def step(self, own: torch.Tensor, state: torch.Tensor) -> tuple[torch.distributions.Normal, torch.Tensor]:
         """One step: own [..., N, D] and the state it starts from [..., N, H] -> (action distribution, next state)."""
         z = self.trunk(own)
         _, h = self.gru(z.reshape(1, -1, z.shape[-1]), state.reshape(1, -1, self.memory_size))
         h = h.reshape(state.shape)
-        return self._normal(self.head(h)), h
+        return gaussian(self.head(h), self.log_std), h
 
     def unroll(self, own: torch.Tensor, state: torch.Tensor, starts: torch.Tensor) -> torch.distributions.Normal:
         """A sequence: own [L, B, N, D] from the states [B, N, H] before its first step, memory zeroed at the
@@ -128,7 +129,7 @@ class RecurrentActor(nn.Module):
                 h = h * (~starts[lo]).to(h.dtype).repeat_interleave(n)[None, :, None]
             seq, h = self.gru(z[lo:hi], h)
             out.append(seq)
-        return self._normal(self.head(torch.cat(out).reshape(length, b, n, self.memory_size)))
+        return gaussian(self.head(torch.cat(out).reshape(length, b, n, self.memory_size)), self.log_std)
 
 
 def build_actor(cfg: PPOConfig, obs_dim: int) -> Actor | RecurrentActor:
