@@ -89,50 +89,40 @@ class WarpSwarmEnv(SwarmEnv):
         self._lidar_setup(cfg)
 
     # ----------------------------------------------------------------- layouts
-    def _write_layout(self, i: int) -> None:
-        """World ``i`` takes its layout: rocks (pose and size), markers, rover starts, servo goals at rest."""
-        wp = self.wp
-        layout = self.layouts[i]
-        geom_xpos = self.data.geom_xpos.numpy()
-        size = self.model.geom_size.numpy()
-        aabb = self.model.geom_aabb.numpy()
-        rbound = self.model.geom_rbound.numpy()
-        k = len(layout.obstacles)
-        geom_xpos[i, self.rocks, 2] = PARK_Z
-        if k:
-            r = layout.obstacles
-            half = np.stack([(r[:, 2] - r[:, 0]) / 2, (r[:, 3] - r[:, 1]) / 2,
-                             np.full(k, self.rock_height / 2)], axis=1)
-            g = self.rocks[:k]
-            geom_xpos[i, g] = np.stack([(r[:, 0] + r[:, 2]) / 2, (r[:, 1] + r[:, 3]) / 2, half[:, 2]], axis=1)
-            size[i, g] = half
-            aabb[i, g, 1] = half
-            rbound[i, g] = np.linalg.norm(half, axis=1)
-        t = len(layout.targets)
-        geom_xpos[i, self.markers, 2] = PARK_Z
-        if t:
-            geom_xpos[i, self.markers[:t], :2] = layout.targets
-            geom_xpos[i, self.markers[:t], 2] = self.marker_z
-        self.data.geom_xpos.assign(wp.array(geom_xpos, dtype=self.data.geom_xpos.dtype))
-        for name, value in (("geom_size", size), ("geom_aabb", aabb), ("geom_rbound", rbound)):
-            field = getattr(self.model, name)
-            field.assign(wp.array(value, dtype=field.dtype))
-
     def _initialize_episodes(self, env_ids: np.ndarray) -> None:
+        """The worlds in ``env_ids`` take their layouts (rocks' poses and sizes, markers, rover starts, servo goals
+        at rest): every batched array is read and written back once for all of them, not once per world."""
         if len(env_ids) == 0:
             return
         mask = np.zeros(self.num_envs, dtype=bool)
         mask[env_ids] = True
         self.mjw.reset_data(self.model, self.data, reset=self.wp.array(mask, dtype=bool))
-        qpos, ctrl = self.data.qpos.numpy(), self.data.ctrl.numpy()
-        for i in env_ids:
-            self._write_layout(int(i))
+        geom_xpos, qpos, ctrl = self.data.geom_xpos.numpy(), self.data.qpos.numpy(), self.data.ctrl.numpy()
+        size, aabb, rbound = (getattr(self.model, f).numpy() for f in ("geom_size", "geom_aabb", "geom_rbound"))
+        for i in np.asarray(env_ids, dtype=np.int64):
+            layout = self.layouts[i]
+            geom_xpos[i, self.rocks, 2] = PARK_Z
+            k = len(layout.obstacles)
+            if k:
+                r, g = layout.obstacles, self.rocks[:k]
+                half = np.stack([(r[:, 2] - r[:, 0]) / 2, (r[:, 3] - r[:, 1]) / 2,
+                                 np.full(k, self.rock_height / 2)], axis=1)
+                geom_xpos[i, g] = np.stack([(r[:, 0] + r[:, 2]) / 2, (r[:, 1] + r[:, 3]) / 2, half[:, 2]], axis=1)
+                size[i, g], aabb[i, g, 1], rbound[i, g] = half, half, np.linalg.norm(half, axis=1)
+            t = len(layout.targets)
+            geom_xpos[i, self.markers, 2] = PARK_Z
+            if t:
+                geom_xpos[i, self.markers[:t], :2] = layout.targets
+                geom_xpos[i, self.markers[:t], 2] = self.marker_z
             q = self.positions[i] - self.home
             qpos[i, self.qpos_x], qpos[i, self.qpos_y] = q[:, 0], q[:, 1]
             ctrl[i] = 0.0
             ctrl[i, self._servo_x], ctrl[i, self._servo_y] = q[:, 0], q[:, 1]
-        self._assign("qpos", qpos)
-        self._assign("ctrl", ctrl)
+        for name, value in (("geom_xpos", geom_xpos), ("qpos", qpos), ("ctrl", ctrl)):
+            self._assign(name, value)
+        for name, value in (("geom_size", size), ("geom_aabb", aabb), ("geom_rbound", rbound)):
+            field = getattr(self.model, name)
+            field.assign(self.wp.array(value, dtype=field.dtype))
         self.mjw.forward(self.model, self.data)
 
     def _assign(self, name: str, value: np.ndarray) -> None:
