@@ -11,11 +11,20 @@ Gymnasium view. Each rover observes its own policy input (LIDAR, then ``env.feat
 own reward (``env.reward_type``); all rovers end together, so ``agents`` empties when the episode does.
 Rewards are per rover; ``infos`` carry each rover's position, targets found and collision flag (after reset
 too: none found, no collision), so TorchRL's ``PettingZooWrapper`` takes it as it is.
+
+A deployed mjswarm policy drives the view through ``PolicyAgents``, which carries a recurrent policy's memory
+from step to step and restarts it with each episode:
+
+    agents = PolicyAgents(load_policy("results/baselines/policies/thesis_rich_ippo_s0.pt"))
+    obs, _ = env.reset(seed=0)
+    agents.reset()
+    while env.agents:
+        obs, rewards, terms, truncs, infos = env.step(agents.act(obs))
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
@@ -24,7 +33,10 @@ from pettingzoo import ParallelEnv
 from mjswarm.envs.config import EnvConfig
 from mjswarm.gym_env import one_swarm, policy_input_box
 
-__all__ = ["ExplorationParallelEnv", "parallel_env"]
+if TYPE_CHECKING:
+    from mjswarm.learn.policy import Policy
+
+__all__ = ["ExplorationParallelEnv", "PolicyAgents", "parallel_env"]
 
 
 class ExplorationParallelEnv(ParallelEnv):
@@ -103,3 +115,25 @@ def parallel_env(task: str | None = None, **overrides: Any) -> ExplorationParall
     the environment defaults), with keyword arguments as ``EnvConfig`` fields over it (sections as dicts,
     e.g. ``layout={"mode": "rich"}``, ``mujoco={"rover": "diffdrive"}``)."""
     return ExplorationParallelEnv(None, task, **overrides)
+
+
+class PolicyAgents:
+    """A deployed ``Policy`` acting for every rover of one PettingZoo swarm: ``reset()`` where an episode starts,
+    then ``act(observations)`` once per step; the actions are ``Policy.act``'s on the raw environment."""
+
+    def __init__(self, policy: Policy, deterministic: bool = True) -> None:
+        self.policy = policy
+        self.deterministic = deterministic
+        self._elapsed = np.zeros(1, dtype=np.int64)
+
+    def reset(self) -> None:
+        """The next ``act`` starts an episode: a recurrent policy's memory restarts."""
+        self._elapsed[:] = 0
+
+    def act(self, observations: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """Every agent's action from every agent's observation (``rover_0`` .. in order)."""
+        agents = sorted(observations, key=lambda a: int(a.rsplit("_", 1)[1]))
+        inputs = np.stack([observations[a] for a in agents])[None]
+        actions = self.policy.act_on(inputs, self._elapsed, self.deterministic)[0]
+        self._elapsed += 1
+        return {a: actions[i].astype(np.float32) for i, a in enumerate(agents)}

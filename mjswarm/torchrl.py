@@ -11,8 +11,9 @@ bounded by ``max_action``, ``("rover", "reward")`` [E, N, 1] and ``("rover", "do
 a swarm end together) and, where the environment computes it, the critic's occupancy grid as ``"state"``
 [E, C, H, W]. A finished swarm stays done until it is reset: ``_reset`` with a ``"_reset"`` mask (at the root or
 in the group) starts new episodes in the masked swarms only, each from its own layout stream
-(``SwarmEnv.reset_envs``), as the collectors' ``step_and_maybe_reset`` asks. ``set_seed(s)``: the next full
-reset is ``SwarmEnv.reset(s)``, so a seed gives the same rollouts as the raw environment.
+(``SwarmEnv.reset_envs``; all of them when the mask holds all), as the collectors' ``step_and_maybe_reset``
+asks. ``set_seed(s)``: the next full reset (one without a mask) is ``SwarmEnv.reset(s)``, so a seed gives the same
+rollouts as the raw environment. A deployed policy acts here through ``mjswarm.torchrl_policy.PolicyModule``.
 
 The swarms step in this process (``env.workers`` must be 1); tensors are moved to ``device``.
 """
@@ -85,7 +86,7 @@ class SwarmTorchRLEnv(EnvBase):
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:
         mask = self._reset_mask(tensordict)
-        if mask is None or mask.all():
+        if mask is None:  # a masked reset, all swarms included, continues each swarm's own layout stream
             seed = self._next_seed if self._next_seed is not None else int(self._rng.integers(2**31))
             self._next_seed = None
             obs = self.swarm.reset(seed)

@@ -42,15 +42,26 @@ class Policy:
     def act(self, obs: Observation, deterministic: bool = True) -> np.ndarray:
         """Actions [E, N, 2]: the Gaussian mean (deployment) or a sample from it. A recurrent actor carries its
         memory from call to call (one call per step of the same batch), starting afresh with each episode."""
-        own = torch.as_tensor(obs.policy_input(), device=self.device)
-        if hasattr(self.actor, "carried"):  # an actor with memory (RecurrentActor)
-            dist, self.memory = self.actor.step(own, self.actor.carried(self.memory, obs.elapsed, own.shape[1]))
+        return self.act_on(obs.policy_input(), obs.elapsed, deterministic)
+
+    @torch.no_grad()
+    def act_on(self, inputs: np.ndarray, elapsed: np.ndarray | None, deterministic: bool = True) -> np.ndarray:
+        """``act`` over the arrays an observation holds: the policy inputs [E, N, D] and the steps each
+        environment is into its episode [E] (0: it starts; only a recurrent actor reads it)."""
+        own = torch.as_tensor(inputs, device=self.device)
+        if self.recurrent:
+            dist, self.memory = self.actor.step(own, self.actor.carried(self.memory, elapsed, own.shape[1]))
         else:
             dist = self.actor.dist(own)
         if deterministic:
             return dist.mean.cpu().numpy()
         noise = torch.randn(dist.mean.shape, generator=self.gen).to(self.device)
         return (dist.mean + dist.stddev * noise).cpu().numpy()
+
+    @property
+    def recurrent(self) -> bool:
+        """The actor has memory (``RecurrentActor``: ``carried``, ``step``, ``initial_state``)."""
+        return hasattr(self.actor, "carried")
 
 
 def load_policy(path: str | Path, device: str | torch.device = "cpu") -> Policy:
