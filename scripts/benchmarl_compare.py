@@ -10,8 +10,16 @@ the way ``mjswarm-bench`` plays mjswarm's own policies. Each (algorithm, seed) w
 when it finishes (a rerun skips finished ones); OUT/summary.json has training samples/s and the primary metric
 (mean and 95% CI over seeds x episodes) per algorithm.
 
+A killed training resumes: BenchMARL checkpoints every --checkpoint-batches collected batches (its own
+``checkpoint_interval``, the last one kept) under OUT/benchmarl/ALGO_sSEED, and a rerun restores the newest
+(``restore_file``): losses, optimisers, replay buffer, collector and frame count. BenchMARL does not keep its
+random state there, so a resumed run is not bit-identical to an uninterrupted one. Training time is BenchMARL's
+``total_time`` (its iterations' wall time, summed over the sessions). The trained policy's weights go to
+OUT/policies/ALGO_sSEED.pt (``load_trained_policy`` rebuilds it); the BenchMARL folders hold no result.
+
     .venv/bin/python scripts/benchmarl_compare.py --out results/benchmarl [--task thesis_rich]
         [--algorithms mappo ippo masac] [--seeds 0 1 2] [--samples 5000000] [--envs 16] [--episodes N]
+        [--checkpoint-batches 20]
 """
 
 from __future__ import annotations
@@ -20,7 +28,6 @@ import argparse
 import json
 import os
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
@@ -58,43 +65,89 @@ class BenchmarlPolicy:
             return self.module(td).get((GROUP, "action")).numpy().astype(np.float64)
 
 
-def train_and_score(task: str, algorithm: str, seed: int, samples: int, envs: int, episodes: int | None,
-                    folder: Path) -> dict[str, Any]:
-    spec = get_task(task)
-    env_cfg = spec.env_config()
+def latest_checkpoint(folder: Path) -> Path | None:
+    """The newest BenchMARL checkpoint under ``folder`` (FOLDER/EXPERIMENT/checkpoints/checkpoint_FRAMES.pt)."""
+    found = sorted(folder.glob("*/checkpoints/checkpoint_*.pt"), key=lambda p: int(p.stem.rsplit("_", 1)[1]))
+    return found[-1] if found else None
+
+
+def experiment_config(task: str, algorithm: str, samples: int, envs: int, folder: Path,
+                      checkpoint_batches: int) -> ExperimentConfig:
+    """BenchMARL's experiment defaults with the budget, the batch (one episode per environment), the CPU and
+    checkpoints every ``checkpoint_batches`` batches under ``folder`` (restoring the newest there)."""
+    env_cfg = get_task(task).env_config()
     frames = max(1, samples // env_cfg.num_agents)  # BenchMARL counts env steps of the whole swarm
     config = ExperimentConfig.get_from_yaml()
     config.sampling_device = config.train_device = config.buffer_device = "cpu"
     config.max_n_frames = frames
-    batch = envs * env_cfg.max_steps
+    per_batch = min(envs * env_cfg.max_steps, frames)
     if algorithm in ON_POLICY:
-        config.on_policy_collected_frames_per_batch = min(batch, frames)
+        config.on_policy_collected_frames_per_batch = per_batch
         config.on_policy_n_envs_per_worker = envs
-        config.on_policy_minibatch_size = min(config.on_policy_minibatch_size,
-                                              config.on_policy_collected_frames_per_batch)
+        config.on_policy_minibatch_size = min(config.on_policy_minibatch_size, per_batch)
     else:
-        config.off_policy_collected_frames_per_batch = min(batch, frames)
+        config.off_policy_collected_frames_per_batch = per_batch
         config.off_policy_n_envs_per_worker = envs
-    config.evaluation = False  # scored below under the task's protocol instead
+    config.evaluation = False  # scored under the task's protocol instead
     config.loggers = []
     config.create_json = False
-    config.checkpoint_interval = 0
+    config.checkpoint_interval = per_batch * checkpoint_batches
+    config.checkpoint_at_end = False
+    config.keep_checkpoints_num = 1
     folder.mkdir(parents=True, exist_ok=True)
     config.save_folder = str(folder)
-    experiment = Experiment(
+    restore = latest_checkpoint(folder)
+    if restore is not None:
+        config.restore_file = str(restore)
+    return config
+
+
+def build_experiment(task: str, algorithm: str, seed: int, config: ExperimentConfig) -> Experiment:
+    return Experiment(
         task=MjswarmTask[task.upper()].get_task({"occupancy_grid": False}),
         algorithm_config=ALGORITHMS[algorithm].get_from_yaml(), model_config=MlpConfig.get_from_yaml(),
         critic_model_config=MlpConfig.get_from_yaml(), seed=seed, config=config)
-    start = time.perf_counter()
-    experiment.run()
-    train_s = time.perf_counter() - start
+
+
+def score(policy: BenchmarlPolicy, task: str, episodes: int | None) -> list[float]:
+    """The policy's primary metric per episode under the task's protocol (its held-out seed, deterministic)."""
+    spec = get_task(task)
     protocol = spec.protocol
-    result = evaluate(BenchmarlPolicy(experiment.policy), env_cfg, episodes or protocol.episodes, seed=protocol.seed)
-    values = [r[protocol.metric] for r in result.records]
-    return {"task": task, "algorithm": algorithm, "seed": seed, "agent_samples": experiment.total_frames *
-            env_cfg.num_agents, "train_s": round(train_s, 1),
-            "agent_samples_per_s": round(experiment.total_frames * env_cfg.num_agents / train_s, 1),
-            "metric": protocol.metric, "episodes": values, "mean": float(np.mean(values))}
+    result = evaluate(policy, spec.env_config(), episodes or protocol.episodes, seed=protocol.seed)
+    return [float(r[protocol.metric]) for r in result.records]
+
+
+def train_and_score(task: str, algorithm: str, seed: int, samples: int, envs: int, episodes: int | None,
+                    folder: Path, policy_file: Path, checkpoint_batches: int = 20) -> dict[str, Any]:
+    """Train (resuming from ``folder``'s newest checkpoint), save the policy's weights to ``policy_file``, score
+    it; the finished run's checkpoints are deleted."""
+    config = experiment_config(task, algorithm, samples, envs, folder, checkpoint_batches)
+    if config.restore_file is not None:
+        print(f"{algorithm} seed {seed}: resuming from {config.restore_file}", file=sys.stderr, flush=True)
+    experiment = build_experiment(task, algorithm, seed, config)
+    resumed_frames = experiment.total_frames
+    experiment.run()
+    policy_file.parent.mkdir(parents=True, exist_ok=True)
+    partial = policy_file.with_suffix(".partial")
+    torch.save(experiment.policy.state_dict(), partial)
+    partial.replace(policy_file)
+    for checkpoint in folder.glob("*/checkpoints/checkpoint_*.pt"):
+        checkpoint.unlink()
+    values = score(BenchmarlPolicy(experiment.policy), task, episodes)
+    n = get_task(task).env_config().num_agents
+    return {"task": task, "algorithm": algorithm, "seed": seed, "agent_samples": experiment.total_frames * n,
+            "train_s": round(experiment.total_time, 1),
+            "agent_samples_per_s": round(experiment.total_frames * n / experiment.total_time, 1),
+            "resumed_from_agent_samples": resumed_frames * n, "policy": str(policy_file),
+            "metric": get_task(task).protocol.metric, "episodes": values, "mean": float(np.mean(values))}
+
+
+def load_trained_policy(task: str, algorithm: str, policy_file: Path, folder: Path) -> BenchmarlPolicy:
+    """A policy ``train_and_score`` saved, in a fresh BenchMARL experiment of the same configs (built in
+    ``folder``, never trained); the weights load with ``weights_only=True``."""
+    experiment = build_experiment(task, algorithm, 0, experiment_config(task, algorithm, 1, 1, folder, 1))
+    experiment.policy.load_state_dict(torch.load(policy_file, weights_only=True))
+    return BenchmarlPolicy(experiment.policy)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -106,6 +159,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--samples", type=int, default=5_000_000, help="agent-samples per training (the IPPO baselines')")
     p.add_argument("--envs", type=int, default=16, help="environments per collector (mjswarm's default)")
     p.add_argument("--episodes", type=int, help="evaluation episodes (default: the task's protocol)")
+    p.add_argument("--checkpoint-batches", type=int, default=20,
+                   help="collected batches between checkpoints (a rerun resumes from the newest)")
     args = p.parse_args(argv)
     torch.set_num_threads(int(os.environ.get("MJSWARM_TORCH_THREADS", "1")))
     out = Path(args.out)
@@ -116,7 +171,8 @@ def main(argv: list[str] | None = None) -> int:
             if path.is_file():
                 continue
             record = train_and_score(args.task, algorithm, seed, args.samples, args.envs, args.episodes,
-                                     out / "benchmarl" / f"{algorithm}_s{seed}")
+                                     out / "benchmarl" / f"{algorithm}_s{seed}",
+                                     out / "policies" / f"{algorithm}_s{seed}.pt", args.checkpoint_batches)
             given = argv if argv is not None else sys.argv[1:]
             record["command"] = " ".join([".venv/bin/python scripts/benchmarl_compare.py", *given])
             atomic_write_text(path, json.dumps(record, indent=1) + "\n")

@@ -72,3 +72,34 @@ def test_compare_script_trains_scores_and_resumes(tmp_path, monkeypatch):
     stamp = (tmp_path / "runs" / "ippo_s0.json").stat().st_mtime_ns
     assert benchmarl_compare.main(args) == 0  # finished runs are kept, not trained again
     assert (tmp_path / "runs" / "ippo_s0.json").stat().st_mtime_ns == stamp
+
+
+def test_compare_script_resumes_a_killed_training_and_saves_a_policy_that_reloads(tmp_path, monkeypatch):
+    """A training killed right after its second checkpoint (of 4 batches) continues from it when rerun: 2 batches'
+    frames restored, 2 trained, not 4; the saved policy reloads into a fresh experiment and plays the same
+    episode; the finished run's checkpoints are gone."""
+    from pathlib import Path
+
+    from benchmarl.experiment import Experiment
+
+    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[1] / "scripts"))
+    import benchmarl_compare
+
+    folder, policy_file = tmp_path / "ippo_s0", tmp_path / "policies" / "ippo_s0.pt"
+    batch = 2 * 100 * 7  # 2 environments x one 100-step episode x 7 rovers: agent-samples per collected batch
+    save = Experiment._save_experiment
+
+    def killed_after_the_second(self):
+        save(self)
+        if self.total_frames == 400:  # frames: swarm steps
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(Experiment, "_save_experiment", killed_after_the_second)
+    with pytest.raises(KeyboardInterrupt):
+        benchmarl_compare.train_and_score("thesis_rich", "ippo", 0, 4 * batch, 2, 1, folder, policy_file, 1)
+    assert benchmarl_compare.latest_checkpoint(folder).stem == "checkpoint_400" and not policy_file.exists()
+    run = benchmarl_compare.train_and_score("thesis_rich", "ippo", 0, 4 * batch, 2, 1, folder, policy_file, 1)
+    assert run["resumed_from_agent_samples"] == 2 * batch and run["agent_samples"] == 4 * batch
+    assert benchmarl_compare.latest_checkpoint(folder) is None and policy_file.is_file()
+    policy = benchmarl_compare.load_trained_policy("thesis_rich", "ippo", policy_file, tmp_path / "reload")
+    assert benchmarl_compare.score(policy, "thesis_rich", 1) == run["episodes"]
