@@ -25,8 +25,9 @@ VARIANTS = {
                               "env.layout.mode=rich"],
     "mujoco-diffdrive": ["env.backend=mujoco", "env.mujoco.rover=diffdrive", "env.occupancy=raster"],
     "warp-slide": ["env.backend=warp", "env.mujoco.rover=slide"],
+    "warp-diffdrive": ["env.backend=warp", "env.mujoco.rover=diffdrive", "env.occupancy=raster"],
 }
-SLOW = {"warp-slide"}
+SLOW = {"warp-slide", "warp-diffdrive"}
 """Variants that compile kernels on first use (MuJoCo Warp: ~1-2 min on a CPU, then cached)."""
 
 

@@ -19,9 +19,11 @@ SETS = ["env.num_envs=4", "env.occupancy_grid=false", "algo.name=ippo", "env.occ
 
 
 @pytest.mark.slow
-def test_warp_reproduces_the_mujoco_backend() -> None:
-    mujoco_env = make_env(load_config("configs/mujoco/slide.yaml", SETS).env)
-    warp_env = make_env(load_config("configs/mujoco/slide.yaml", [*SETS, "env.backend=warp"]).env)
+@pytest.mark.parametrize("rover", ["slide", "diffdrive"])
+def test_warp_reproduces_the_mujoco_backend(rover: str) -> None:
+    sets = [*SETS, "env.occupancy=raster"] if rover == "diffdrive" else SETS
+    mujoco_env = make_env(load_config(f"configs/mujoco/{rover}.yaml", sets).env)
+    warp_env = make_env(load_config(f"configs/mujoco/{rover}.yaml", [*sets, "env.backend=warp"]).env)
     om, ow = mujoco_env.reset(3), warp_env.reset(3)
     np.testing.assert_array_equal(mujoco_env.positions, warp_env.positions)
     np.testing.assert_allclose(om.lidar, ow.lidar, atol=0.01)
@@ -30,7 +32,13 @@ def test_warp_reproduces_the_mujoco_backend() -> None:
         actions = rng.uniform(-1, 1, (4, 7, 2))
         rm, rw = mujoco_env.step(actions), warp_env.step(actions)
         np.testing.assert_allclose(warp_env.positions, mujoco_env.positions, atol=0.05)
-        np.testing.assert_allclose(rw.obs.lidar, rm.obs.lidar, atol=0.01)
+        if rover == "slide":
+            np.testing.assert_allclose(rw.obs.lidar, rm.obs.lidar, atol=0.01)
+        else:
+            # diffdrive poses part by up to ~1 cm over a 1.5 s guidance step (float32 physics, Warp's own
+            # colliders), enough for a beam that grazes a marker's or rock's edge to hit on one backend only
+            off = np.abs(rw.obs.lidar - rm.obs.lidar) > 0.01
+            assert off.sum() <= 2, f"{off.sum()} of {off.size} beams differ by more than 0.01"
         np.testing.assert_array_equal(rw.info["found"], rm.info["found"])
         np.testing.assert_array_equal(warp_env.targets_alive, mujoco_env.targets_alive)
 
@@ -44,3 +52,36 @@ def test_the_gpu_check_benchmark_runs_on_the_cpu(tmp_path: Path) -> None:
     data = json.loads(out.read_text())
     assert data["device"].startswith("cpu") and data["peak_gpu_memory_mib"] is None
     assert [r["num_envs"] for r in data["rows"]] == [2] and data["rows"][0]["guidance_steps_per_s"] > 0
+
+
+@pytest.mark.slow
+def test_rover_contacts_come_from_the_physics_as_on_the_mujoco_backend() -> None:
+    """Two rovers driven into each other, three pressed together, one alone: the same flags and pair counts
+    on both backends; a pair that brushes past and ends apart is flagged (the centre-distance rule would not)."""
+    from helpers import make_layout
+
+    sets = ["env.num_envs=3", "env.num_agents=4", "env.occupancy_grid=false", "algo.name=ippo",
+            "env.occupancy=raster"]
+    envs = [make_env(load_config("configs/mujoco/slide.yaml", [*sets, f"env.backend={b}"]).env)
+            for b in ("mujoco", "warp")]
+    far = [[95.0, 5.0]]
+    layouts = [make_layout([[48.0, 50.0], [52.0, 50.0], [20.0, 20.0], [80.0, 80.0]], targets=far),
+               make_layout([[47.5, 50.0], [52.5, 50.0], [50.0, 54.0], [20.0, 80.0]], targets=far),
+               make_layout([[49.0, 50.0], [50.0, 52.0], [20.0, 20.0], [80.0, 80.0]], targets=far)]
+    actions = np.zeros((3, 4, 2))
+    actions[0, 0], actions[0, 1] = [2.0, 0.0], [-2.0, 0.0]  # head on
+    actions[1, 0], actions[1, 1], actions[1, 2] = [1.5, 1.0], [-1.5, 1.0], [0.0, -2.0]  # three into one spot
+    actions[2, 0] = [2.0, 0.0]  # brushes past rover 1 (2 m apart across, shells 2.1 m wide) and ends 2.2 m from it
+    results = []
+    for env in envs:
+        for i, layout in enumerate(layouts):
+            env.set_layout(i, layout)
+        results.append(env.step(actions))
+    for key in ("collided", "agent_collisions"):
+        np.testing.assert_array_equal(results[1].info[key], results[0].info[key], err_msg=key)
+    assert results[1].info["collided"][0].tolist() == [True, True, False, False]
+    assert results[1].info["collided"][1, :3].all() and results[1].info["agent_collisions"][1] >= 2
+    assert results[1].info["collided"][2].tolist() == [True, True, False, False]
+    assert np.linalg.norm(np.diff(envs[1].positions[2, :2], axis=0)) > envs[1].cfg.collision_radius
+    for env in envs:
+        env.close()

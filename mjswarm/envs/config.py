@@ -143,9 +143,9 @@ class EnvConfig:
             f"(both off), got {self.faults.pose_noise}",
         )
         if self.backend == "warp":
-            require(self.mujoco.rover == "slide" and self.mujoco.world == "flat", "env.backend",
-                    "warp runs the slide rover on flat ground so far (env.mujoco.rover=slide, env.mujoco.world=flat); "
-                    f"got rover {self.mujoco.rover!r} on {self.mujoco.world!r}: use env.backend=mujoco for it")
+            require(self.mujoco.world == "flat", "env.backend",
+                    "warp runs either rover on flat ground so far (env.mujoco.world=flat); got world "
+                    f"{self.mujoco.world!r}: use env.backend=mujoco for it")
         if self.backend == "mujoco" and self.mujoco.world == "terrain":
             self.mujoco.terrain.check_map(self.layout.map_size)
         SCENARIOS[self.scenario].check_env(self)

@@ -1,16 +1,19 @@
 """The MuJoCo Warp backend of ``SwarmEnv`` (``env.backend: warp``): all E environments as the worlds of one
 batched MuJoCo Warp model, built from the same MJCF as the ``mujoco`` backend.
 
-One scene is compiled at the layout generator's capacity (its most rocks and targets); each world's layout
-is written into the batch: rocks and markers are static world-body geoms, so their poses live in
-``Data.geom_xpos`` per world (MuJoCo Warp computes static poses once and keeps what is written there) and the
-rocks' sizes in the batched ``geom_size`` / ``geom_aabb`` / ``geom_rbound``; unused slots and collected markers
-are parked below the ground, out of every beam and every contact. Guidance steps set the slide servos' goals and
-step every world at once; contact flags come from the scene's contact sensors; the LIDAR is three batched
-``mjw.rays`` calls (one per channel, each beam excluding its own rover). The task rules stay in the core.
+One scene is compiled at the layout generator's capacity (its most rocks and targets); each world's layout is
+written into the batch (its rovers placed at rest on a host MjData as ``World.reset`` places them, then copied in):
+rocks and markers are static world-body geoms, so their poses live in ``Data.geom_xpos`` per world (MuJoCo Warp
+computes static poses once and keeps what is written there) and the rocks' sizes in the batched ``geom_size`` /
+``geom_aabb`` / ``geom_rbound``; unused slots and collected markers are parked below the ground, out of every beam
+and every contact. Guidance steps set the slide servos' goals (or the diffdrive controller's commands) and step
+every world at once; obstacle and rover-rover contact flags come from the scene's contact sensors at every physics
+step, as on the ``mujoco`` backend; the LIDAR is three batched ``mjw.rays`` calls (one per channel, each beam
+excluding its own rover). The task rules stay in the core.
 
-Supported: the slide rover on flat ground. Not yet: diffdrive, terrain, the rendered occupancy (the raster
-serves), resume of the physics state.
+Supported: both rovers on flat ground (the diffdrive rover's go-to-goal controller computes its commands on the
+host before each control period, over every world at once, as ``guidance.update_controllers`` does). Not yet:
+terrain, the rendered occupancy (the raster serves), resume of the physics state.
 """
 
 from __future__ import annotations
@@ -18,10 +21,12 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import mujoco
 import numpy as np
 
 from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.core import GuidanceOutcome, SwarmEnv
+from mjswarm.envs.mujoco.controller import make_controller
 from mjswarm.envs.mujoco.scene import build_scene
 from mjswarm.layout import Layout
 from mjswarm.sensing.lidar import beam_directions
@@ -66,8 +71,6 @@ class WarpSwarmEnv(SwarmEnv):
     def __init__(self, cfg: EnvConfig, autoreset: bool = True) -> None:
         super().__init__(cfg, autoreset)
         self.mj = cfg.mujoco
-        if self.mj.rover != "slide" or self.mj.world != "flat":
-            raise ValueError("env.backend=warp supports env.mujoco.rover=slide on env.mujoco.world=flat so far")
         self.wp, self.mjw = wp, mjw = _warp()
         e = self.num_envs
         num_targets, num_rocks = self.targets.shape[1], self.obstacles.shape[1]
@@ -77,15 +80,28 @@ class WarpSwarmEnv(SwarmEnv):
         mjm = scene.model
         self.host_model = mjm
         self.model = mjw.put_model(mjm, batch_sizes={"geom_size": e, "geom_aabb": e, "geom_rbound": e})
-        self.data = mjw.make_data(mjm, nworld=e, nconmax=64 * e, njmax=64)
+        self.scratch = mujoco.MjData(mjm)
+        """Host data where each world's start state is composed (rovers placed, controller commands) before it is
+        written into the batch."""
+        # room per world for twice the rovers' contacts at rest (diffdrive wheels and casters; 4 constraint rows
+        # each in a pyramidal cone of condim 3) plus rocks and other rovers
+        index.rovers.place(self.scratch, capacity_layout(cfg, 0, 0).agents, np.zeros(self.num_agents))
+        mujoco.mj_forward(mjm, self.scratch)
+        rest = self.scratch.ncon
+        self.data = mjw.make_data(mjm, nworld=e, nconmax=(2 * rest + 32) * e, njmax=8 * rest + 64)
         self.rocks, self.markers = index.rocks, index.targets
         self.rock_height = self.mj.rock_height
         self.marker_z = float(mjm.geom_pos[self.markers[0], 2]) if len(self.markers) else 0.0
         rovers = index.rovers
-        self.home = rovers.home[:, :2].copy()
-        self.qpos_x, self.qpos_y = rovers.qpos, rovers.qpos + 1
-        self._servo_x, self._servo_y = rovers.actuators[:, 0], rovers.actuators[:, 1]
+        self.rover_bodies = rovers.bodies
+        self.controller = make_controller(mjm, rovers, self.mj)
+        self.goals = np.zeros((e, self.num_agents, 2))
+        """Each world's guidance setpoints [E, N, 2] (the go-to-goal controller's goals)."""
         self.obstacle_sensors, self.shell_sensors = index.obstacle_sensors, index.shell_sensors
+        shells = rovers.shells
+        self._shell_reach = mjm.geom_size[shells, 0] + mjm.geom_margin[shells] + 1e-3
+        """Per rover, how far from its centre its upright cylinder shell reaches another: radius, contact margin
+        and 1 mm for float32 poses."""
         self._lidar_setup(cfg)
 
     # ----------------------------------------------------------------- layouts
@@ -98,6 +114,8 @@ class WarpSwarmEnv(SwarmEnv):
         mask[env_ids] = True
         self.mjw.reset_data(self.model, self.data, reset=self.wp.array(mask, dtype=bool))
         geom_xpos, qpos, ctrl = self.data.geom_xpos.numpy(), self.data.qpos.numpy(), self.data.ctrl.numpy()
+        act = self.data.act.numpy()
+        mjm, rovers, centre = self.host_model, self.index.rovers, np.array(self.map_size) / 2
         size, aabb, rbound = (getattr(self.model, f).numpy() for f in ("geom_size", "geom_aabb", "geom_rbound"))
         for i in np.asarray(env_ids, dtype=np.int64):
             layout = self.layouts[i]
@@ -114,16 +132,23 @@ class WarpSwarmEnv(SwarmEnv):
             if t:
                 geom_xpos[i, self.markers[:t], :2] = layout.targets
                 geom_xpos[i, self.markers[:t], 2] = self.marker_z
-            q = self.positions[i] - self.home
-            qpos[i, self.qpos_x], qpos[i, self.qpos_y] = q[:, 0], q[:, 1]
-            ctrl[i] = 0.0
-            ctrl[i, self._servo_x], ctrl[i, self._servo_y] = q[:, 0], q[:, 1]
-        for name, value in (("geom_xpos", geom_xpos), ("qpos", qpos), ("ctrl", ctrl)):
+            d = self.scratch  # the rovers' rest state, as World.reset composes it on the mujoco backend
+            mujoco.mj_resetData(mjm, d)
+            away = self.positions[i] - centre
+            rovers.place(d, self.positions[i], np.arctan2(away[:, 1], away[:, 0]))  # diffdrive: facing outwards
+            self.controller.set_goal(d, self.positions[i])
+            self.goals[i] = self.positions[i]
+            qpos[i], act[i], ctrl[i] = d.qpos, d.act, d.ctrl
+        for name, value in (("geom_xpos", geom_xpos), ("qpos", qpos), ("act", act), ("ctrl", ctrl)):
             self._assign(name, value)
         for name, value in (("geom_size", size), ("geom_aabb", aabb), ("geom_rbound", rbound)):
             field = getattr(self.model, name)
             field.assign(self.wp.array(value, dtype=field.dtype))
-        self.mjw.forward(self.model, self.data)
+        self.mjw.forward(self.model, self.data)  # the positions stay the layout's (float64), not float32 poses
+
+    def _rover_positions(self) -> np.ndarray:
+        """[E, N, 2] rover centres from the body frames (kinematics up to date)."""
+        return self.data.xpos.numpy()[:, self.rover_bodies, :2].astype(np.float64)
 
     def _assign(self, name: str, value: np.ndarray) -> None:
         field = getattr(self.data, name)
@@ -139,18 +164,71 @@ class WarpSwarmEnv(SwarmEnv):
 
     # ----------------------------------------------------------------- motion
     def _apply_guidance(self, actions: np.ndarray) -> GuidanceOutcome:
-        goals = self.positions + actions - self.home[None]
+        """One guidance period of every world, as ``guidance.guide_worlds`` runs it on the mujoco backend: the
+        slide servos take their setpoints at once; the go-to-goal controller computes its commands from the poses
+        before each control period of physics steps (``env.mujoco.control_substeps``)."""
+        e, n = self.num_envs, self.num_agents
+        ctl, cfg = self.controller, self.mj
+        self.goals = self.positions + actions
         ctrl = self.data.ctrl.numpy()
-        ctrl[:, self._servo_x], ctrl[:, self._servo_y] = goals[..., 0], goals[..., 1]
+        if not ctl.needs_updates:  # the slide servos' goals: the setpoints in joint coordinates (SlideController)
+            rovers = self.index.rovers
+            ctrl[:, rovers.actuators] = self.goals - rovers.home[None, :, :2]
+            self._assign("ctrl", ctrl)
+        chunk = cfg.control_substeps if ctl.needs_updates else cfg.substeps
+        obstacle = np.zeros((e, n), dtype=bool)
+        touched: list[set[tuple[int, int]]] = [set() for _ in range(e)]
+        done = 0
+        while done < cfg.substeps:
+            if ctl.needs_updates:  # the poses the last physics step started from, as after a mujoco rollout
+                self._update_controller(ctrl)
+            for _ in range(min(chunk, cfg.substeps - done)):
+                self.mjw.step(self.model, self.data)
+                sensors = self.data.sensordata.numpy()
+                obstacle |= sensors[:, self.obstacle_sensors] > 0
+                # a shell's contacts beyond its obstacle contacts are with other shells (the mujoco backend's rule)
+                rover = sensors[:, self.shell_sensors] > sensors[:, self.obstacle_sensors]
+                if rover.any():
+                    self._add_rover_pairs(touched, rover)
+            done += chunk
+        self.mjw.kinematics(self.model, self.data)  # a step leaves the poses of its last physics step's start
+        agent = np.zeros((e, n), dtype=bool)
+        for i, pairs in enumerate(touched):
+            agent[i, [r for pair in pairs for r in pair]] = True
+        return GuidanceOutcome(positions=self._rover_positions(), obstacle_contact=obstacle, agent_contact=agent,
+                               agent_pairs=np.array([len(p) for p in touched], dtype=np.int64))
+
+    def _update_controller(self, ctrl: np.ndarray) -> None:
+        """The go-to-goal commands of every world from its current poses (``guidance.update_controllers``)."""
+        ctl = self.controller
+        xpos, xmat = self.data.xpos.numpy()[:, self.rover_bodies], self.data.xmat.numpy()[:, self.rover_bodies]
+        yaw = np.arctan2(xmat[..., 1, 0], xmat[..., 0, 0])  # RoverJoints.headings
+        act = self.data.act.numpy()[:, ctl.act] if ctl.ramped else None
+        ctrl[:, ctl.actuators] = ctl.commands(xpos[..., :2].astype(np.float64), yaw.astype(np.float64), self.goals,
+                                              None if act is None else act.astype(np.float64))
         self._assign("ctrl", ctrl)
-        obstacle = np.zeros((self.num_envs, self.num_agents), dtype=bool)
-        for _ in range(self.mj.substeps):
-            self.mjw.step(self.model, self.data)
-            obstacle |= self.data.sensordata.numpy()[:, self.obstacle_sensors] > 0
-        qpos = self.data.qpos.numpy()
-        positions = np.stack([qpos[:, self.qpos_x], qpos[:, self.qpos_y]], axis=-1) + self.home[None]
-        # rover-rover contacts: the core's centre-distance rule (the contact list per pair is not read yet)
-        return GuidanceOutcome(positions=positions.astype(np.float64), obstacle_contact=obstacle)
+
+    def _add_rover_pairs(self, touched: list[set[tuple[int, int]]], rover: np.ndarray) -> None:
+        """Add, per world, the rover pairs touching after a physics step from its [E, N] shell-on-shell flags: two
+        flagged rovers touched each other; among three or more, the pairs whose shells are within reach of each
+        other (centres within the two shells' reach; the mujoco backend asks MuJoCo's signed
+        distance, which MuJoCo Warp's Python API does not offer per pair)."""
+        count = rover.sum(axis=1)
+        for i in np.flatnonzero(count == 2):
+            a, b = np.flatnonzero(rover[i]).tolist()
+            touched[i].add((a, b))
+        crowded = np.flatnonzero(count > 2)
+        if not len(crowded):
+            return
+        xpos = self.data.xpos.numpy()  # the poses the contacts were found in: the physics step's start
+        for i in crowded:
+            ids = np.flatnonzero(rover[i])
+            xy = xpos[i, self.rover_bodies[ids], :2]
+            gap = np.linalg.norm(xy[:, None] - xy[None], axis=-1)
+            for a in range(len(ids)):
+                for b in range(a + 1, len(ids)):
+                    if gap[a, b] <= self._shell_reach[ids[a]] + self._shell_reach[ids[b]]:
+                        touched[i].add((int(ids[a]), int(ids[b])))
 
     # ----------------------------------------------------------------- sensing
     def _lidar_setup(self, cfg: EnvConfig) -> None:
@@ -175,7 +253,6 @@ class WarpSwarmEnv(SwarmEnv):
     def _scan_lidar(self) -> np.ndarray:
         wp, mjw = self.wp, self.mjw
         n, b = self.num_agents, self._beams
-        mjw.kinematics(self.model, self.data)  # step leaves the poses of its last substep's start
         self._pnt_host[..., :2] = np.repeat(self.positions, b, axis=1)
         pnt = wp.array(self._pnt_host, dtype=wp.vec3)
         out = np.empty((self.num_envs, n, 3, b))
