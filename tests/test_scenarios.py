@@ -82,10 +82,6 @@ def test_scenario_on_backend(name, backend):
             assert lo <= ep[primary] <= hi, (primary, ep)
         if name == "coverage":  # no targets: nothing for the target channel or the markers
             assert env.targets.shape[1] == 0 and (o.lidar[..., 36:72] == 1.0).all() and not o.grid[:, 1].any()
-        if not env.resumable:  # the warp backend keeps no physics state yet: its state is refused
-            with pytest.raises(ValueError, match="does not fit this"):
-                env.load_state_dict(env.state_dict())
-            return
         # the scenario's state resumes bit for bit, an auto-reset included
         state = env.state_dict()
         first = [env.step(a) for a in actions[5:8]]

@@ -194,9 +194,12 @@ def test_nan_stop_keeps_the_last_good_checkpoint(tmp_path, monkeypatch, capsys):
      ("configs/ippo.yaml", ["algo.actor_memory=gru", "algo.bptt_steps=8", "env.features.target_memory=true"]),
      ("configs/mujoco/slide.yaml", ["env.mujoco.workers=1"]),  # rendered occupancy: marker state matters
      ("configs/mujoco/diffdrive.yaml", ["env.occupancy=raster", "env.num_envs=1"]),
-     ("configs/mujoco/terrain.yaml", ["env.mujoco.workers=1", "env.occupancy=raster"])],  # the heightfield rung
+     ("configs/mujoco/terrain.yaml", ["env.mujoco.workers=1", "env.occupancy=raster"]),  # the heightfield rung
+     # every world of one batched MuJoCo Warp model (compiles Warp's kernels on first use: slow)
+     pytest.param("configs/mujoco/slide.yaml", ["env.backend=warp", "env.occupancy=raster"],
+                  marks=pytest.mark.slow)],
     ids=["kinematic", "kinematic-latency", "kinematic-memories",
-         "mujoco-slide-rendered", "mujoco-diffdrive", "mujoco-slide-terrain"],
+         "mujoco-slide-rendered", "mujoco-diffdrive", "mujoco-slide-terrain", "warp-slide"],
 )
 def test_resume_is_bit_identical(tmp_path, config, extra):
     # rich layouts, coverage memory, LIDAR noise; 30-step episodes straddle the 20-step iterations

@@ -13,7 +13,8 @@ excluding its own rover). The task rules stay in the core.
 
 Supported: both rovers on flat ground (the diffdrive rover's go-to-goal controller computes its commands on the
 host before each control period, over every world at once, as ``guidance.update_controllers`` does). Not yet:
-terrain, the rendered occupancy (the raster serves), resume of the physics state.
+terrain, the rendered occupancy (the raster serves). Checkpoints keep every world's integration state
+(``PHYSICS``), so a training on it resumes.
 """
 
 from __future__ import annotations
@@ -34,6 +35,9 @@ from mjswarm.sensing.mujoco_lidar import CHANNEL_GROUPS
 
 PARK_Z = -50.0
 """Height of parked geoms (unused rock slots, collected markers): below the ground, out of beams and contacts."""
+
+PHYSICS = ("time", "qpos", "qvel", "act", "ctrl", "qacc_warmstart")
+"""What a checkpoint keeps of each world's MuJoCo Warp data: its integration state."""
 
 CACHE = Path(os.environ.get("MJSWARM_WARP_CACHE", Path.home() / ".cache" / "mjswarm" / "warp"))
 """Where Warp keeps its compiled kernels (the first step compiles for ~1-2 min on a CPU, later runs load them)."""
@@ -66,7 +70,6 @@ class WarpSwarmEnv(SwarmEnv):
     """E worlds of one MuJoCo Warp model behind the batched interface; rules, rewards and metrics in core."""
 
     backend = "warp"
-    resumable = False
 
     def __init__(self, cfg: EnvConfig, autoreset: bool = True) -> None:
         super().__init__(cfg, autoreset)
@@ -110,14 +113,31 @@ class WarpSwarmEnv(SwarmEnv):
         at rest): every batched array is read and written back once for all of them, not once per world."""
         if len(env_ids) == 0:
             return
+        ids = np.asarray(env_ids, dtype=np.int64)
         mask = np.zeros(self.num_envs, dtype=bool)
-        mask[env_ids] = True
+        mask[ids] = True
         self.mjw.reset_data(self.model, self.data, reset=self.wp.array(mask, dtype=bool))
-        geom_xpos, qpos, ctrl = self.data.geom_xpos.numpy(), self.data.qpos.numpy(), self.data.ctrl.numpy()
-        act = self.data.act.numpy()
+        self._write_layouts(ids)
+        qpos, act, ctrl = self.data.qpos.numpy(), self.data.act.numpy(), self.data.ctrl.numpy()
         mjm, rovers, centre = self.host_model, self.index.rovers, np.array(self.map_size) / 2
+        for i in ids:
+            d = self.scratch  # the rovers' rest state, as World.reset composes it on the mujoco backend
+            mujoco.mj_resetData(mjm, d)
+            away = self.positions[i] - centre
+            rovers.place(d, self.positions[i], np.arctan2(away[:, 1], away[:, 0]))  # diffdrive: facing outwards
+            self.controller.set_goal(d, self.positions[i])
+            self.goals[i] = self.positions[i]
+            qpos[i], act[i], ctrl[i] = d.qpos, d.act, d.ctrl
+        for name, value in (("qpos", qpos), ("act", act), ("ctrl", ctrl)):
+            self._assign(name, value)
+        self.mjw.forward(self.model, self.data)  # the positions stay the layout's (float64), not float32 poses
+
+    def _write_layouts(self, env_ids: np.ndarray, hide_collected: bool = False) -> None:
+        """Write the rocks (poses and sizes) and markers of each world in ``env_ids`` from its layout; markers of
+        collected targets parked too where ``hide_collected`` (a restored state's)."""
+        geom_xpos = self.data.geom_xpos.numpy()
         size, aabb, rbound = (getattr(self.model, f).numpy() for f in ("geom_size", "geom_aabb", "geom_rbound"))
-        for i in np.asarray(env_ids, dtype=np.int64):
+        for i in env_ids:
             layout = self.layouts[i]
             geom_xpos[i, self.rocks, 2] = PARK_Z
             k = len(layout.obstacles)
@@ -131,20 +151,37 @@ class WarpSwarmEnv(SwarmEnv):
             geom_xpos[i, self.markers, 2] = PARK_Z
             if t:
                 geom_xpos[i, self.markers[:t], :2] = layout.targets
-                geom_xpos[i, self.markers[:t], 2] = self.marker_z
-            d = self.scratch  # the rovers' rest state, as World.reset composes it on the mujoco backend
-            mujoco.mj_resetData(mjm, d)
-            away = self.positions[i] - centre
-            rovers.place(d, self.positions[i], np.arctan2(away[:, 1], away[:, 0]))  # diffdrive: facing outwards
-            self.controller.set_goal(d, self.positions[i])
-            self.goals[i] = self.positions[i]
-            qpos[i], act[i], ctrl[i] = d.qpos, d.act, d.ctrl
-        for name, value in (("geom_xpos", geom_xpos), ("qpos", qpos), ("act", act), ("ctrl", ctrl)):
-            self._assign(name, value)
+                shown = self.targets_alive[i, :t] if hide_collected else np.ones(t, dtype=bool)
+                geom_xpos[i, self.markers[:t], 2] = np.where(shown, self.marker_z, PARK_Z)
+        self._assign("geom_xpos", geom_xpos)
         for name, value in (("geom_size", size), ("geom_aabb", aabb), ("geom_rbound", rbound)):
             field = getattr(self.model, name)
             field.assign(self.wp.array(value, dtype=field.dtype))
-        self.mjw.forward(self.model, self.data)  # the positions stay the layout's (float64), not float32 poses
+
+    # ----------------------------------------------------------------- resume
+    def state_dict(self) -> dict:
+        """The core's state plus every world's integration state (time, qpos, qvel, act, controls, warm start):
+        a resumed run steps on as the uninterrupted one (the layouts rebuild the rocks and markers)."""
+        import torch
+
+        state = super().state_dict()
+        state["physics"] = {name: torch.from_numpy(getattr(self.data, name).numpy().copy()) for name in PHYSICS}
+        return state
+
+    def load_state_dict(self, state: dict) -> None:
+        super().load_state_dict(state)
+        physics = state.get("physics")
+        if not isinstance(physics, dict) or set(physics) != set(PHYSICS):
+            raise ValueError("saved environment state holds no MuJoCo Warp physics (time, qpos, qvel, act, ctrl, "
+                             "qacc_warmstart of every world)")
+        self._write_layouts(np.arange(self.num_envs), hide_collected=True)
+        for name in PHYSICS:
+            value = physics[name].numpy()
+            if value.shape != getattr(self.data, name).shape:
+                raise ValueError(f"saved {name} of shape {tuple(value.shape)} does not fit this environment's "
+                                 f"{tuple(getattr(self.data, name).shape)}")
+            self._assign(name, value)
+        self.mjw.kinematics(self.model, self.data)  # the poses a step leaves: the controller reads them first
 
     def _rover_positions(self) -> np.ndarray:
         """[E, N, 2] rover centres from the body frames (kinematics up to date)."""
