@@ -33,10 +33,11 @@ ROVERS = {
 METRICS = ("targets_explored", "agent_collisions", "obstacle_collisions")
 
 
-def run_eval(policy: Policy, backend: str, rover: dict, episodes: int, seed: int, out: Path) -> float:
+def run_eval(policy: Policy, backend: str, rover: dict, episodes: int, seed: int, out: Path,
+             steps: int | None = None) -> float:
     """Wall seconds of one evaluation on ``backend`` with the ``rover`` settings; its records go to ``out``."""
     env = policy.config.env
-    env = dataclasses.replace(env, backend=backend, occupancy="raster",
+    env = dataclasses.replace(env, backend=backend, occupancy="raster", max_steps=steps or env.max_steps,
                               mujoco=dataclasses.replace(env.mujoco, world="flat", **rover))
     env.validate()
     start = time.perf_counter()
@@ -53,6 +54,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--episodes", type=int, default=20)
     p.add_argument("--seed", type=int, default=20261222, help="evaluation seed (no study trains or scores on it)")
     p.add_argument("--rovers", nargs="+", default=list(ROVERS), choices=list(ROVERS))
+    p.add_argument("--steps", type=int, help="guidance steps per episode (default: the policy's; smoke tests)")
     args = p.parse_args(argv)
     torch.set_num_threads(1)
     policy = load_policy(args.policy)
@@ -65,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
         runs = {}
         for backend in ("mujoco", "warp"):
             path = out / "runs" / f"{rover}_{backend}.json"
-            wall = run_eval(policy, backend, ROVERS[rover], args.episodes, args.seed, path)
+            wall = run_eval(policy, backend, ROVERS[rover], args.episodes, args.seed, path, args.steps)
             records = json.loads(path.read_text())["records"]
             runs[backend] = {"wall_s": round(wall, 1), **{
                 m: dict(zip(("mean", "ci95_half_width"), (round(v, 2) for v in mean_ci95([r[m] for r in records]))))

@@ -85,3 +85,18 @@ def test_rover_contacts_come_from_the_physics_as_on_the_mujoco_backend() -> None
     assert np.linalg.norm(np.diff(envs[1].positions[2, :2], axis=0)) > envs[1].cfg.collision_radius
     for env in envs:
         env.close()
+
+
+@pytest.mark.slow
+def test_the_backend_comparison_script_runs(tmp_path: Path, monkeypatch) -> None:
+    """scripts/warp_vs_mujoco.py on a tiny budget: both backends' records, the summary and its table."""
+    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[1] / "scripts"))
+    import warp_vs_mujoco
+
+    assert warp_vs_mujoco.main(["--out", str(tmp_path), "--episodes", "2", "--steps", "3", "--rovers", "slide"]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    slide = summary["rovers"]["slide"]
+    assert set(slide) == {"mujoco", "warp", "targets_warp_minus_mujoco"} and slide["warp"]["wall_s"] > 0
+    records = json.loads((tmp_path / "runs" / "slide_warp.json").read_text())["records"]
+    assert len(records) == 2 and all(r["length"] == 3 for r in records)
+    assert "| slide | targets_explored |" in (tmp_path / "table.md").read_text()
