@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -52,6 +53,57 @@ def _warp() -> tuple:
     import mujoco_warp as mjw
 
     return wp, mjw
+
+
+class ContactFlags:
+    """The guidance step's contact flags, gathered on the Warp device after every physics step (zero-copy torch
+    views of MuJoCo Warp's data, no host transfer until ``read``): which rovers touched a rock or wall, and which
+    rover pairs touched. A shell's contacts beyond its obstacle contacts are with other shells (the mujoco
+    backend's rule): where exactly two rovers of a world have such contacts they touched each other; among three
+    or more, the pairs whose shells reach each other in the poses the contacts were found in (the physics step's
+    start), where the mujoco backend asks MuJoCo's signed distance, which MuJoCo Warp offers per pair only inside
+    its collision pipeline."""
+
+    def __init__(self, wp: Any, data: Any, index: Any, model: mujoco.MjModel) -> None:
+        import torch
+
+        self.torch = torch
+        self.sensors = wp.to_torch(data.sensordata)  # [E, nsensordata]: the buffer each step rewrites
+        self.xpos = wp.to_torch(data.xpos)  # [E, nbody, 3]
+        device = self.sensors.device
+        self.obstacle_sensors = torch.as_tensor(index.obstacle_sensors, device=device)
+        self.shell_sensors = torch.as_tensor(index.shell_sensors, device=device)
+        self.bodies = torch.as_tensor(index.rovers.bodies, device=device)
+        shells = index.rovers.shells
+        reach = torch.as_tensor(model.geom_size[shells, 0] + model.geom_margin[shells] + 1e-3, device=device)
+        self.reach = (reach[:, None] + reach[None, :]).to(self.xpos.dtype)
+        """[N, N] how near two rovers' centres come when their upright cylinder shells touch: radii, contact
+        margins and 1 mm for float32 poses."""
+        e, n = self.sensors.shape[0], len(shells)
+        self.obstacle = torch.zeros(e, n, dtype=torch.bool, device=device)
+        self.pairs = torch.zeros(e, n, n, dtype=torch.bool, device=device)
+        self.upper = torch.triu(torch.ones(n, n, dtype=torch.bool, device=device), diagonal=1)
+
+    def clear(self) -> None:
+        self.obstacle.zero_()
+        self.pairs.zero_()
+
+    def add_step(self) -> None:
+        """Fold in the contacts of the physics step just taken."""
+        obstacle = self.sensors[:, self.obstacle_sensors]
+        self.obstacle |= obstacle > 0
+        rover = self.sensors[:, self.shell_sensors] > obstacle  # [E, N]
+        both = rover[:, :, None] & rover[:, None, :] & self.upper
+        xy = self.xpos[:, self.bodies, :2]
+        near = self.torch.cdist(xy, xy) <= self.reach
+        two = (rover.sum(dim=1) == 2)[:, None, None]
+        self.pairs |= both & (two | near)
+
+    def read(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """([E, N] obstacle contact, [E, N] rover contact, [E] touching pairs) of the steps since ``clear``."""
+        pairs = self.pairs.cpu().numpy()
+        agent = pairs.any(axis=2) | pairs.any(axis=1)
+        return self.obstacle.cpu().numpy(), agent, pairs.sum(axis=(1, 2)).astype(np.int64)
 
 
 def capacity_layout(cfg: EnvConfig, num_targets: int, num_rocks: int) -> Layout:
@@ -101,10 +153,7 @@ class WarpSwarmEnv(SwarmEnv):
         self.goals = np.zeros((e, self.num_agents, 2))
         """Each world's guidance setpoints [E, N, 2] (the go-to-goal controller's goals)."""
         self.obstacle_sensors, self.shell_sensors = index.obstacle_sensors, index.shell_sensors
-        shells = rovers.shells
-        self._shell_reach = mjm.geom_size[shells, 0] + mjm.geom_margin[shells] + 1e-3
-        """Per rover, how far from its centre its upright cylinder shell reaches another: radius, contact margin
-        and 1 mm for float32 poses."""
+        self._contacts = ContactFlags(self.wp, self.data, index, mjm)
         self._lidar_setup(cfg)
 
     # ----------------------------------------------------------------- layouts
@@ -204,7 +253,6 @@ class WarpSwarmEnv(SwarmEnv):
         """One guidance period of every world, as ``guidance.guide_worlds`` runs it on the mujoco backend: the
         slide servos take their setpoints at once; the go-to-goal controller computes its commands from the poses
         before each control period of physics steps (``env.mujoco.control_substeps``)."""
-        e, n = self.num_envs, self.num_agents
         ctl, cfg = self.controller, self.mj
         self.goals = self.positions + actions
         ctrl = self.data.ctrl.numpy()
@@ -213,27 +261,20 @@ class WarpSwarmEnv(SwarmEnv):
             ctrl[:, rovers.actuators] = self.goals - rovers.home[None, :, :2]
             self._assign("ctrl", ctrl)
         chunk = cfg.control_substeps if ctl.needs_updates else cfg.substeps
-        obstacle = np.zeros((e, n), dtype=bool)
-        touched: list[set[tuple[int, int]]] = [set() for _ in range(e)]
+        contacts = self._contacts
+        contacts.clear()
         done = 0
         while done < cfg.substeps:
             if ctl.needs_updates:  # the poses the last physics step started from, as after a mujoco rollout
                 self._update_controller(ctrl)
             for _ in range(min(chunk, cfg.substeps - done)):
                 self.mjw.step(self.model, self.data)
-                sensors = self.data.sensordata.numpy()
-                obstacle |= sensors[:, self.obstacle_sensors] > 0
-                # a shell's contacts beyond its obstacle contacts are with other shells (the mujoco backend's rule)
-                rover = sensors[:, self.shell_sensors] > sensors[:, self.obstacle_sensors]
-                if rover.any():
-                    self._add_rover_pairs(touched, rover)
+                contacts.add_step()
             done += chunk
         self.mjw.kinematics(self.model, self.data)  # a step leaves the poses of its last physics step's start
-        agent = np.zeros((e, n), dtype=bool)
-        for i, pairs in enumerate(touched):
-            agent[i, [r for pair in pairs for r in pair]] = True
+        obstacle, agent, pairs = contacts.read()
         return GuidanceOutcome(positions=self._rover_positions(), obstacle_contact=obstacle, agent_contact=agent,
-                               agent_pairs=np.array([len(p) for p in touched], dtype=np.int64))
+                               agent_pairs=pairs)
 
     def _update_controller(self, ctrl: np.ndarray) -> None:
         """The go-to-goal commands of every world from its current poses (``guidance.update_controllers``)."""
@@ -244,28 +285,6 @@ class WarpSwarmEnv(SwarmEnv):
         ctrl[:, ctl.actuators] = ctl.commands(xpos[..., :2].astype(np.float64), yaw.astype(np.float64), self.goals,
                                               None if act is None else act.astype(np.float64))
         self._assign("ctrl", ctrl)
-
-    def _add_rover_pairs(self, touched: list[set[tuple[int, int]]], rover: np.ndarray) -> None:
-        """Add, per world, the rover pairs touching after a physics step from its [E, N] shell-on-shell flags: two
-        flagged rovers touched each other; among three or more, the pairs whose shells are within reach of each
-        other (centres within the two shells' reach; the mujoco backend asks MuJoCo's signed
-        distance, which MuJoCo Warp's Python API does not offer per pair)."""
-        count = rover.sum(axis=1)
-        for i in np.flatnonzero(count == 2):
-            a, b = np.flatnonzero(rover[i]).tolist()
-            touched[i].add((a, b))
-        crowded = np.flatnonzero(count > 2)
-        if not len(crowded):
-            return
-        xpos = self.data.xpos.numpy()  # the poses the contacts were found in: the physics step's start
-        for i in crowded:
-            ids = np.flatnonzero(rover[i])
-            xy = xpos[i, self.rover_bodies[ids], :2]
-            gap = np.linalg.norm(xy[:, None] - xy[None], axis=-1)
-            for a in range(len(ids)):
-                for b in range(a + 1, len(ids)):
-                    if gap[a, b] <= self._shell_reach[ids[a]] + self._shell_reach[ids[b]]:
-                        touched[i].add((int(ids[a]), int(ids[b])))
 
     # ----------------------------------------------------------------- sensing
     def _lidar_setup(self, cfg: EnvConfig) -> None:
