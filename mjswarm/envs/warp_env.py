@@ -296,8 +296,14 @@ class WarpSwarmEnv(SwarmEnv):
         dirs = np.zeros((self.num_envs, n * b, 3))  # mjw.rays takes directions of the origins' shape
         dirs[:, :, :2] = np.tile(beam_directions(b), (n, 1))
         self._vec = wp.array(dirs, dtype=wp.vec3)
-        self._pnt_host = np.zeros((self.num_envs, n * b, 3))
-        self._pnt_host[..., 2] = self.mj.beam_height
+        import torch
+
+        # the beams' origins, written on the device from the rover poses before every scan (no host upload)
+        self._pnt = wp.zeros((self.num_envs, n * b), dtype=wp.vec3)
+        self._pnt_t = wp.to_torch(self._pnt)  # [E, N * B, 3]
+        self._pnt_t[..., 2] = self.mj.beam_height
+        self._xpos_t = wp.to_torch(self.data.xpos)
+        self._bodies_t = torch.as_tensor(self.index.rovers.bodies, device=self._pnt_t.device)
         self._groups = [vec6(*[int(v) for v in g]) for g in CHANNEL_GROUPS]
         rover_bodies = self.index.rovers.bodies
         self._exclude = [wp.array(np.repeat(rover_bodies, b).astype(np.int32), dtype=int),
@@ -307,15 +313,19 @@ class WarpSwarmEnv(SwarmEnv):
         self._normal = wp.zeros((self.num_envs, n * b), dtype=wp.vec3)
 
     def _scan_lidar(self) -> np.ndarray:
-        wp, mjw = self.wp, self.mjw
+        """[E, N, 3 * B] hit distances (inf: nothing in range) from the rovers' poses (kinematics up to date): the
+        origins and the three channels' distances stay on the device, one transfer brings the scan to the host."""
+        import torch
+
         n, b = self.num_agents, self._beams
-        self._pnt_host[..., :2] = np.repeat(self.positions, b, axis=1)
-        pnt = wp.array(self._pnt_host, dtype=wp.vec3)
-        out = np.empty((self.num_envs, n, 3, b))
+        self._pnt_t[..., :2] = self._xpos_t[:, self._bodies_t, :2].repeat_interleave(b, dim=1)
+        dist = torch.empty((self.num_envs, 3, n * b), dtype=self._pnt_t.dtype, device=self._pnt_t.device)
+        view = self.wp.to_torch(self._dist)
         for c, groups in enumerate(self._groups):
             exclude = self._exclude[0] if c == 0 else self._exclude[1]
-            mjw.rays(self.model, self.data, pnt, self._vec, groups, True, exclude, self._dist, self._geomid,
-                     self._normal)
-            d = self._dist.numpy().reshape(self.num_envs, n, b)
-            out[:, :, c] = np.where((d >= 0) & (d <= self.cfg.lidar_range), d, np.inf)
-        return out
+            self.mjw.rays(self.model, self.data, self._pnt, self._vec, groups, True, exclude, self._dist,
+                          self._geomid, self._normal)
+            dist[:, c] = view
+        hit = (dist >= 0) & (dist <= self.cfg.lidar_range)
+        dist = torch.where(hit, dist, torch.inf).reshape(self.num_envs, 3, n, b).transpose(1, 2)
+        return dist.cpu().numpy().astype(np.float64)
