@@ -89,6 +89,9 @@ class PPOConfig:
     """Variance of the Gaussian exploration noise (initial variance if learn_log_std)."""
     learn_log_std: bool = True
     """Learn a state-independent log-std per action dimension (thesis: fixed variance)."""
+    action_var_final: float | None = None
+    """Fixed variance only (learn_log_std false): the exploration variance goes linearly from action_var to this
+    over train.total_samples, set before each iteration's rollout (None: constant)."""
     entropy_coef: float = 0.0
     """Weight of the policy-entropy bonus in the actor loss (thesis: none)."""
     gamma: float = 0.99
@@ -142,6 +145,10 @@ class PPOConfig:
         require(self.shared_critic_pool >= 1, "algo.shared_critic_pool", f"must be >= 1, got {self.shared_critic_pool}")
         require(self.shared_critic_stem >= 1, "algo.shared_critic_stem", "must be >= 1")
         require(self.action_var > 0, "algo.action_var", f"must be > 0, got {self.action_var}")
+        if self.action_var_final is not None:
+            require(self.action_var_final > 0, "algo.action_var_final", f"must be > 0, got {self.action_var_final}")
+            require(not self.learn_log_std, "algo.action_var_final",
+                    "anneals the fixed exploration variance; it needs algo.learn_log_std=false")
         require(self.entropy_coef >= 0, "algo.entropy_coef", f"must be >= 0, got {self.entropy_coef}")
         require(0 < self.gamma <= 1, "algo.gamma", f"must lie in (0, 1], got {self.gamma}")
         require(0 <= self.gae_lambda <= 1, "algo.gae_lambda", f"must lie in [0, 1], got {self.gae_lambda}")

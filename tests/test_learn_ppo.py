@@ -145,3 +145,26 @@ def test_evaluate_records_and_trajectories():
     assert again.records == res.records
     s = res.summary()["targets_explored"]
     assert s["mean"] == pytest.approx(np.mean([r["targets_explored"] for r in res.records]))
+
+
+def test_the_exploration_variance_anneals_over_the_budget(tmp_path):
+    """algo.action_var_final: each iteration's rollout and update draw with the variance its progress gives,
+    from action_var at the start to the final value at the end; a learned log-std cannot take it."""
+    import csv
+
+    from helpers import TINY_RUN
+
+    from mjswarm.config import ConfigError
+    from mjswarm.learn import trainer
+
+    sets = [*TINY_RUN, "train.total_samples=480", "train.final_eval_episodes=0", "train.progress=false",
+            "train.tensorboard=false", "algo.learn_log_std=false", "algo.action_var=0.5",
+            "algo.action_var_final=0.1"]
+    trainer.train(load_config("configs/ippo.yaml", sets), tmp_path / "run")
+    with open(tmp_path / "run" / "metrics.csv") as f:
+        std = [float(r["action_std"]) for r in csv.DictReader(f)]
+    np.testing.assert_allclose(std, np.sqrt([0.5, 0.4, 0.3, 0.2]), rtol=1e-6)  # 4 iterations of 120 samples
+    with pytest.raises(ConfigError, match="algo.action_var_final: anneals the fixed exploration variance"):
+        load_config("configs/ippo.yaml", [*sets, "algo.learn_log_std=true"])
+    with pytest.raises(ConfigError, match="algo.action_var_final: must be > 0"):
+        load_config("configs/ippo.yaml", [*sets, "algo.action_var_final=0"])

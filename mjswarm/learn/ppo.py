@@ -170,8 +170,14 @@ class PPO:
 
     # ------------------------------------------------------------------ update
     def set_progress(self, fraction_done: float) -> None:
-        """Linear learning-rate annealing (no-op unless algo.lr_anneal)."""
-        if not self.cfg.lr_anneal:
+        """Linear learning-rate annealing (algo.lr_anneal) and exploration-variance annealing
+        (algo.action_var_final); a no-op without either."""
+        cfg = self.cfg
+        if cfg.action_var_final is not None:
+            var = cfg.action_var + (cfg.action_var_final - cfg.action_var) * min(1.0, max(0.0, fraction_done))
+            with torch.no_grad():
+                self.actor.log_std.fill_(0.5 * math.log(var))
+        if not cfg.lr_anneal:
             return
         frac = max(0.0, 1.0 - fraction_done)
         for opt, lr in ((self.actor_opt, self.cfg.actor_lr), (self.critic_opt, self.cfg.critic_lr)):
