@@ -149,6 +149,11 @@ def test_training_table_says_whether_the_curves_flattened(tmp_path: Path) -> Non
     table = training_table(grid, cells, records)
     row = next(line for line in table.splitlines() if line.startswith("| kinematic | local"))
     assert "| +2.0 (+0.0 to +4.0) |" in row
+    # wall time a seed: the training's own, summed over the sessions a resumed one ran in, not its last session's
+    for c, wall in zip(trainings, (300.0, 500.0), strict=True):
+        records[c.id]["result"]["train_wall_s"] = wall
+    table = training_table(grid, cells, records)
+    assert next(line for line in table.splitlines() if line.startswith("| kinematic | local")).endswith("| 400 |")
     # the synthetic records' one-iteration curves are too short to say
     assert "| n/a |" in next(line for line in table.splitlines() if line.startswith("| mujoco | local"))
 

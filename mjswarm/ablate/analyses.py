@@ -78,7 +78,9 @@ def training_table(grid: GridSpec, cells: list[Cell], records: Records) -> str:
         change = "n/a" if not changes else f"{np.mean(changes):+.1f}" + (
             f" ({min(changes):+.1f} to {max(changes):+.1f})" if len(changes) > 1 else "")
         samples_ = sorted({r["result"]["samples"] for r in ok})
-        wall = [r["wall_s"] for r in ok]
+        # the training's own wall time, summed over the sessions a resumed one ran in (the cell's wall_s is its
+        # last session's)
+        wall = [r["result"].get("train_wall_s", r["wall_s"]) for r in ok]
         rows.append([*key, f"{len(ok)}/{len(members)}", ",".join(str(s) for s in samples_) or "n/a",
                      col("return"), col(scenario.primary), change, f"{np.mean(wall):.0f}" if wall else "n/a"])
     header = [*names, "seeds ok", "samples", "train return (last 10%)", f"train {scenario.short} (last 10%)",
