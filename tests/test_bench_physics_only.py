@@ -38,3 +38,19 @@ def test_replayed_guidance_steps_reach_the_next_recorded_start(rover, monkeypatc
         roll.rollout([now.model], [mujoco.MjData(now.model)], initial_state=now.state[None], control=controls,
                      nstep=substeps, initial_warmstart=now.warmstart[None], state=states)
         assert np.array_equal(states[0, -1], after.state)
+
+
+def test_the_lidar_breakdown_runs(tmp_path, monkeypatch):
+    """scripts/bench_lidar.py on 2 worlds: every channel timed and the target cast broken down, into its JSON."""
+    import json
+
+    monkeypatch.syspath_prepend(str(ROOT / "scripts"))
+    import bench_lidar
+
+    out = tmp_path / "lidar.json"
+    assert bench_lidar.main(["--envs", "2", "--repeats", "2", "--out", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert data["targets_geoms"] > data["obstacles_geoms"] > 0 and data["scan_us_per_env_step"] > 0
+    parts = data["target_cast_us"]
+    assert set(parts) == {"whole", "fixed_one_beam_all_filtered", "bounding_angles_in_range", "beams_after_the_first"}
+    assert parts["whole"] > parts["fixed_one_beam_all_filtered"] > 0
