@@ -101,7 +101,6 @@ class WarpSwarmEnv(SwarmEnv):
         self.controller = make_controller(mjm, rovers, self.mj)
         self.goals = np.zeros((e, self.num_agents, 2))
         """Each world's guidance setpoints [E, N, 2] (the go-to-goal controller's goals)."""
-        self.obstacle_sensors, self.shell_sensors = index.obstacle_sensors, index.shell_sensors
         self._contacts = ContactFlags(self.wp, self.data, index, mjm)
         self._lidar_setup(cfg)
 
@@ -237,33 +236,31 @@ class WarpSwarmEnv(SwarmEnv):
 
     # ----------------------------------------------------------------- sensing
     def _lidar_setup(self, cfg: EnvConfig) -> None:
-        wp = self.wp
+        import torch
         from mujoco_warp._src.types import vec6
 
+        wp = self.wp
         n, b = self.num_agents, cfg.lidar_beams
         self._beams = b
         dirs = np.zeros((self.num_envs, n * b, 3))  # mjw.rays takes directions of the origins' shape
         dirs[:, :, :2] = np.tile(beam_directions(b), (n, 1))
         self._vec = wp.array(dirs, dtype=wp.vec3)
-        import torch
-
         # the beams' origins, written on the device from the rover poses before every scan (no host upload)
         self._pnt = wp.zeros((self.num_envs, n * b), dtype=wp.vec3)
         self._pnt_t = wp.to_torch(self._pnt)  # [E, N * B, 3]
         self._pnt_t[..., 2] = self.mj.beam_height
         self._xpos_t = wp.to_torch(self.data.xpos)
-        self._bodies_t = torch.as_tensor(self.index.rovers.bodies, device=self._pnt_t.device)
+        self._bodies_t = torch.as_tensor(self.rover_bodies, device=self._pnt_t.device)
         self._groups = [vec6(*[int(v) for v in g]) for g in CHANNEL_GROUPS]
-        rover_bodies = self.index.rovers.bodies
-        self._exclude = [wp.array(np.repeat(rover_bodies, b).astype(np.int32), dtype=int),
+        self._exclude = [wp.array(np.repeat(self.rover_bodies, b).astype(np.int32), dtype=int),
                          wp.array(np.full(n * b, -1, dtype=np.int32), dtype=int)]
         self._dist = wp.zeros((self.num_envs, n * b), dtype=float)
         self._geomid = wp.zeros((self.num_envs, n * b), dtype=int)
         self._normal = wp.zeros((self.num_envs, n * b), dtype=wp.vec3)
 
     def _scan_lidar(self) -> np.ndarray:
-        """[E, N, 3 * B] hit distances (inf: nothing in range) from the rovers' poses (kinematics up to date): the
-        origins and the three channels' distances stay on the device, one transfer brings the scan to the host."""
+        """[E, N, 3, B] hit distances per channel (inf: nothing in range) from the rovers' poses (kinematics up to
+        date): the origins and the distances stay on the device, one transfer brings the scan to the host."""
         import torch
 
         n, b = self.num_agents, self._beams
