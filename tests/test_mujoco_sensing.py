@@ -142,3 +142,49 @@ def test_channel_models_hit_what_the_full_scene_hits(setting):
         assert (hits > 0).all(), hits  # every channel hit something
     finally:
         env.close()
+
+
+def bindings_scan(lidar, channels, positions: np.ndarray, ground=None) -> np.ndarray:
+    """The scan as Python would make it: one ``mujoco.mj_multiRay`` binding call per rover and channel, no cull."""
+    import mujoco
+
+    n, b = len(positions), lidar.num_beams
+    dist, geomid = np.empty((n, 3, b)), np.empty((n, 3, b), dtype=np.int32)
+    for i in range(n):
+        pnt = np.array([*positions[i], lidar.beam_height + (0.0 if ground is None else ground[i])])
+        for c, (model, data, exclude, _) in enumerate(channels):
+            mujoco.mj_multiRay(model, data, pnt, lidar._vec, lidar.channel_groups[c], 1, int(exclude[i]),
+                               geomid[i, c], dist[i, c], None, b, lidar.max_range)
+    return np.where(geomid >= 0, dist, np.inf)
+
+
+@pytest.mark.parametrize("setting", ["slide", "diffdrive", "mast_plane"])
+def test_native_casts_equal_the_bindings(setting):
+    """native_rays' compiled casts of a whole batch (culls included) read what MuJoCo's Python bindings read, beam
+    for beam, in every world, with rovers driven around and markers collected."""
+    cfg = config("mujoco", rover="diffdrive" if setting == "diffdrive" else "slide")
+    cfg.num_envs = 3
+    if setting == "mast_plane":
+        cfg.mujoco.world = "terrain"
+        cfg.mujoco.terrain.lidar = setting
+    env = make_env(cfg)
+    rng = np.random.default_rng(6)
+    try:
+        env.reset(seed=12)
+        culled = 0
+        for _ in range(8):
+            env.step(rng.uniform(-2, 2, (3, 7, 2)))
+            batch = env._scan_worlds(range(3))
+            for i, world in enumerate(env.worlds):
+                view = world.lidar_view(env.positions[i])
+                expected = bindings_scan(env.lidar, view.channels, env.positions[i], view.ground)
+                assert np.array_equal(batch[i], expected)
+                # beams from anywhere on the map: origins far from every rover skip their rover-channel cast
+                spread = legal_positions(env.layouts[i], rng, env.cfg.rover_radius, 7)
+                ground = None if view.ground is None else world.terrain.height_at(spread)
+                expected = bindings_scan(env.lidar, view.channels, spread, ground)
+                assert np.array_equal(env.lidar.scan(view.channels, spread, ground), expected)
+                culled += np.isinf(expected[:, 0]).all(axis=1).sum()
+        assert culled > 0
+    finally:
+        env.close()

@@ -24,6 +24,7 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from mjswarm.sensing.lidar import beam_directions  # noqa: E402
+from mjswarm.sensing.native_rays import any_in_range, cast_worlds  # noqa: E402
 from mjswarm.sensing.scene_index import GROUND, ROCK, ROVER, TARGET, WALL  # noqa: E402
 
 
@@ -54,8 +55,8 @@ class RayChannel(NamedTuple):
 
 
 class RayLidar:
-    """Casts every rover's beams, one ``mj_multiRay`` per rover and channel; distances are ``inf`` where nothing
-    is hit."""
+    """Casts every rover's beams, one ``mj_multiRay`` per rover and channel, all of them from one compiled loop
+    (``native_rays``); distances are ``inf`` where nothing is hit."""
 
     def __init__(self, num_beams: int, max_range: float, beam_height: float, ground_hits: bool = False) -> None:
         self.num_beams = num_beams
@@ -66,41 +67,39 @@ class RayLidar:
         self._vec = np.zeros((num_beams, 3))
         self._vec[:, :2] = dirs
         self._vec = self._vec.ravel()
+        self._groups = np.stack(self.channel_groups)
 
     def scan(self, channels: Sequence[RayChannel], positions: np.ndarray, ground: np.ndarray | None = None
              ) -> np.ndarray:
         """[N, 3, B] hit distances from each rover centre, channel c cast in ``channels[c]`` (kinematics up to
         date) against ``channel_groups[c]``; beams at ``beam_height`` above z = 0, or above ``ground`` [N] (the
-        height under each rover).
+        height under each rover)."""
+        return self.scan_worlds([channels], positions[None], None if ground is None else ground[None])[0]
+
+    def scan_worlds(self, channels: Sequence[Sequence[RayChannel]], positions: np.ndarray,
+                    ground: np.ndarray | None = None) -> np.ndarray:
+        """[W, N, 3, B]: ``scan`` of W worlds (``channels[w]``, ``positions`` [W, N, 2], ``ground`` [W, N]) in one
+        native call that holds no GIL (``native_rays.cast_worlds``).
 
         Thread-safe for distinct data: the buffers are per call."""
-        n = len(positions)
-        dist = np.empty((n, 3, self.num_beams))
-        geomid = np.empty((n, 3, self.num_beams), dtype=np.int32)
-        pnt = np.array([0.0, 0.0, self.beam_height])
-        casts = [(m, d, exclude.tolist(), groups, self._in_range(m, d, exclude, groups, positions) if cull else None)
-                 for (m, d, exclude, cull), groups in zip(channels, self.channel_groups, strict=True)]
-        for i in range(n):
-            pnt[:2] = positions[i]
-            if ground is not None:
-                pnt[2] = self.beam_height + ground[i]
-            for c, (model, data, exclude, groups, in_range) in enumerate(casts):
-                if in_range is not None and not in_range[i]:
-                    geomid[i, c] = -1
-                    continue
-                # flg_static=1: rocks, walls and markers live on the world body. Rows of the
-                # C-contiguous buffers are written in place.
-                mujoco.mj_multiRay(model, data, pnt, self._vec, groups, 1, exclude[i], geomid[i, c], dist[i, c], None,
-                                   self.num_beams, self.max_range)
+        w, n = positions.shape[:2]
+        c = len(self.channel_groups)
+        models = np.empty((w, c), dtype=np.intp)
+        datas = np.empty((w, c), dtype=np.intp)
+        excludes = np.empty((w, c, n), dtype=np.int32)
+        skip = np.zeros((w, c, n), dtype=bool)
+        for k, world in enumerate(channels):
+            for j, (model, data, exclude, cull) in enumerate(world):
+                models[k, j], datas[k, j], excludes[k, j] = model._address, data._address, exclude
+                if cull:
+                    skip[k, j] = ~any_in_range(positions[k], data.geom_xpos, model.geom_rbound, model.geom_group,
+                                               model.geom_bodyid, self.channel_groups[j], excludes[k, j],
+                                               self.max_range)
+        origins = np.empty((w, n, 3))
+        origins[..., :2] = positions
+        origins[..., 2] = self.beam_height if ground is None else self.beam_height + ground
+        dist = np.empty((w, n, c, self.num_beams))
+        geomid = np.empty((w, n, c, self.num_beams), dtype=np.int32)
+        # flg_static=1: rocks, walls and markers live on the world body
+        cast_worlds(models, datas, self._groups, excludes, skip, origins, self._vec, self.max_range, geomid, dist)
         return np.where(geomid >= 0, dist, np.inf)
-
-    def _in_range(self, model: mujoco.MjModel, data: mujoco.MjData, exclude: np.ndarray, groups: np.ndarray,
-                  positions: np.ndarray) -> np.ndarray:
-        """[N] bool: some geom of the channel's groups, not on the rover's excluded body, may lie within range of
-        its beams (``RayChannel.cull``); the margin keeps every geom mj_multiRay would keep."""
-        reach = self.max_range + model.geom_rbound + 1e-6
-        delta = positions[:, None, :] - data.geom_xpos[None, :, :2]
-        near = (delta[..., 0] ** 2 + delta[..., 1] ** 2) <= reach ** 2
-        near &= groups[np.clip(model.geom_group, 0, len(groups) - 1)].astype(bool)
-        near &= model.geom_bodyid[None, :] != exclude[:, None]
-        return near.any(axis=1)

@@ -152,18 +152,18 @@ class MujocoSwarmEnv(SwarmEnv):
 
     # ----------------------------------------------------------------- sensing
     def _scan_lidar(self) -> np.ndarray:
-        # Serial on purpose: mj_multiRay releases the GIL, but 21 casts of ~20 us per world hand it back and forth
-        # too often for threads to win (16 slide worlds, 2 threads: 728 env steps/s with the casts on the
-        # threads, 778 with them here, 627 with one thread).
-        return np.stack(self._scan_worlds(range(self.num_envs)))
+        if self._pool is None:
+            return self._scan_worlds(range(self.num_envs))
+        # the casts hold no GIL (native_rays): one contiguous slice of the worlds per physics thread
+        parts = [part for part in np.array_split(np.arange(self.num_envs), self.mj.workers) if part.size]
+        return np.concatenate(list(self._pool.map(self._scan_worlds, parts)))
 
-    def _scan_worlds(self, ids: Iterable[int]) -> list[np.ndarray]:
-        scans = []
-        for i in ids:
-            world, p = self.worlds[i], self.positions[i]
-            view = world.lidar_view(p)
-            scans.append(self.lidar.scan(view.channels, p, view.ground))
-        return scans
+    def _scan_worlds(self, ids: Iterable[int]) -> np.ndarray:
+        """[len(ids), N, 3, B] scans of the worlds ``ids``, cast in one native call."""
+        ids = list(ids)
+        views = [self.worlds[i].lidar_view(self.positions[i]) for i in ids]
+        ground = None if views[0].ground is None else np.stack([v.ground for v in views])
+        return self.lidar.scan_worlds([v.channels for v in views], self.positions[ids], ground)
 
     def _observe_grid(self) -> np.ndarray:
         if self.cfg.occupancy_mode == "raster":
