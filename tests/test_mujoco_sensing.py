@@ -152,7 +152,8 @@ def bindings_scan(lidar, channels, positions: np.ndarray, ground=None) -> np.nda
     dist, geomid = np.empty((n, 3, b)), np.empty((n, 3, b), dtype=np.int32)
     for i in range(n):
         pnt = np.array([*positions[i], lidar.beam_height + (0.0 if ground is None else ground[i])])
-        for c, (model, data, exclude, _) in enumerate(channels):
+        for c, ch in enumerate(channels):
+            model, data, exclude = ch.model, ch.data, ch.exclude
             mujoco.mj_multiRay(model, data, pnt, lidar._vec, lidar.channel_groups[c], 1, int(exclude[i]),
                                geomid[i, c], dist[i, c], None, b, lidar.max_range)
     return np.where(geomid >= 0, dist, np.inf)

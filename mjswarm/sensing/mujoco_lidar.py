@@ -18,7 +18,6 @@ from mjswarm.gl import select_gl_backend
 select_gl_backend(strict=False)  # before mujoco is first imported: it binds its GL backend then
 
 from collections.abc import Sequence  # noqa: E402
-from typing import NamedTuple  # noqa: E402
 
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
@@ -40,18 +39,25 @@ MAST_PLANE_GROUPS = (_groups(ROVER), _groups(TARGET), _groups(ROCK, WALL, GROUND
 """The same with the ground in the obstacle channel: terrain rising through the beam plane reads as obstacle."""
 
 
-class RayChannel(NamedTuple):
+class RayChannel:
     """Where one channel's beams are cast: a model, its posed data and, per rover, the body its own beams skip
-    (-1: none; its shell is not in this model)."""
+    (-1: none; its shell is not in this model). Built once per world and channel: it keeps the addresses the
+    compiled casts take and the arrays its cull reads (views into the model and data)."""
 
-    model: mujoco.MjModel
-    data: mujoco.MjData
-    exclude: np.ndarray
-    cull: bool = False
-    """Skip the cast of a rover none of whose channel geoms is within range: the planar distance from its beam
-    origin to each geom's centre above range + the geom's bounding radius, the test by which mj_multiRay
-    eliminates geoms anyway (planar <= 3-D distance), so the beams read nothing either way. Worth it for a few
-    geoms that are often far (the other rovers)."""
+    __slots__ = ("model", "data", "exclude", "cull", "model_address", "data_address", "geom_xpos", "geom_rbound",
+                 "geom_group", "geom_bodyid")
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, exclude: np.ndarray, cull: bool = False) -> None:
+        self.model, self.data = model, data
+        self.exclude = np.asarray(exclude, dtype=np.int32)
+        self.cull = cull
+        """Skip the cast of a rover none of whose channel geoms is within range: the planar distance from its beam
+        origin to each geom's centre above range + the geom's bounding radius, the test by which mj_multiRay
+        eliminates geoms anyway (planar <= 3-D distance), so the beams read nothing either way. Worth it for a few
+        geoms that are often far (the other rovers)."""
+        self.model_address, self.data_address = model._address, data._address
+        self.geom_xpos, self.geom_rbound = data.geom_xpos, model.geom_rbound
+        self.geom_group, self.geom_bodyid = model.geom_group, model.geom_bodyid
 
 
 class RayLidar:
@@ -89,12 +95,11 @@ class RayLidar:
         excludes = np.empty((w, c, n), dtype=np.int32)
         skip = np.zeros((w, c, n), dtype=bool)
         for k, world in enumerate(channels):
-            for j, (model, data, exclude, cull) in enumerate(world):
-                models[k, j], datas[k, j], excludes[k, j] = model._address, data._address, exclude
-                if cull:
-                    skip[k, j] = ~any_in_range(positions[k], data.geom_xpos, model.geom_rbound, model.geom_group,
-                                               model.geom_bodyid, self.channel_groups[j], excludes[k, j],
-                                               self.max_range)
+            for j, ch in enumerate(world):
+                models[k, j], datas[k, j], excludes[k, j] = ch.model_address, ch.data_address, ch.exclude
+                if ch.cull:
+                    skip[k, j] = ~any_in_range(positions[k], ch.geom_xpos, ch.geom_rbound, ch.geom_group,
+                                               ch.geom_bodyid, self.channel_groups[j], ch.exclude, self.max_range)
         origins = np.empty((w, n, 3))
         origins[..., :2] = positions
         origins[..., 2] = self.beam_height if ground is None else self.beam_height + ground

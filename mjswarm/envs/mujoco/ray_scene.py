@@ -100,17 +100,23 @@ class RayData:
         self.obstacles = None if rays.obstacles is None else mujoco.MjData(rays.obstacles)
         if self.obstacles is not None:
             mujoco.mj_kinematics(rays.obstacles, self.obstacles)
-        self._exclude = np.arange(1, len(rays.shell_bodies) + 1)  # rover i is mocap body i + 1
+        exclude = np.arange(1, len(rays.shell_bodies) + 1)  # rover i is mocap body i + 1
         self._none = np.full(len(rays.shell_bodies), -1)
+        self._rovers = RayChannel(rays.rovers, self.rovers, exclude, cull=True)
+        self._targets = RayChannel(rays.targets, self.targets, self._none)
+        self._obstacles = None if self.obstacles is None else RayChannel(rays.obstacles, self.obstacles, self._none)
+        self._mocap_pos, self._mocap_quat = self.rovers.mocap_pos, self.rovers.mocap_quat
+        self._scene: tuple[mujoco.MjData, list[RayChannel]] | None = None
+        """The channels of the last full scene cast in (``channels``' data and them)."""
 
     def channels(self, model: mujoco.MjModel, data: mujoco.MjData, scene_bodies: np.ndarray) -> list[RayChannel]:
         """The three channels, with the rovers posed as they are in ``data`` (kinematics up to date); ``model``,
         ``data`` and ``scene_bodies`` (each rover's body there) serve a channel that casts in the full scene."""
         rays = self.rays
-        self.rovers.mocap_pos[:] = data.xpos[rays.shell_bodies]
-        self.rovers.mocap_quat[:] = data.xquat[rays.shell_bodies]
+        np.take(data.xpos, rays.shell_bodies, axis=0, out=self._mocap_pos)
+        np.take(data.xquat, rays.shell_bodies, axis=0, out=self._mocap_quat)
         mujoco.mj_kinematics(rays.rovers, self.rovers)
-        obstacles = (RayChannel(model, data, scene_bodies) if self.obstacles is None
-                     else RayChannel(rays.obstacles, self.obstacles, self._none))
-        return [RayChannel(rays.rovers, self.rovers, self._exclude, cull=True),
-                RayChannel(rays.targets, self.targets, self._none), obstacles]
+        if self._scene is None or self._scene[0] is not data:
+            obstacles = RayChannel(model, data, scene_bodies) if self._obstacles is None else self._obstacles
+            self._scene = (data, [self._rovers, self._targets, obstacles])
+        return self._scene[1]
