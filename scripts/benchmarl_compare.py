@@ -33,80 +33,21 @@ from typing import Any
 
 import numpy as np
 import torch
-from benchmarl.algorithms import IppoConfig, MappoConfig, MasacConfig
-from benchmarl.experiment import Experiment, ExperimentConfig
-from benchmarl.models.mlp import MlpConfig
-from tensordict import TensorDict
-from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from mjswarm.atomic import atomic_write_text
-from mjswarm.benchmarl import MjswarmTask
+from mjswarm.benchmarl_policy import (
+    ALGORITHMS,
+    BenchmarlPolicy,
+    build_experiment,
+    experiment_config,
+    latest_checkpoint,
+    load_trained_policy,
+)
 from mjswarm.learn.evaluate import evaluate
 from mjswarm.stats import mean_ci95
 from mjswarm.tasks import get_task
-from mjswarm.torchrl import GROUP
 
-ALGORITHMS = {"mappo": MappoConfig, "ippo": IppoConfig, "masac": MasacConfig}
-ON_POLICY = {"mappo", "ippo"}
-
-
-class BenchmarlPolicy:
-    """A trained BenchMARL policy as mjswarm's evaluation plays policies (``act`` on an ``Observation``)."""
-
-    def __init__(self, module: Any) -> None:
-        self.module = module
-
-    def act(self, obs: Any, deterministic: bool = True) -> np.ndarray:
-        inputs = torch.as_tensor(obs.policy_input(), dtype=torch.float32)
-        td = TensorDict({GROUP: TensorDict({"observation": inputs}, batch_size=inputs.shape[:2])},
-                        batch_size=inputs.shape[:1])
-        mode = ExplorationType.DETERMINISTIC if deterministic else ExplorationType.RANDOM
-        with torch.no_grad(), set_exploration_type(mode):
-            return self.module(td).get((GROUP, "action")).numpy().astype(np.float64)
-
-
-def latest_checkpoint(folder: Path) -> Path | None:
-    """The newest BenchMARL checkpoint under ``folder`` (FOLDER/EXPERIMENT/checkpoints/checkpoint_FRAMES.pt)."""
-    found = sorted(folder.glob("*/checkpoints/checkpoint_*.pt"), key=lambda p: int(p.stem.rsplit("_", 1)[1]))
-    return found[-1] if found else None
-
-
-def experiment_config(task: str, algorithm: str, samples: int, envs: int, folder: Path,
-                      checkpoint_batches: int) -> ExperimentConfig:
-    """BenchMARL's experiment defaults with the budget, the batch (one episode per environment), the CPU and
-    checkpoints every ``checkpoint_batches`` batches under ``folder`` (restoring the newest there)."""
-    env_cfg = get_task(task).env_config()
-    frames = max(1, samples // env_cfg.num_agents)  # BenchMARL counts env steps of the whole swarm
-    config = ExperimentConfig.get_from_yaml()
-    config.sampling_device = config.train_device = config.buffer_device = "cpu"
-    config.max_n_frames = frames
-    per_batch = min(envs * env_cfg.max_steps, frames)
-    if algorithm in ON_POLICY:
-        config.on_policy_collected_frames_per_batch = per_batch
-        config.on_policy_n_envs_per_worker = envs
-        config.on_policy_minibatch_size = min(config.on_policy_minibatch_size, per_batch)
-    else:
-        config.off_policy_collected_frames_per_batch = per_batch
-        config.off_policy_n_envs_per_worker = envs
-    config.evaluation = False  # scored under the task's protocol instead
-    config.loggers = []
-    config.create_json = False
-    config.checkpoint_interval = per_batch * checkpoint_batches
-    config.checkpoint_at_end = False
-    config.keep_checkpoints_num = 1
-    folder.mkdir(parents=True, exist_ok=True)
-    config.save_folder = str(folder)
-    restore = latest_checkpoint(folder)
-    if restore is not None:
-        config.restore_file = str(restore)
-    return config
-
-
-def build_experiment(task: str, algorithm: str, seed: int, config: ExperimentConfig) -> Experiment:
-    return Experiment(
-        task=MjswarmTask[task.upper()].get_task({"occupancy_grid": False}),
-        algorithm_config=ALGORITHMS[algorithm].get_from_yaml(), model_config=MlpConfig.get_from_yaml(),
-        critic_model_config=MlpConfig.get_from_yaml(), seed=seed, config=config)
+__all__ = ["load_trained_policy", "latest_checkpoint", "main", "score", "train_and_score"]
 
 
 def score(policy: BenchmarlPolicy, task: str, episodes: int | None) -> list[float]:
@@ -140,14 +81,6 @@ def train_and_score(task: str, algorithm: str, seed: int, samples: int, envs: in
             "agent_samples_per_s": round(experiment.total_frames * n / experiment.total_time, 1),
             "resumed_from_agent_samples": resumed_frames * n, "policy": str(policy_file),
             "metric": get_task(task).protocol.metric, "episodes": values, "mean": float(np.mean(values))}
-
-
-def load_trained_policy(task: str, algorithm: str, policy_file: Path, folder: Path) -> BenchmarlPolicy:
-    """A policy ``train_and_score`` saved, in a fresh BenchMARL experiment of the same configs (built in
-    ``folder``, never trained); the weights load with ``weights_only=True``."""
-    experiment = build_experiment(task, algorithm, 0, experiment_config(task, algorithm, 1, 1, folder, 1))
-    experiment.policy.load_state_dict(torch.load(policy_file, weights_only=True))
-    return BenchmarlPolicy(experiment.policy)
 
 
 def main(argv: list[str] | None = None) -> int:

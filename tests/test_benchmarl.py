@@ -73,6 +73,23 @@ def test_compare_script_trains_scores_and_resumes(tmp_path, monkeypatch):
     assert benchmarl_compare.main(args) == 0  # finished runs are kept, not trained again
     assert (tmp_path / "runs" / "ippo_s0.json").stat().st_mtime_ns == stamp
 
+    # the score table plays it as the family benchmarl-ippo where its observations fit, and skips the rest
+    from mjswarm.bench.policies import parse_policies
+    from mjswarm.bench.run import run_bench
+    from mjswarm.tasks import get_task
+
+    (spec,) = parse_policies([f"benchmarl={tmp_path}"])
+    assert (spec.name, spec.kind, spec.trained_on, [r.seed for r in spec.runs]) == ("benchmarl-ippo", "benchmarl",
+                                                                                   "thesis_rich", [0])
+    assert spec.runs[0].step_count == 560
+    tasks = [get_task("thesis_rich"), get_task("scalability")]
+    assert [spec.plays(t) for t in tasks] == [True, False]
+    summary = run_bench(tasks, [spec], tmp_path / "bench", episodes=2)
+    assert list(summary["tasks"]["thesis_rich"]["labels"].values())[0]["policies"]["benchmarl-ippo"]["mean"]
+    assert not (tmp_path / "bench" / "parts" / "scalability").exists()
+    part = json.loads((tmp_path / "bench" / "parts" / "thesis_rich" / "benchmarl-ippo.json").read_text())
+    assert [r["targets_explored"] for r in next(iter(part["runs"]["seed_0"]["episodes"].values()))] == run["episodes"]
+
 
 def test_compare_script_resumes_a_killed_training_and_saves_a_policy_that_reloads(tmp_path, monkeypatch):
     """A training killed right after its second checkpoint (of 4 batches) continues from it when rerun: 2 batches'

@@ -8,7 +8,10 @@ Each policy of the score table is an *algorithm* with one or more *runs* (marl-e
   R being the most runs of any algorithm of the bench: what playing it R times gives);
 - ``PATH`` (a run directory or .pt file): one run, keyed by its ``train.seed``, named after the file;
 - ``NAME=PATH,PATH,...``: one algorithm NAME whose runs are those checkpoints (their training seeds);
-- ``baselines``: every family of ``results/baselines/manifest.json`` (e.g. ``ippo`` and ``mappo``, 3 seeds each).
+- ``baselines``: every family of ``results/baselines/manifest.json`` (e.g. ``ippo`` and ``mappo``, 3 seeds each);
+- ``benchmarl`` (or ``benchmarl=DIR``): every algorithm ``scripts/benchmarl_compare.py`` trained into
+  ``results/benchmarl`` (or DIR), as ``benchmarl-<algorithm>`` with its finished seeds as runs; it plays the tasks
+  whose observations are those of the task it trained on.
 """
 
 from __future__ import annotations
@@ -57,15 +60,31 @@ class PolicySpec:
 
     name: str
     """Its name in the tables and in marl-eval's layout."""
-    kind: Literal["scripted", "learned"]
-    """Scripted reference or trained checkpoint(s)."""
+    kind: Literal["scripted", "learned", "benchmarl"]
+    """Scripted reference, mjswarm checkpoint(s) or BenchMARL-trained weights."""
     runs: tuple[Run, ...]
     """Its independent runs."""
+    trained_on: str = ""
+    """benchmarl: the task its runs trained on (their networks are built from its specs)."""
 
     def identity(self) -> dict[str, Any]:
         """What a finished part must match to be reused."""
-        return {"name": self.name, "kind": self.kind,
-                "runs": [{"key": r.key, "source": r.source, "seed": r.seed, "sha256": r.sha256} for r in self.runs]}
+        identity = {"name": self.name, "kind": self.kind,
+                    "runs": [{"key": r.key, "source": r.source, "seed": r.seed, "sha256": r.sha256} for r in self.runs]}
+        if self.trained_on:
+            identity["trained_on"] = self.trained_on
+        return identity
+
+    def plays(self, task: Any) -> bool:
+        """Whether this policy can play ``task``: always, but a BenchMARL one only where every setting's rovers have
+        the input size it trained on and its swarm the rover count (its MLPs are built for both)."""
+        if self.kind != "benchmarl":
+            return True
+        from mjswarm.tasks import get_task
+
+        trained = get_task(self.trained_on).env_config()
+        return all(env.policy_dim == trained.policy_dim and env.num_agents == trained.num_agents
+                   for _, env in task.eval_envs(task.env_config()))
 
     def load(self, run: Run, env_cfg: Any) -> Any:
         """The policy of ``run`` for environments like ``env_cfg``."""
@@ -73,6 +92,14 @@ class PolicySpec:
 
         if self.kind == "scripted":
             return load_named_policy(run.source, env_cfg, run.seed)[0]
+        if self.kind == "benchmarl":
+            import tempfile
+
+            from mjswarm.benchmarl_policy import load_trained_policy
+
+            algorithm = self.name.removeprefix(BENCHMARL_PREFIX)
+            with tempfile.TemporaryDirectory() as folder:  # BenchMARL's experiment folder, never trained in
+                return load_trained_policy(self.trained_on, algorithm, Path(run.source), Path(folder))
         return load_named_policy(run.source)[0]
 
 
@@ -120,6 +147,33 @@ def _manifest_families(manifest: Path) -> list[PolicySpec]:
     return [_family(algo, paths) for algo, paths in families.items()]
 
 
+BENCHMARL_PREFIX = "benchmarl-"
+DEFAULT_BENCHMARL = Path("results") / "benchmarl"
+"""Where ``benchmarl`` is read from: ``scripts/benchmarl_compare.py --out``'s folder (runs/ALGO_sSEED.json)."""
+
+
+def _benchmarl_families(folder: Path) -> list[PolicySpec]:
+    records = sorted((folder / "runs").glob("*_s*.json"))
+    if not records:
+        raise ConfigError(f"'benchmarl' reads {str(folder / 'runs')!r}, which holds no finished training "
+                          "(scripts/benchmarl_compare.py --out writes them)")
+    families: dict[tuple[str, str], list[Run]] = {}
+    for path in records:
+        record = json.loads(path.read_text())
+        policy = Path(record["policy"])
+        for cand in (policy, folder / "policies" / policy.name):
+            if cand.exists():
+                policy = cand
+                break
+        else:
+            raise ConfigError(f"{path}: its policy {record['policy']!r} does not exist")
+        digest = hashlib.sha256(policy.read_bytes()).hexdigest()
+        run = Run(f"seed_{record['seed']}", str(policy), int(record["seed"]), int(record["agent_samples"]), digest)
+        families.setdefault((record["algorithm"], record["task"]), []).append(run)
+    return [PolicySpec(BENCHMARL_PREFIX + algorithm, "benchmarl", tuple(sorted(runs, key=lambda r: r.seed)), task)
+            for (algorithm, task), runs in families.items()]
+
+
 def parse_policies(items: list[str], manifest: Path = DEFAULT_MANIFEST) -> list[PolicySpec]:
     """The algorithms named by ``--policies`` (see the module docstring), in order; ConfigError for an unknown
     name, a missing checkpoint or a name given twice."""
@@ -129,6 +183,8 @@ def parse_policies(items: list[str], manifest: Path = DEFAULT_MANIFEST) -> list[
             specs.append(scripted_spec(item))
         elif item == "baselines":
             specs.extend(_manifest_families(manifest))
+        elif item == "benchmarl" or item.startswith("benchmarl="):
+            specs.extend(_benchmarl_families(Path(item.partition("=")[2]) if "=" in item else DEFAULT_BENCHMARL))
         elif "=" in item:
             name, paths = item.split("=", 1)
             if not name or not paths:

@@ -64,6 +64,9 @@ def run_bench(
         for spec in specs:
             i += 1
             where = f"[{i}/{total}] {task.name} / {spec.name}"
+            if not spec.plays(task):
+                print(f"{where}: skipped (the policy does not play this task's observations)", file=log)
+                continue
             part = read_part(out, task, spec, n)
             if part is not None:
                 print(f"{where}: finished earlier, reused", file=log)

@@ -1,6 +1,6 @@
 """mjswarm-bench: the score table of every named task x policy, by each task's evaluation protocol.
 
-mjswarm-bench [--tasks NAME ...] [--policies random heuristic planner baselines CKPT NAME=CKPT,CKPT ...]
+mjswarm-bench [--tasks NAME ...] [--policies random heuristic planner baselines benchmarl CKPT NAME=CKPT,CKPT ...]
               --out DIR [--episodes K] [--reps R] [--manifest FILE]
 
 Writes DIR/scores.json (marl-eval's layout under "mjswarm", plus "summary" and "metadata") and DIR/scores.md.
@@ -8,8 +8,10 @@ Every finished (task, policy) part is kept in DIR/parts/: run the same command a
 continues where it stopped; a part computed under another protocol (--episodes) or checkpoint is recomputed.
 Policies: random, heuristic (policy seeds 0, 1, 2: three runs), planner (one run), zero, a run directory or
 .pt file (one run), NAME=PATH,PATH,... (one algorithm with a run per checkpoint), baselines (every family of
-results/baselines/manifest.json). Normalised scores need the random and reference (planner) parts of a task in
-DIR, from this bench or an earlier one.
+results/baselines/manifest.json), benchmarl or benchmarl=DIR (each BenchMARL algorithm that
+scripts/benchmarl_compare.py trained into results/benchmarl or DIR, its seeds as runs, on the tasks whose
+observations it reads). Normalised scores need the random and reference (planner) parts of a task in DIR, from
+this bench or an earlier one.
 """
 
 from __future__ import annotations
