@@ -139,3 +139,53 @@ def test_training_with_resets_every_episode_stops(tmp_path, capsys):
                                                           "train.tensorboard=false", "train.progress=false"])
     trainer.train(cfg, tmp_path / "run3")
     assert torch.load(tmp_path / "run3" / "checkpoints" / "final.pt", weights_only=True)["counters"]["iteration"] == 1
+
+
+def _screen_reference(world, states: np.ndarray) -> np.ndarray:
+    """The guidance step's fault screen written over NumPy arrays (``RoverJoints.poses_in``), as it was."""
+    suspect = ~np.isfinite(states).all(axis=(1, 2))
+    xy, z, speed = world.index.rovers.poses_in(states, world.model.nq)
+    suspect |= (speed > world.cfg.runaway_speed).any(axis=(1, 2))
+    w, h = world.map_size
+    suspect |= ((xy[..., 0] < 0) | (xy[..., 0] > w) | (xy[..., 1] < 0) | (xy[..., 1] > h)).any(axis=(1, 2))
+    if z is not None:
+        suspect |= (z < 0.0).any(axis=(1, 2))
+    return suspect
+
+
+@pytest.mark.parametrize("rover", ["slide", "diffdrive"])
+def test_compiled_fault_screen_flags_what_the_numpy_screen_flags(rover):
+    """guidance._may_be_faulty (one compiled pass) flags exactly the worlds the NumPy screen flags: a non-finite
+    value, a runaway rover, one off the map or under the ground, at any physics step."""
+    from mjswarm.envs.mujoco.guidance import _may_be_faulty
+
+    cfg = EnvConfig(backend="mujoco", num_envs=1, num_agents=3, occupancy="raster")
+    cfg.layout.num_targets = 10
+    cfg.mujoco.rover = rover
+    env = make_env(cfg)
+    try:
+        env.reset(seed=0)
+        env.step(np.full((1, 3, 2), 1.0))
+        world = env.worlds[0]
+        base = world._states[0, 1:world._chunk + 1].copy()  # [T, nstate] of a real physics step
+        rovers, nq = world.index.rovers, world.model.nq
+        rng = np.random.default_rng(0)
+        batch = np.repeat(base[None], 40, axis=0)
+        for a in range(1, 40):  # world 0 stays healthy; the others get one fault each, some at the threshold
+            t, i = rng.integers(base.shape[0]), rng.integers(3)
+            kind = a % 5
+            if kind == 0:
+                batch[a, t, rng.integers(base.shape[1])] = np.nan
+            elif kind == 1:
+                batch[a, t, 1 + nq + rovers.dof[i]] = cfg.mujoco.runaway_speed * rng.choice([0.999, 1.0, 1.001])
+            elif kind == 2:
+                batch[a, t, 1 + rovers.qpos[i]] = rng.choice([-1e-9, 0.0, 100.0, 100.0 + 1e-9])
+            elif kind == 3:
+                batch[a, t, 2 + rovers.qpos[i]] = -rng.uniform(0, 60)
+            else:
+                batch[a, t, 3 + rovers.qpos[i]] = -rng.uniform(0, 1)
+        expected = _screen_reference(world, batch)
+        assert not expected[0] and expected.sum() > 10
+        assert np.array_equal(_may_be_faulty(world, batch), expected)
+    finally:
+        env.close()

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import mujoco
+import numba
 import numpy as np
 
 if TYPE_CHECKING:
@@ -76,7 +77,7 @@ def guide_worlds(worlds: Sequence[World], setpoints: np.ndarray, run_chunk: Chun
         rover = sensors[..., index.shell_sensors] > sensors[..., index.obstacle_sensors]  # [A, n, N]
         for a in np.flatnonzero(rover.any(axis=(1, 2))):
             active[a]._add_rover_pairs(touched[going[a]], sensors[a], states[a, :n])
-        warned[going] |= np.stack([w.data.warning.number > 0 for w in active])  # a rollout clears them first
+        warned[going] |= np.stack([w.views.warnings for w in active]) > 0  # a rollout clears them first
         done += n
         if updates:
             update_controllers(active)
@@ -106,15 +107,39 @@ def _may_be_faulty(world: World, states: np.ndarray) -> np.ndarray:
     (the depth under each world's own heightfield is checked there)."""
     if world.terrain is not None:
         return np.ones(len(states), dtype=bool)
-    suspect = ~np.isfinite(states).all(axis=(1, 2))
-    xy, z, speed = world.index.rovers.poses_in(states, world.model.nq)
-    suspect |= (speed > world.cfg.runaway_speed).any(axis=(1, 2))
-    if world.map_size is not None:
-        w, h = world.map_size
-        suspect |= ((xy[..., 0] < 0) | (xy[..., 0] > w) | (xy[..., 1] < 0) | (xy[..., 1] > h)).any(axis=(1, 2))
-    if z is not None:
-        suspect |= (z < 0.0).any(axis=(1, 2))
-    return suspect
+    rovers = world.index.rovers
+    z_from = 1 if rovers.free else 2 if rovers.vertical else 0
+    w, h = world.map_size if world.map_size is not None else (np.inf, np.inf)
+    return _screen(np.ascontiguousarray(states), rovers.qpos, rovers.dof, world.model.nq, rovers.free, rovers.home,
+                   z_from, world.cfg.runaway_speed, world.map_size is not None, float(w), float(h))
+
+
+@numba.njit(cache=True)
+def _screen(states: np.ndarray, qpos: np.ndarray, dof: np.ndarray, nq: int, free: bool, home: np.ndarray,
+            z_from: int, runaway: float, on_map: bool, w: float, h: float) -> np.ndarray:
+    """``_may_be_faulty`` in one pass over the states (``RoverJoints.poses_in``'s poses): z_from 0: no height,
+    1: a free joint's z, 2: a vertical slide joint's z above its home."""
+    out = np.zeros(states.shape[0], dtype=np.bool_)
+    for a in range(states.shape[0]):
+        for t in range(states.shape[1]):
+            row = states[a, t]
+            for k in range(row.shape[0]):
+                if not np.isfinite(row[k]):
+                    out[a] = True
+            for i in range(qpos.shape[0]):
+                q, v = 1 + qpos[i], 1 + nq + dof[i]
+                x, y = row[q], row[q + 1]
+                if not free:
+                    x, y = x + home[i, 0], y + home[i, 1]
+                if np.hypot(row[v], row[v + 1]) > runaway:
+                    out[a] = True
+                if on_map and (x < 0 or x > w or y < 0 or y > h):
+                    out[a] = True
+                if z_from == 1 and row[q + 2] < 0.0:
+                    out[a] = True
+                if z_from == 2 and row[q + 2] + home[i, 2] < 0.0:
+                    out[a] = True
+    return out
 
 
 def _may_be_unhealthy(worlds: Sequence[World]) -> np.ndarray:
@@ -122,12 +147,12 @@ def _may_be_unhealthy(worlds: Sequence[World]) -> np.ndarray:
     non-finite position or velocity, a rover over the runaway speed, or a body axis tipped past 60 degrees."""
     first = worlds[0]
     rovers = first.index.rovers
-    datas = [w.data for w in worlds]
-    qpos, qvel = np.stack([d.qpos for d in datas]), np.stack([d.qvel for d in datas])
+    views = [w.views for w in worlds]
+    qpos, qvel = np.stack([v.qpos for v in views]), np.stack([v.qvel for v in views])
     suspect = ~(np.isfinite(qpos).all(axis=1) & np.isfinite(qvel).all(axis=1))
     speed = np.hypot(qvel[:, rovers.dof], qvel[:, rovers.dof + 1])  # RoverJoints.planar_speed
     suspect |= (speed > first.cfg.runaway_speed).any(axis=1)
-    upright = np.stack([d.xmat[rovers.bodies, 8] for d in datas])
+    upright = np.stack([v.xmat for v in views])[:, rovers.bodies, 8]
     return suspect | (upright < 0.5).any(axis=1)
 
 

@@ -58,6 +58,17 @@ def _hide_targets(model: mujoco.MjModel, index: SceneIndex, which: np.ndarray) -
     model.geom_rgba[geoms, 3] = 0.0
 
 
+@dataclass(frozen=True)
+class DataViews:
+    """NumPy views into a world's MjData: they follow the data as it steps."""
+
+    qpos: np.ndarray
+    qvel: np.ndarray
+    xmat: np.ndarray
+    warnings: np.ndarray
+    """[mjNWARNING] how often each MuJoCo warning fired since it was last cleared."""
+
+
 class World:
     """A scene plus its simulation state; owns no task logic."""
 
@@ -93,6 +104,9 @@ class World:
         self._sensors = np.empty((1, self._chunk, m.nsensordata))
         self._scratch = mujoco.MjData(m)
         """Where the poses of steps with three or more touching rovers are recomputed (never stepped)."""
+        d = self.data
+        self.views = DataViews(d.qpos, d.qvel, d.xmat, d.warning.number)
+        """Views into ``data`` that the guidance step reads every step (each binding access makes a new one)."""
 
     def reset(self, positions: np.ndarray, yaw: np.ndarray) -> None:
         """Rest state with rovers at ``positions`` and every target marker visible."""
