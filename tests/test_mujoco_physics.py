@@ -136,20 +136,27 @@ def test_runaway_velocity_resets_the_environment():
         env.close()
 
 
-def test_worker_threads_match_serial_stepping():
+@pytest.mark.parametrize("rover", ["slide", "diffdrive"])
+def test_worker_threads_match_serial_stepping(rover):
+    """Physics threads (each a whole guidance step and the LIDAR over its slice of the worlds) step the batch
+    bit for bit as one thread does: positions, LIDAR, rewards, targets found and collisions."""
     results = []
     for workers in (1, 2):
-        env = make_env(mujoco_config(num_envs=3, num_agents=3, workers=workers))
+        env = make_env(mujoco_config(rover, num_envs=3, num_agents=3, workers=workers))
         try:
             env.reset(seed=4)
             rng = np.random.default_rng(0)
-            for _ in range(3):
+            steps = []
+            for _ in range(6):
                 r = env.step(rng.uniform(-2, 2, (3, 3, 2)))
-            results.append((r.obs.positions.copy(), r.obs.lidar.copy()))
+                steps.append((r.obs.positions.copy(), r.obs.lidar.copy(), r.rewards.copy(), r.info["found"].copy(),
+                              r.info["collided"].copy()))
+            results.append(steps)
         finally:
             env.close()
-    np.testing.assert_array_equal(results[0][0], results[1][0])
-    np.testing.assert_array_equal(results[0][1], results[1][1])
+    for serial, threaded in zip(*results, strict=True):
+        for a, b in zip(serial, threaded, strict=True):
+            np.testing.assert_array_equal(a, b)
 
 
 def test_tipped_over_rover_resets_the_environment():

@@ -20,7 +20,7 @@ import numpy as np
 
 from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.core import GuidanceOutcome, SwarmEnv
-from mjswarm.envs.mujoco.guidance import GuidanceReport, guide_worlds, run_serially
+from mjswarm.envs.mujoco.guidance import GuidanceReport, guide_worlds
 from mjswarm.envs.mujoco.scene import Scene, build_scene
 from mjswarm.envs.mujoco.world import World
 from mjswarm.layout import Layout
@@ -123,14 +123,18 @@ class MujocoSwarmEnv(SwarmEnv):
     # ----------------------------------------------------------------- motion
     def _apply_guidance(self, actions: np.ndarray) -> GuidanceOutcome:
         setpoints = self.positions + actions
-        run = run_serially if self._pool is None else self._run_in_threads
-        return self._collect(guide_worlds(self.worlds, setpoints, run))
+        if self._pool is None:
+            return self._collect(guide_worlds(self.worlds, setpoints))
+        # One whole guidance step per physics thread over a contiguous slice of the worlds: guide_worlds is
+        # element-wise per world, so the slices' reports are the batch's, and each thread's Python (screens,
+        # contact pairs, reports) runs while the other's rollouts hold no GIL.
+        parts = self._slices()
+        reports = self._pool.map(lambda ids: guide_worlds([self.worlds[i] for i in ids], setpoints[ids]), parts)
+        return self._collect([report for part in reports for report in part])
 
-    def _run_in_threads(self, worlds: list[World], nstep: int) -> None:
-        """One job per physics thread over a contiguous slice of the worlds: each world's chunk is one GIL-free
-        rollout call, so the threads overlap the physics."""
-        parts = [part for part in np.array_split(np.arange(len(worlds)), self.mj.workers) if part.size]
-        list(self._pool.map(lambda ids: run_serially([worlds[i] for i in ids], nstep), parts))
+    def _slices(self) -> list[np.ndarray]:
+        """The worlds of each physics thread: contiguous slices, as equal as they come."""
+        return [part for part in np.array_split(np.arange(self.num_envs), self.mj.workers) if part.size]
 
     def _collect(self, reports: list[GuidanceReport]) -> GuidanceOutcome:
         e = self.num_envs
@@ -155,8 +159,7 @@ class MujocoSwarmEnv(SwarmEnv):
         if self._pool is None:
             return self._scan_worlds(range(self.num_envs))
         # the casts hold no GIL (native_rays): one contiguous slice of the worlds per physics thread
-        parts = [part for part in np.array_split(np.arange(self.num_envs), self.mj.workers) if part.size]
-        return np.concatenate(list(self._pool.map(self._scan_worlds, parts)))
+        return np.concatenate(list(self._pool.map(self._scan_worlds, self._slices())))
 
     def _scan_worlds(self, ids: Iterable[int]) -> np.ndarray:
         """[len(ids), N, 3, B] scans of the worlds ``ids``, cast in one native call."""

@@ -2,17 +2,18 @@
 
 A guidance step runs in chunks (the slide rover: one chunk, its servos hold the setpoint; diffdrive: one per
 control period). Per chunk each world still makes its own ``mujoco.rollout`` call (``World._run``: the call
-leaves that world's MjData, warm start included, where ``mj_step`` would), in the physics threads when the
-caller passes ``run_chunk``. Everything between the calls runs once over the stacked [E, ...] arrays of the
-worlds instead of once per world: the health screen of every physics step's state (an exact per-world check
-only where the screen flags one), the obstacle-contact flags, which worlds had touching rovers, and the
-go-to-goal controller's commands. Every operation is element-wise per world, so each world's trajectory,
-flags and messages are the ones it gets stepped alone (``World.guide`` is this function over one world).
+leaves that world's MjData, warm start included, where ``mj_step`` would). Everything between the calls runs
+once over the stacked [E, ...] arrays of the worlds instead of once per world: the health screen of every
+physics step's state (an exact per-world check only where the screen flags one), the obstacle-contact flags,
+which worlds had touching rovers, and the go-to-goal controller's commands. Every operation is element-wise per
+world, so each world's trajectory, flags and messages are the ones it gets stepped alone (``World.guide`` is this
+function over one world), and physics threads each run it over a slice of the worlds
+(``MujocoSwarmEnv._apply_guidance``).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -38,17 +39,7 @@ class GuidanceReport:
     """The physics diverged (warnings, NaN or runaway speed)."""
     reason: str = ""
 
-ChunkRunner = Callable[[Sequence["World"], int], None]
-"""Runs ``World._run(nstep)`` for each of the given worlds (serially, or split over threads)."""
-
-
-def run_serially(worlds: Sequence[World], nstep: int) -> None:
-    for world in worlds:
-        world._run(nstep)
-
-
-def guide_worlds(worlds: Sequence[World], setpoints: np.ndarray, run_chunk: ChunkRunner = run_serially
-                 ) -> list[GuidanceReport]:
+def guide_worlds(worlds: Sequence[World], setpoints: np.ndarray) -> list[GuidanceReport]:
     """Drive every world's rovers towards its ``setpoints`` [E, N, 2] for one guidance period. The worlds share a
     rover model, swarm size and settings (one environment's worlds); their layouts may differ."""
     first = worlds[0]
@@ -68,7 +59,8 @@ def guide_worlds(worlds: Sequence[World], setpoints: np.ndarray, run_chunk: Chun
     while done < cfg.substeps and going.size:
         n = min(first._chunk, cfg.substeps - done)
         active = [worlds[i] for i in going]
-        run_chunk(active, n)
+        for world in active:
+            world._run(n)
         sensors = np.stack([w._sensors[0, :n] for w in active])  # [A, n, nsensordata]
         states = np.stack([w._states[0, :n + 1] for w in active])  # [A, n + 1, nstate]: row 0 the chunk's start
         for a in np.flatnonzero(_may_be_faulty(first, states[:, 1:])):
