@@ -17,6 +17,7 @@ import numpy as np
 import torch
 from benchmarl.algorithms import IppoConfig, MappoConfig, MasacConfig
 from benchmarl.experiment import Experiment, ExperimentConfig
+from benchmarl.experiment.callback import Callback
 from benchmarl.models.mlp import MlpConfig
 from tensordict import TensorDict
 from torchrl.envs.utils import ExplorationType, set_exploration_type
@@ -49,6 +50,28 @@ class BenchmarlPolicy:
         mode = ExplorationType.DETERMINISTIC if deterministic else ExplorationType.RANDOM
         with torch.no_grad(), set_exploration_type(mode):
             return self.module(td).get((GROUP, "action")).numpy().astype(np.float64)
+
+
+class ReturnCurve(Callback):
+    """BenchMARL's mean episode return after every collected batch (what its progress line prints) against the
+    frames collected so far, kept in the experiment's checkpoints so that a resumed training's curve is whole."""
+
+    KEY = "mjswarm_return_curve"
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.rows: list[tuple[int, float | None]] = []
+        """(frames collected, mean return; None before any episode ended)."""
+
+    def on_batch_collected(self, batch: Any) -> None:
+        value = float(self.experiment.mean_return)
+        self.rows.append((int(self.experiment.total_frames), value if np.isfinite(value) else None))
+
+    def on_state_dict(self, state_dict: dict[str, Any]) -> None:
+        state_dict[self.KEY] = list(self.rows)
+
+    def on_load_state_dict(self, state_dict: dict[str, Any]) -> None:
+        self.rows = [tuple(row) for row in state_dict.get(self.KEY, [])]
 
 
 def latest_checkpoint(folder: Path) -> Path | None:
@@ -88,14 +111,15 @@ def experiment_config(task: str, algorithm: str, samples: int, envs: int, folder
     return config
 
 
-def build_experiment(task: str, algorithm: str, seed: int, config: ExperimentConfig) -> Experiment:
+def build_experiment(task: str, algorithm: str, seed: int, config: ExperimentConfig,
+                     callbacks: list[Callback] | None = None) -> Experiment:
     """BenchMARL's experiment of ``algorithm`` on ``task`` with its yaml configs (MLP actor and critic)."""
     if algorithm not in ALGORITHMS:
         raise ConfigError(f"BenchMARL algorithm {algorithm!r}: expected one of {', '.join(ALGORITHMS)}")
     return Experiment(
         task=MjswarmTask[task.upper()].get_task({"occupancy_grid": False}),
         algorithm_config=ALGORITHMS[algorithm].get_from_yaml(), model_config=MlpConfig.get_from_yaml(),
-        critic_model_config=MlpConfig.get_from_yaml(), seed=seed, config=config)
+        critic_model_config=MlpConfig.get_from_yaml(), seed=seed, config=config, callbacks=callbacks)
 
 
 def load_trained_policy(task: str, algorithm: str, policy_file: Path, folder: Path) -> BenchmarlPolicy:

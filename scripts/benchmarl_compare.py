@@ -7,7 +7,8 @@ the occupancy grid off: BenchMARL's MLP critics take the observations), on --env
 100-step episode per environment per on-policy batch). The trained policy is then played under the task's
 protocol by ``mjswarm.learn.evaluate`` (the task's held-out evaluation seed and episodes, deterministic actions),
 the way ``mjswarm-bench`` plays mjswarm's own policies. Each (algorithm, seed) writes OUT/runs/ALGO_sSEED.json
-when it finishes (a rerun skips finished ones); OUT/summary.json has training samples/s and the primary metric
+when it finishes (a rerun skips finished ones), with its learning curve (BenchMARL's mean return after every
+batch, ``ReturnCurve``, whole across resumes); OUT/summary.json has training samples/s and the primary metric
 (mean and 95% CI over seeds x episodes) per algorithm.
 
 A killed training resumes: BenchMARL checkpoints every --checkpoint-batches collected batches (its own
@@ -38,6 +39,7 @@ from mjswarm.atomic import atomic_write_text
 from mjswarm.benchmarl_policy import (
     ALGORITHMS,
     BenchmarlPolicy,
+    ReturnCurve,
     build_experiment,
     experiment_config,
     latest_checkpoint,
@@ -65,7 +67,8 @@ def train_and_score(task: str, algorithm: str, seed: int, samples: int, envs: in
     config = experiment_config(task, algorithm, samples, envs, folder, checkpoint_batches)
     if config.restore_file is not None:
         print(f"{algorithm} seed {seed}: resuming from {config.restore_file}", file=sys.stderr, flush=True)
-    experiment = build_experiment(task, algorithm, seed, config)
+    curve = ReturnCurve()
+    experiment = build_experiment(task, algorithm, seed, config, callbacks=[curve])
     resumed_frames = experiment.total_frames
     experiment.run()
     policy_file.parent.mkdir(parents=True, exist_ok=True)
@@ -80,7 +83,9 @@ def train_and_score(task: str, algorithm: str, seed: int, samples: int, envs: in
             "train_s": round(experiment.total_time, 1),
             "agent_samples_per_s": round(experiment.total_frames * n / experiment.total_time, 1),
             "resumed_from_agent_samples": resumed_frames * n, "policy": str(policy_file),
-            "metric": get_task(task).protocol.metric, "episodes": values, "mean": float(np.mean(values))}
+            "metric": get_task(task).protocol.metric, "episodes": values, "mean": float(np.mean(values)),
+            "curve": {"agent_samples": [frames * n for frames, _ in curve.rows],
+                      "mean_return": [value for _, value in curve.rows]}}
 
 
 def main(argv: list[str] | None = None) -> int:

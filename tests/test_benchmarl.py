@@ -67,6 +67,7 @@ def test_compare_script_trains_scores_and_resumes(tmp_path, monkeypatch):
     assert benchmarl_compare.main(args) == 0
     run = json.loads((tmp_path / "runs" / "ippo_s0.json").read_text())
     assert run["agent_samples"] == 560 and len(run["episodes"]) == 2 and run["metric"] == "targets_explored"
+    assert run["curve"]["agent_samples"] == [560]  # one batch of 2 environments x 40 steps x 7 rovers
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["algorithms"]["ippo"]["mean"] == pytest.approx(run["mean"])
     stamp = (tmp_path / "runs" / "ippo_s0.json").stat().st_mtime_ns
@@ -117,6 +118,9 @@ def test_compare_script_resumes_a_killed_training_and_saves_a_policy_that_reload
     assert benchmarl_compare.latest_checkpoint(folder).stem == "checkpoint_400" and not policy_file.exists()
     run = benchmarl_compare.train_and_score("thesis_rich", "ippo", 0, 4 * batch, 2, 1, folder, policy_file, 1)
     assert run["resumed_from_agent_samples"] == 2 * batch and run["agent_samples"] == 4 * batch
+    # the learning curve is whole across the kill: the restored checkpoint carried its first two batches
+    assert run["curve"]["agent_samples"] == [batch, 2 * batch, 3 * batch, 4 * batch]
+    assert len(run["curve"]["mean_return"]) == 4
     assert benchmarl_compare.latest_checkpoint(folder) is None and policy_file.is_file()
     policy = benchmarl_compare.load_trained_policy("thesis_rich", "ippo", policy_file, tmp_path / "reload")
     assert benchmarl_compare.score(policy, "thesis_rich", 1) == run["episodes"]
