@@ -111,15 +111,22 @@ def full_scene_scan(lidar, model, data, bodies: np.ndarray, positions: np.ndarra
     return lidar.scan([channel] * 3, positions, ground)
 
 
+def setting_config(setting: str, num_envs: int = 1) -> EnvConfig:
+    """A MuJoCo config per sensing setting: the slide or diffdrive rover on flat ground, or the slide rover on
+    terrain with the LIDAR rule of that name (mast_plane, ground_relative)."""
+    cfg = config("mujoco", rover="diffdrive" if setting == "diffdrive" else "slide")
+    cfg.num_envs = num_envs
+    if setting in ("mast_plane", "ground_relative"):
+        cfg.mujoco.world = "terrain"
+        cfg.mujoco.terrain.lidar = setting
+    return cfg
+
+
 @pytest.mark.parametrize("setting", ["slide", "diffdrive", "mast_plane", "ground_relative"])
 def test_channel_models_hit_what_the_full_scene_hits(setting):
     """Every beam's raw hit distance in the channel models (ray_scene.py) equals the full scene's, with rovers
     driven around, markers collected, on terrain with either LIDAR mode."""
-    cfg = config("mujoco", rover="diffdrive" if setting == "diffdrive" else "slide")
-    if setting in ("mast_plane", "ground_relative"):
-        cfg.mujoco.world = "terrain"
-        cfg.mujoco.terrain.lidar = setting
-    env = make_env(cfg)
+    env = make_env(setting_config(setting))
     rng = np.random.default_rng(5)
     try:
         env.reset(seed=11)
@@ -163,12 +170,7 @@ def bindings_scan(lidar, channels, positions: np.ndarray, ground=None) -> np.nda
 def test_native_casts_equal_the_bindings(setting):
     """native_rays' compiled casts of a whole batch (culls included) read what MuJoCo's Python bindings read, beam
     for beam, in every world, with rovers driven around and markers collected."""
-    cfg = config("mujoco", rover="diffdrive" if setting == "diffdrive" else "slide")
-    cfg.num_envs = 3
-    if setting == "mast_plane":
-        cfg.mujoco.world = "terrain"
-        cfg.mujoco.terrain.lidar = setting
-    env = make_env(cfg)
+    env = make_env(setting_config(setting, num_envs=3))
     rng = np.random.default_rng(6)
     try:
         env.reset(seed=12)

@@ -144,7 +144,7 @@ def _may_be_unhealthy(worlds: Sequence[World]) -> np.ndarray:
     suspect = ~(np.isfinite(qpos).all(axis=1) & np.isfinite(qvel).all(axis=1))
     speed = np.hypot(qvel[:, rovers.dof], qvel[:, rovers.dof + 1])  # RoverJoints.planar_speed
     suspect |= (speed > first.cfg.runaway_speed).any(axis=1)
-    upright = np.stack([v.xmat for v in views])[:, rovers.bodies, 8]
+    upright = np.stack([v.xmat[rovers.bodies, 8] for v in views])
     return suspect | (upright < 0.5).any(axis=1)
 
 
