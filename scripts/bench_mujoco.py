@@ -55,6 +55,7 @@ from mujoco import rollout  # noqa: E402
 
 from mjswarm.envs import SwarmEnv, make_env  # noqa: E402
 from mjswarm.envs.config import EnvConfig  # noqa: E402
+from mjswarm.envs.mujoco import guidance  # noqa: E402
 from mjswarm.envs.mujoco.rover import load_rover  # noqa: E402
 from mjswarm.envs.mujoco.scene import add_rovers  # noqa: E402
 from mjswarm.envs.mujoco.world import World  # noqa: E402
@@ -163,8 +164,8 @@ class GuidanceRecord:
 @contextlib.contextmanager
 def recording(records: list[GuidanceRecord]) -> Iterator[None]:
     """Record every world's guidance step of the block into ``records`` (its start state and per-step
-    controls): ``World.aim`` starts one, each ``World._run`` adds the controls of its chunk."""
-    aim, run = World.aim, World._run
+    controls): ``World.aim`` starts one, each ``guidance.run_chunk`` adds the controls of its chunk per world."""
+    aim, run_chunk = World.aim, guidance.run_chunk
     state_kind = mujoco.mjtState.mjSTATE_FULLPHYSICS
     current: dict[int, GuidanceRecord] = {}
 
@@ -175,15 +176,16 @@ def recording(records: list[GuidanceRecord]) -> Iterator[None]:
         records.append(current[id(self)])
         return aim(self, setpoints)
 
-    def recorded_run(self: World, nstep: int) -> Any:
-        current[id(self)].controls.append(np.repeat(self.data.ctrl[None], nstep, axis=0))  # held for the chunk
-        return run(self, nstep)
+    def recorded_chunk(worlds: list[World], handles: np.ndarray, nstep: int) -> Any:
+        for world in worlds:  # the controls are held for the chunk
+            current[id(world)].controls.append(np.repeat(world.data.ctrl[None], nstep, axis=0))
+        return run_chunk(worlds, handles, nstep)
 
-    World.aim, World._run = recorded_aim, recorded_run
+    World.aim, guidance.run_chunk = recorded_aim, recorded_chunk
     try:
         yield
     finally:
-        World.aim, World._run = aim, run
+        World.aim, guidance.run_chunk = aim, run_chunk
 
 
 def physics_only_steps_per_s(cfg: EnvConfig, steps: int, repeats: int = 1, seed: int = 0) -> tuple[float, float]:

@@ -157,7 +157,7 @@ def _screen_reference(world, states: np.ndarray) -> np.ndarray:
 def test_compiled_fault_screen_flags_what_the_numpy_screen_flags(rover):
     """guidance._may_be_faulty (one compiled pass) flags exactly the worlds the NumPy screen flags: a non-finite
     value, a runaway rover, one off the map or under the ground, at any physics step."""
-    from mjswarm.envs.mujoco.guidance import _may_be_faulty
+    from mjswarm.envs.mujoco.guidance import _may_be_faulty, run_chunk
 
     cfg = EnvConfig(backend="mujoco", num_envs=1, num_agents=3, occupancy="raster")
     cfg.layout.num_targets = 10
@@ -167,7 +167,7 @@ def test_compiled_fault_screen_flags_what_the_numpy_screen_flags(rover):
         env.reset(seed=0)
         env.step(np.full((1, 3, 2), 1.0))
         world = env.worlds[0]
-        base = world._states[0, 1:world._chunk + 1].copy()  # [T, nstate] of a real physics step
+        base = run_chunk([world], world.handles[None], world._chunk)[1][0, 1:]  # [T, nstate] of real physics steps
         rovers, nq = world.index.rovers, world.model.nq
         rng = np.random.default_rng(0)
         batch = np.repeat(base[None], 40, axis=0)

@@ -9,31 +9,10 @@ side (``nogil``). The rover-channel cull (``RayChannel.cull``) runs compiled too
 
 from __future__ import annotations
 
-import glob
-import os
+import numba
+import numpy as np
 
-from mjswarm.gl import select_gl_backend
-
-select_gl_backend(strict=False)  # before mujoco is first imported: it binds its GL backend then
-
-import llvmlite.binding as llvm  # noqa: E402
-import mujoco  # noqa: E402
-import numba  # noqa: E402
-import numpy as np  # noqa: E402
-from numba import types  # noqa: E402
-
-_LIBRARY = sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "libmujoco*")))
-if not _LIBRARY:
-    raise ImportError(f"no libmujoco next to the mujoco package ({os.path.dirname(mujoco.__file__)})")
-llvm.load_library_permanently(_LIBRARY[0])  # the file the bindings loaded: LLVM resolves the symbol by name
-
-_f64p, _i32p, _u8p = types.CPointer(types.float64), types.CPointer(types.int32), types.CPointer(types.uint8)
-_multi_ray = types.ExternalFunction(
-    "mj_multiRay",
-    # (m, d, pnt[3], vec, geomgroup, flg_static, bodyexclude, geomid, dist, normal (NULL), nray, cutoff)
-    types.void(types.intp, types.intp, _f64p, _f64p, _u8p, types.uint8, types.int32, _i32p, _f64p, types.intp,
-               types.int32, types.float64),
-)
+from mjswarm.native_mujoco import mj_multi_ray
 
 
 @numba.njit(cache=True, nogil=True)
@@ -50,7 +29,7 @@ def cast_worlds(models: np.ndarray, datas: np.ndarray, groups: np.ndarray, exclu
                 if skip[w, c, i]:
                     geomid[w, i, c, :] = -1
                     continue
-                _multi_ray(models[w, c], datas[w, c], origins[w, i].ctypes, vec.ctypes, groups[c].ctypes, 1,
+                mj_multi_ray(models[w, c], datas[w, c], origins[w, i].ctypes, vec.ctypes, groups[c].ctypes, 1,
                            excludes[w, c, i], geomid[w, i, c].ctypes, dist[w, i, c].ctypes, 0, nbeam, cutoff)
 
 

@@ -20,7 +20,7 @@ import numpy as np
 
 from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.core import GuidanceOutcome, SwarmEnv
-from mjswarm.envs.mujoco.guidance import GuidanceReport, guide_worlds
+from mjswarm.envs.mujoco.guidance import GuidanceReports, guide_worlds
 from mjswarm.envs.mujoco.scene import Scene, build_scene
 from mjswarm.envs.mujoco.world import World
 from mjswarm.layout import Layout
@@ -130,29 +130,23 @@ class MujocoSwarmEnv(SwarmEnv):
         # contact pairs, reports) runs while the other's rollouts hold no GIL.
         parts = self._slices()
         reports = self._pool.map(lambda ids: guide_worlds([self.worlds[i] for i in ids], setpoints[ids]), parts)
-        return self._collect([report for part in reports for report in part])
+        return self._collect(GuidanceReports.concat(list(reports)))
 
     def _slices(self) -> list[np.ndarray]:
         """The worlds of each physics thread: contiguous slices, as equal as they come."""
         return [part for part in np.array_split(np.arange(self.num_envs), self.mj.workers) if part.size]
 
-    def _collect(self, reports: list[GuidanceReport]) -> GuidanceOutcome:
-        e = self.num_envs
-        unstable = np.array([r.unstable for r in reports])
-        for i in np.flatnonzero(unstable):
-            self.last_unstable_reasons[i] = reports[i].reason
+    def _collect(self, reports: GuidanceReports) -> GuidanceOutcome:
+        for i in np.flatnonzero(reports.unstable):
+            self.last_unstable_reasons[i] = reports.reasons[i]
             if not self.autoreset:
                 # core keeps the previous positions; put the physics back there too.
                 world = self.worlds[i]
                 world.reset(self.positions[i], np.zeros(self.num_agents))
                 world.hide_targets(~self.targets_alive[i, : len(world.index.targets)])
-        return GuidanceOutcome(
-            positions=np.stack([r.positions for r in reports]),
-            obstacle_contact=np.stack([r.obstacle_contact for r in reports]),
-            agent_contact=np.stack([r.agent_contact for r in reports]),
-            agent_pairs=np.array([r.agent_pairs for r in reports], dtype=np.int64).reshape(e),
-            unstable=unstable,
-        )
+        return GuidanceOutcome(positions=reports.positions, obstacle_contact=reports.obstacle_contact,
+                               agent_contact=reports.agent_contact, agent_pairs=reports.agent_pairs,
+                               unstable=reports.unstable)
 
     # ----------------------------------------------------------------- sensing
     def _scan_lidar(self) -> np.ndarray:

@@ -1,11 +1,12 @@
-"""The guidance step of a batch of worlds: one native rollout per world and chunk, the rest over stacked arrays.
+"""The guidance step of a batch of worlds: one native call per chunk of physics steps, the rest over batch arrays.
 
 A guidance step runs in chunks (the slide rover: one chunk, its servos hold the setpoint; diffdrive: one per
-control period). Per chunk each world still makes its own ``mujoco.rollout`` call (``World._run``: the call
-leaves that world's MjData, warm start included, where ``mj_step`` would). Everything between the calls runs
-once over the stacked [E, ...] arrays of the worlds instead of once per world: the health screen of every
-physics step's state (an exact per-world check only where the screen flags one), the obstacle-contact flags,
-which worlds had touching rovers, and the go-to-goal controller's commands. Every operation is element-wise per
+control period). Each chunk of every world still going is one compiled call (``run_chunk``:
+``native_steps.step_worlds``, ``mujoco.rollout``'s loop over all the worlds, which leaves each MjData, warm start
+included, where ``mj_step`` would) that writes every step's state and sensors into [W, ...] arrays. Everything
+between the calls runs once over those arrays instead of once per world: the health screen of every physics
+step's state (an exact per-world check only where the screen flags one), the obstacle-contact flags, which
+worlds had touching rovers, and the go-to-goal controller's commands. Every operation is element-wise per
 world, so each world's trajectory, flags and messages are the ones it gets stepped alone (``World.guide`` is this
 function over one world), and physics threads each run it over a slice of the worlds
 (``MujocoSwarmEnv._apply_guidance``).
@@ -21,8 +22,10 @@ import mujoco
 import numba
 import numpy as np
 
+from mjswarm.envs.mujoco.native_steps import NWARNING, kinematics_worlds, step_worlds
+
 if TYPE_CHECKING:
-    from mjswarm.envs.mujoco.world import World
+    from mjswarm.envs.mujoco.world import DataViews, World
 
 
 @dataclass
@@ -39,7 +42,31 @@ class GuidanceReport:
     """The physics diverged (warnings, NaN or runaway speed)."""
     reason: str = ""
 
-def guide_worlds(worlds: Sequence[World], setpoints: np.ndarray) -> list[GuidanceReport]:
+
+@dataclass
+class GuidanceReports:
+    """One guidance step of W worlds: ``GuidanceReport``'s fields stacked ([W, ...]; ``reasons`` a list)."""
+
+    positions: np.ndarray
+    obstacle_contact: np.ndarray
+    agent_contact: np.ndarray
+    agent_pairs: np.ndarray
+    unstable: np.ndarray
+    reasons: list[str]
+
+    def __getitem__(self, i: int) -> GuidanceReport:
+        return GuidanceReport(self.positions[i], self.obstacle_contact[i], self.agent_contact[i],
+                              int(self.agent_pairs[i]), bool(self.unstable[i]), self.reasons[i])
+
+    @classmethod
+    def concat(cls, parts: Sequence[GuidanceReports]) -> GuidanceReports:
+        """The reports of consecutive slices of worlds as one."""
+        arrays = [np.concatenate([getattr(p, f) for p in parts]) for f in
+                  ("positions", "obstacle_contact", "agent_contact", "agent_pairs", "unstable")]
+        return cls(*arrays, [r for p in parts for r in p.reasons])
+
+
+def guide_worlds(worlds: Sequence[World], setpoints: np.ndarray) -> GuidanceReports:
     """Drive every world's rovers towards its ``setpoints`` [E, N, 2] for one guidance period. The worlds share a
     rover model, swarm size and settings (one environment's worlds); their layouts may differ."""
     first = worlds[0]
@@ -52,45 +79,53 @@ def guide_worlds(worlds: Sequence[World], setpoints: np.ndarray) -> list[Guidanc
         update_controllers(worlds)
     obstacle = np.zeros((e, n_rovers), dtype=bool)
     touched: list[set[tuple[int, int]]] = [set() for _ in range(e)]
-    warned = np.zeros((e, len(first.data.warning)), dtype=bool)
+    warned = np.zeros((e, NWARNING), dtype=bool)
     faults = [""] * e
+    handles = np.stack([w.handles for w in worlds])
     going = np.arange(e)
     done = 0
     while done < cfg.substeps and going.size:
         n = min(first._chunk, cfg.substeps - done)
         active = [worlds[i] for i in going]
-        for world in active:
-            world._run(n)
-        sensors = np.stack([w._sensors[0, :n] for w in active])  # [A, n, nsensordata]
-        states = np.stack([w._states[0, :n + 1] for w in active])  # [A, n + 1, nstate]: row 0 the chunk's start
+        sensors, states, chunk_warned = run_chunk(active, handles[going], n)
         for a in np.flatnonzero(_may_be_faulty(first, states[:, 1:])):
             faults[going[a]] = active[a]._fault(states[a, 1:])
         obstacle[going] |= (sensors[..., index.obstacle_sensors] > 0).any(axis=1)
         rover = sensors[..., index.shell_sensors] > sensors[..., index.obstacle_sensors]  # [A, n, N]
         for a in np.flatnonzero(rover.any(axis=(1, 2))):
             active[a]._add_rover_pairs(touched[going[a]], sensors[a], states[a, :n])
-        warned[going] |= np.stack([w.views.warnings for w in active]) > 0  # a rollout clears them first
+        warned[going] |= chunk_warned  # counted from zero at each chunk's start
         done += n
         if updates:
             update_controllers(active)
         stopped = warned[going].any(axis=1) | np.array([bool(faults[i]) for i in going])
         going = going[~stopped]
-    for world in worlds:
-        mujoco.mj_kinematics(world.model, world.data)  # rays and positions read the end state
-    unhealthy = warned.any(axis=1) | _may_be_unhealthy(worlds)
-    reports = []
-    for i, world in enumerate(worlds):
-        agent_contact = np.zeros(n_rovers, dtype=bool)
-        agent_contact[[r for pair in touched[i] for r in pair]] = True
-        if faults[i]:
-            unstable, reason = True, faults[i]
-        else:
-            unstable, reason = world._health(warned[i]) if unhealthy[i] else (False, "")
-        reports.append(GuidanceReport(
-            positions=world.positions(), obstacle_contact=obstacle[i], agent_contact=agent_contact,
-            agent_pairs=len(touched[i]), unstable=unstable, reason=reason,
-        ))
-    return reports
+    kinematics_worlds(handles)  # rays and positions read the end state
+    views = [w.views for w in worlds]
+    unhealthy = warned.any(axis=1) | _may_be_unhealthy(first, views)
+    agent_contact = np.zeros((e, n_rovers), dtype=bool)
+    reasons = faults
+    for i in np.flatnonzero(unhealthy):
+        if not faults[i]:
+            reasons[i] = worlds[i]._health(warned[i])[1]
+    for i in np.flatnonzero([bool(t) for t in touched]):
+        agent_contact[i, [r for pair in touched[i] for r in pair]] = True
+    positions = np.stack([v.xpos for v in views])[:, index.rovers.bodies, :2]  # RoverJoints.positions
+    return GuidanceReports(positions, obstacle, agent_contact, np.array([len(t) for t in touched], dtype=np.int64),
+                           np.array([bool(r) for r in reasons]), reasons)
+
+
+def run_chunk(worlds: Sequence[World], handles: np.ndarray, nstep: int) -> tuple[np.ndarray, ...]:
+    """``nstep`` physics steps of ``worlds`` (their ``handles`` [W, 4]) at their current controls, in one native
+    call: (sensors [W, nstep, nsensordata] after each step, states [W, nstep + 1, nstate] with row 0 the chunk's
+    start, warned [W, NWARNING] which MuJoCo warnings fired; a world stops stepping at its first warning)."""
+    m = worlds[0].model
+    w = len(worlds)
+    states = np.empty((w, nstep + 1, mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS)))
+    sensors = np.empty((w, nstep, m.nsensordata))
+    warned = np.empty((w, NWARNING), dtype=bool)
+    step_worlds(handles, nstep, m.nsensordata, states, sensors, warned)
+    return sensors, states, warned
 
 
 def _may_be_faulty(world: World, states: np.ndarray) -> np.ndarray:
@@ -134,17 +169,15 @@ def _screen(states: np.ndarray, qpos: np.ndarray, dof: np.ndarray, nq: int, free
     return out
 
 
-def _may_be_unhealthy(worlds: Sequence[World]) -> np.ndarray:
+def _may_be_unhealthy(world: World, views: Sequence[DataViews]) -> np.ndarray:
     """[E] bool: which worlds' end state ``World._health`` must look at (besides those with warnings): a
     non-finite position or velocity, a rover over the runaway speed, or a body axis tipped past 60 degrees."""
-    first = worlds[0]
-    rovers = first.index.rovers
-    views = [w.views for w in worlds]
+    rovers = world.index.rovers
     qpos, qvel = np.stack([v.qpos for v in views]), np.stack([v.qvel for v in views])
     suspect = ~(np.isfinite(qpos).all(axis=1) & np.isfinite(qvel).all(axis=1))
     speed = np.hypot(qvel[:, rovers.dof], qvel[:, rovers.dof + 1])  # RoverJoints.planar_speed
-    suspect |= (speed > first.cfg.runaway_speed).any(axis=1)
-    upright = np.stack([v.xmat[rovers.bodies, 8] for v in views])
+    suspect |= (speed > world.cfg.runaway_speed).any(axis=1)
+    upright = np.stack([v.xmat for v in views])[:, rovers.bodies, 8]
     return suspect | (upright < 0.5).any(axis=1)
 
 

@@ -2,7 +2,7 @@
 
 A guidance step sets the controller goal, runs ``substeps`` physics steps, and reads every
 step's contact sensors (rover shell against shell, rock or wall). Physics health is checked at every
-physics step of the guidance step (each rollout returns its states): a non-finite state, a rover
+physics step of the guidance step (each chunk of steps records its states): a non-finite state, a rover
 faster than ``runaway_speed``, outside the map or below the ground; and at its end: new MuJoCo
 warnings and a tipped-over rover. Any of these marks the world unstable.
 
@@ -20,10 +20,10 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from mujoco import rollout
 
 from mjswarm.envs.mujoco.controller import make_controller
 from mjswarm.envs.mujoco.guidance import GuidanceReport, guide_worlds
+from mjswarm.envs.mujoco.native_steps import handles
 from mjswarm.envs.mujoco.ray_scene import RayData
 from mjswarm.envs.mujoco.scene import Scene
 from mjswarm.envs.mujoco_config import MujocoConfig
@@ -31,7 +31,7 @@ from mjswarm.sensing.mujoco_lidar import RayChannel
 from mjswarm.sensing.scene_index import HIDDEN, TARGET, SceneIndex
 
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
-"""What a rollout starts from: time, qpos, qvel, act, plugin state (controls are passed apart)."""
+"""What a physics step's recorded state holds: time, qpos, qvel, act, plugin state (``native_steps.STATE``)."""
 
 
 _RESUME = mujoco.mjtState.mjSTATE_INTEGRATION
@@ -64,6 +64,7 @@ class DataViews:
 
     qpos: np.ndarray
     qvel: np.ndarray
+    xpos: np.ndarray
     xmat: np.ndarray
     warnings: np.ndarray
     """[mjNWARNING] how often each MuJoCo warning fired since it was last cleared."""
@@ -94,18 +95,15 @@ class World:
         self.targets_grid: np.ndarray | None = None
         """Cached rendered target layer; None when markers changed since it was drawn."""
         m = self.model
-        # The slide servos hold their setpoint: a whole guidance period is one open-loop rollout.
+        # The slide servos hold their setpoint: a whole guidance period is one open-loop chunk of steps.
         # The go-to-goal controller closes the loop every control period.
         self._chunk = cfg.control_substeps if self.controller.needs_updates else cfg.substeps
-        self._rollout = rollout.Rollout(nthread=0)
-        self._states = np.empty((1, self._chunk + 1, mujoco.mj_stateSize(m, _STATE)))
-        self._warmstart = np.empty((1, m.nv))
-        self._ctrl = np.empty((1, self._chunk, m.nu))
-        self._sensors = np.empty((1, self._chunk, m.nsensordata))
+        self.handles = handles(m, self.data)
+        """The addresses the batched physics steps work on (``native_steps.step_worlds``)."""
         self._scratch = mujoco.MjData(m)
         """Where the poses of steps with three or more touching rovers are recomputed (never stepped)."""
         d = self.data
-        self.views = DataViews(d.qpos, d.qvel, d.xmat, d.warning.number)
+        self.views = DataViews(d.qpos, d.qvel, d.xpos, d.xmat, d.warning.number)
         """Views into ``data`` that the guidance step reads every step (each binding access makes a new one)."""
 
     def reset(self, positions: np.ndarray, yaw: np.ndarray) -> None:
@@ -170,24 +168,6 @@ class World:
             self.controller.aim(setpoints)
         else:
             self.controller.set_goal(self.data, setpoints)
-
-    def _run(self, nstep: int) -> tuple[np.ndarray, np.ndarray]:
-        """``nstep`` physics steps at the current controls in one C call (no GIL, no Python per step).
-
-        ``mujoco.rollout`` starts from this data's state and warm start and leaves the data at the
-        final state, so stepping this way or with ``mj_step`` gives the same trajectory bit for bit.
-        Returns the sensor data of each step [nstep, nsensordata] and the states the steps started
-        from [nstep, nstate] (row 0: the state before this call)."""
-        m, d = self.model, self.data
-        mujoco.mj_getState(m, d, self._states[0, 0], _STATE)
-        self._warmstart[0] = d.qacc_warmstart
-        ctrl, sensors = self._ctrl[:, :nstep], self._sensors[:, :nstep]
-        ctrl[:] = d.ctrl
-        self._rollout.rollout(
-            [m], [d], initial_state=self._states[:, 0], control=ctrl, nstep=nstep, initial_warmstart=self._warmstart,
-            state=self._states[:, 1:nstep + 1], sensordata=sensors, skip_checks=True,
-        )
-        return sensors[0], self._states[0, :nstep]
 
     def _add_rover_pairs(self, touched: set[tuple[int, int]], sensors: np.ndarray, states: np.ndarray) -> None:
         """Add the rover pairs whose shells touched at any of these steps.
