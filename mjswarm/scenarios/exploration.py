@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
+from mjswarm.arrays import namespace
 from mjswarm.scenarios.base import EnvSettings, Metrics, Scenario, SceneMarkers, StepProgress, SwarmView
 
 if TYPE_CHECKING:
@@ -38,21 +39,22 @@ def collect_targets(
 
     positions [E, N, 2], targets [E, T, 2], alive [E, T]. A target is collected when a rover
     ends the step closer than ``radius``; it goes to the nearest such rover (lowest index on
-    ties). Returns (found [E, N] int, collected [E, T] bool).
+    ties). Returns (found [E, N] int64, collected [E, T] bool). NumPy arrays or any array API
+    library's (``mjswarm.arrays``).
     """
+    xp = namespace(positions, targets, alive)
     e, n, _ = positions.shape
-    found = np.zeros((e, n), dtype=np.int64)
     if targets.shape[1] == 0:
-        return found, np.zeros_like(alive)
+        return xp.zeros((e, n), dtype=xp.int64), xp.zeros_like(alive)
     dx = positions[:, :, None, 0] - targets[:, None, :, 0]
     dy = positions[:, :, None, 1] - targets[:, None, :, 1]
     d2 = dx * dx + dy * dy  # [E, N, T]
     within = (d2 < radius * radius) & alive[:, None, :]
-    collected = within.any(axis=1)
-    winner = np.argmin(np.where(within, d2, np.inf), axis=1)  # first minimum = lowest index
-    ei, ti = np.nonzero(collected)
-    np.add.at(found, (ei, winner[ei, ti]), 1)
-    return found, collected
+    collected = xp.any(within, axis=1)
+    winner = xp.argmin(xp.where(within, d2, xp.inf), axis=1)  # first minimum = lowest index
+    rovers = xp.arange(n, device=getattr(positions, "device", None))
+    credited = (winner[:, None, :] == rovers[None, :, None]) & collected[:, None, :]  # [E, N, T]
+    return xp.sum(credited, axis=2, dtype=xp.int64), collected
 
 
 class ExplorationScenario(Scenario):
@@ -87,7 +89,8 @@ class ExplorationScenario(Scenario):
         return StepProgress(found=found, gain=found, collected=collected)
 
     def terminated(self, env: SwarmView) -> np.ndarray:
-        return ~(self.targets_alive & self.targets_reachable).any(axis=1)
+        xp = namespace(self.targets_alive)
+        return ~xp.any(self.targets_alive & self.targets_reachable, axis=1)
 
     @classmethod
     def scene_markers(cls, layout: Layout, env_cfg: EnvSettings) -> SceneMarkers:

@@ -15,6 +15,8 @@ import functools
 import numba
 import numpy as np
 
+from mjswarm.arrays import namespace
+
 CHANNELS = ("agents", "targets", "obstacles")
 
 
@@ -186,14 +188,16 @@ def ray_walls(origins: np.ndarray, dirs: np.ndarray, map_size: tuple[float, floa
 def encode_lidar(distances: np.ndarray, max_range: float, occlusion: bool) -> np.ndarray:
     """[..., 3, B] hit distances -> [..., 3 * B] float32 readings in [0, 1] (1.0 = nothing).
 
-    With occlusion a beam stops at its first hit of any class: the other channels read 1.0.
+    With occlusion a beam stops at its first hit of any class: the other channels read 1.0. NumPy arrays or any
+    array API library's (``mjswarm.arrays``).
     """
-    d = np.minimum(distances, max_range)
+    xp = namespace(distances)
+    d = xp.clip(distances, max=max_range)
     if occlusion:
-        first = d.min(axis=-2, keepdims=True)
-        d = np.where(d <= first, d, max_range)
-    out = (d / max_range).astype(np.float32)
-    return out.reshape(*out.shape[:-2], -1)
+        first = xp.min(d, axis=-2, keepdims=True)
+        d = xp.where(d <= first, d, max_range)
+    out = xp.astype(d / max_range, xp.float32)
+    return xp.reshape(out, (*out.shape[:-2], -1))
 
 
 def lidar_scan(

@@ -1,0 +1,80 @@
+"""The task rules run on torch tensors as on NumPy arrays, value for value (``mjswarm.arrays``): one
+implementation for the NumPy core and a device-resident one."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from mjswarm.arrays import namespace
+from mjswarm.envs.rules import agent_contacts
+from mjswarm.scenarios.exploration import collect_targets
+from mjswarm.scenarios.sharing import REWARD_TYPES, rewards
+from mjswarm.sensing.lidar import encode_lidar
+
+
+def _same(numpy_out, torch_out) -> None:
+    """``torch_out`` is a tensor holding exactly ``numpy_out`` (dtype included)."""
+    assert isinstance(torch_out, torch.Tensor)
+    back = torch_out.numpy()
+    assert back.dtype == numpy_out.dtype
+    np.testing.assert_array_equal(back, numpy_out)
+
+
+def test_namespace_is_numpy_itself_for_numpy_and_the_array_api_for_torch():
+    assert namespace(np.zeros(2), np.float32(1.0)) is np
+    assert namespace(torch.zeros(2)).__name__ == "array_api_compat.torch"
+
+
+def test_collect_targets_agrees_on_torch():
+    rng = np.random.default_rng(0)
+    e, n, t, radius = 6, 5, 40, 1.0
+    positions = rng.uniform(0, 10, (e, n, 2))
+    targets = rng.uniform(0, 10, (e, t, 2))
+    positions[0, 1] = positions[0, 0]  # two rovers equally near the same targets: the lower index is credited
+    targets[0, 0] = positions[0, 0] + [0.3, 0.0]
+    alive = rng.random((e, t)) < 0.8
+    alive[0, 0] = True
+    found, collected = collect_targets(positions, targets, alive, radius)
+    assert found.sum() == collected.sum() > 5 and found[0, 0] >= 1
+    t_found, t_collected = collect_targets(torch.from_numpy(positions), torch.from_numpy(targets),
+                                           torch.from_numpy(alive), radius)
+    _same(found, t_found)
+    _same(collected, t_collected)
+
+
+def test_collect_targets_without_targets_on_torch():
+    found, collected = collect_targets(torch.zeros(2, 3, 2), torch.zeros(2, 0, 2), torch.zeros(2, 0, dtype=bool), 1.0)
+    assert found.shape == (2, 3) and found.dtype == torch.int64 and collected.shape == (2, 0)
+
+
+@pytest.mark.parametrize("reward_type", REWARD_TYPES)
+def test_rewards_agree_on_torch(reward_type):
+    rng = np.random.default_rng(1)
+    found = rng.integers(0, 3, (8, 7))
+    collided = rng.random((8, 7)) < 0.3
+    expected = rewards(found, collided, reward_type, 0.5, 0.3)
+    _same(expected, rewards(torch.from_numpy(found), torch.from_numpy(collided), reward_type, 0.5, 0.3))
+
+
+def test_agent_contacts_agree_on_torch():
+    rng = np.random.default_rng(2)
+    positions = rng.uniform(0, 6, (10, 7, 2))
+    positions[0, 3] = positions[0, 2] + [0.6, 0.0]  # within a 0.7 collision radius: touching
+    flags, pairs = agent_contacts(positions, 0.7)
+    assert flags[0, 2] and flags[0, 3] and pairs.sum() > 5
+    t_flags, t_pairs = agent_contacts(torch.from_numpy(positions), 0.7)
+    _same(flags, t_flags)
+    _same(pairs, t_pairs)
+
+
+@pytest.mark.parametrize("occlusion", [True, False])
+def test_encode_lidar_agrees_on_torch(occlusion):
+    rng = np.random.default_rng(3)
+    distances = rng.uniform(0, 30, (4, 7, 3, 36))
+    distances[rng.random(distances.shape) < 0.4] = np.inf  # nothing in range
+    distances[0, 0, :, 0] = 5.0  # a tie across channels
+    expected = encode_lidar(distances, 20.0, occlusion)
+    assert expected.shape == (4, 7, 108) and (expected == 1.0).any()
+    _same(expected, encode_lidar(torch.from_numpy(distances), 20.0, occlusion))
