@@ -179,3 +179,51 @@ def test_a_trained_policy_brings_its_inputs_to_any_environment(tmp_path):
     bare = load_config(None, ["env.num_agents=4", "env.max_steps=5"]).env  # features off
     result = evaluate(policy, bare, episodes=2, seed=1, trajectories=False)
     assert [r["length"] for r in result.records] == [5.0, 5.0]
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_memory_on_torch_matches_the_compiled_loops(seed):
+    """FeatureState built for torch tensors (``device="cpu"``) runs the vectorised cover and counts; over random
+    tracks, resets and collected targets it holds and reads exactly what the NumPy state's compiled loops do."""
+    import torch
+
+    rng = np.random.default_rng(seed)
+    cfg = FeatureConfig(**ALL_ON, coverage_cell=float(rng.uniform(2, 9)), coverage_radius=float(rng.uniform(0, 20)),
+                        coverage_sectors=int(rng.integers(1, 12)), coverage_rings=(float(rng.uniform(5, 20)), 45.0),
+                        target_memory=True, target_memory_radius=float(rng.uniform(3, 15)))
+    e, n, t, size = 5, 4, 30, (100.0, 80.0)
+    host = FeatureState(cfg, e, n, size, 2.0, 100, num_targets=t)
+    device = FeatureState(cfg, e, n, size, 2.0, 100, num_targets=t, device="cpu")
+    assert isinstance(device.covered, torch.Tensor)
+    targets = rng.uniform(0, size, (e, t, 2))
+    valid = rng.random((e, t)) < 0.9
+    alive = valid.copy()
+    positions = rng.uniform(0, size, (e, n, 2))
+    as_t = torch.from_numpy
+    for state, arrays in ((host, np.asarray), (device, as_t)):
+        state.reset(np.arange(e), arrays(positions), arrays(targets), arrays(valid))
+    for step in range(6):
+        positions = np.clip(positions + rng.uniform(-6, 6, (e, n, 2)), 0, size)
+        actions = rng.uniform(-2, 2, (e, n, 2))
+        alive &= rng.random((e, t)) < 0.9  # some collected
+        count = np.full(e, step + 1)
+        host.record_step(positions, actions, targets, valid)
+        device.record_step(as_t(positions), as_t(actions), as_t(targets), as_t(valid))
+        if step == 3:  # a new episode in two environments
+            host.reset(np.array([1, 3]), positions, targets, valid)
+            device.reset(np.array([1, 3]), as_t(positions), as_t(targets), as_t(valid))
+            count[[1, 3]] = 0
+        expected = host.observe(positions, count, targets, alive)
+        got = device.observe(as_t(positions), as_t(count), as_t(targets), as_t(alive))
+        assert isinstance(got, torch.Tensor) and got.dtype == torch.float32
+        np.testing.assert_array_equal(got.numpy(), expected)
+        np.testing.assert_array_equal(device.covered.numpy(), host.covered)
+        np.testing.assert_array_equal(device.known.numpy(), host.known)
+    assert host.covered.any() and host.known.any() and (expected[..., 5:] < 1).any()
+    saved = device.state_dict()
+    restored = FeatureState(cfg, e, n, size, 2.0, 100, num_targets=t, device="cpu")
+    restored.load_state_dict(saved)
+    np.testing.assert_array_equal(restored.covered.numpy(), host.covered)
+    host_restored = FeatureState(cfg, e, n, size, 2.0, 100, num_targets=t)
+    host_restored.load_state_dict(saved)  # a device state resumes on the host and back
+    np.testing.assert_array_equal(host_restored.known, host.known)

@@ -12,6 +12,11 @@ tiles of rover position (a cell's bin is computed from the centre of the rover's
 encoding does not depend on the swarm size, so one policy runs with any number of rovers.
 
 Every feature is a switch; the thesis preset turns all of them off (LIDAR only).
+
+The memory lives in the array library it is built for (``FeatureState(..., device=...)``: NumPy by default, torch
+tensors on a device for a device-resident core). On NumPy two compiled loops cover the cells and count the bins;
+any other library runs the same arithmetic vectorised (``_cover_vectorised``, ``_count_vectorised``; tested value
+for value against the compiled loops in ``tests/test_features.py``).
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ from typing import Any
 import numba
 import numpy as np
 
+from mjswarm.arrays import namespace
 from mjswarm.typedconfig import require
 
 TILE = 1.0
@@ -101,7 +107,9 @@ class FeatureState:
     rovers and up to T targets."""
 
     def __init__(self, cfg: FeatureConfig, num_envs: int, num_agents: int, map_size: tuple[float, float],
-                 max_action: float, max_steps: int, num_targets: int = 0) -> None:
+                 max_action: float, max_steps: int, num_targets: int = 0, device: Any = None) -> None:
+        """``device``: None keeps the memory in NumPy arrays; a torch device (or its name) in torch tensors there,
+        which then take torch inputs."""
         self.cfg = cfg
         self.known = np.zeros((num_envs, num_targets), dtype=bool)
         """target_memory: the targets the swarm has sensed this episode (collected ones are dropped when read)."""
@@ -128,6 +136,19 @@ class FeatureState:
         self.expected = np.tile(ring_area / cell_area, cfg.coverage_sectors)  # indexed sector * rings + ring
         self.tiles = (max(1, math.ceil(w / TILE)), max(1, math.ceil(h / TILE)))
         self.bin_table = self._bin_table() if cfg.coverage else None  # [tiles_y * tiles_x, C]
+        if device is not None:
+            self._to_torch(device)
+
+    def _to_torch(self, device: Any) -> None:
+        """Every array as a torch tensor on ``device`` (the memory, its tables and its constants)."""
+        import torch
+
+        for name in ("known", "last_action", "centres", "covered", "window", "expected", "bin_table"):
+            value = getattr(self, name)
+            if value is not None:
+                setattr(self, name, torch.as_tensor(value, device=torch.device(device)))
+        self._size = torch.tensor(self.map_size, dtype=torch.float64, device=self.centres.device)
+        self._edges = torch.tensor(self.cfg.coverage_rings, dtype=torch.float64, device=self.centres.device)
 
     def reset(self, env_ids: np.ndarray, positions: np.ndarray, targets: np.ndarray | None = None,
               targets_valid: np.ndarray | None = None) -> None:
@@ -143,30 +164,31 @@ class FeatureState:
         """The memory (coverage, last actions, remembered targets) as tensors, for a bit-identical resume."""
         import torch
 
-        state = {"covered": torch.from_numpy(self.covered.copy()),
-                 "last_action": torch.from_numpy(self.last_action.copy())}
+        def saved(a: Any) -> torch.Tensor:
+            return torch.from_numpy(a.copy()) if isinstance(a, np.ndarray) else a.detach().cpu().clone()
+
+        state = {"covered": saved(self.covered), "last_action": saved(self.last_action)}
         if self.cfg.target_memory:
-            state["known"] = torch.from_numpy(self.known.copy())
+            state["known"] = saved(self.known)
         return state
 
     def load_state_dict(self, state: dict) -> None:
-        covered, last_action = state["covered"].numpy(), state["last_action"].numpy()
-        if covered.shape != self.covered.shape or last_action.shape != self.last_action.shape:
-            raise ValueError(f"saved feature memory {tuple(covered.shape)} does not fit {self.covered.shape}")
-        self.covered = covered.copy()
-        self.last_action = last_action.copy()
+        def loaded(saved: Any, mine: Any, what: str) -> Any:
+            if tuple(saved.shape) != tuple(mine.shape):
+                raise ValueError(f"saved {what} {tuple(saved.shape)} does not fit {tuple(mine.shape)}")
+            return saved.numpy().copy() if isinstance(mine, np.ndarray) else saved.to(mine.device).clone()
+
+        self.covered = loaded(state["covered"], self.covered, "feature memory")
+        self.last_action = loaded(state["last_action"], self.last_action, "feature memory")
         if self.cfg.target_memory:
-            known = state["known"].numpy()
-            if known.shape != self.known.shape:
-                raise ValueError(f"saved target memory {tuple(known.shape)} does not fit {self.known.shape}")
-            self.known = known.copy()
+            self.known = loaded(state["known"], self.known, "target memory")
 
     def record_step(self, positions: np.ndarray, actions: np.ndarray, targets: np.ndarray | None = None,
                     targets_valid: np.ndarray | None = None) -> None:
         """After a step: remember the executed actions, cover the cells around the new positions and remember
         the targets now in sensing range."""
         self.last_action[:] = actions / self.max_action
-        all_envs = np.arange(len(positions))
+        all_envs = np.arange(positions.shape[0])
         self._cover(all_envs, positions)
         self._remember(all_envs, positions, targets, targets_valid)
 
@@ -174,8 +196,9 @@ class FeatureState:
                   targets_valid: np.ndarray | None) -> None:
         if not self.cfg.target_memory or targets is None or targets.shape[1] == 0 or len(env_ids) == 0:
             return
+        xp = namespace(positions)
         rel = targets[env_ids, None, :, :] - positions[env_ids, :, None, :]  # [e, N, T, 2]
-        near = ((rel**2).sum(-1) <= self.cfg.target_memory_radius**2).any(axis=1)
+        near = xp.any(xp.sum(rel**2, axis=-1) <= self.cfg.target_memory_radius**2, axis=1)
         self.known[env_ids] |= near & targets_valid[env_ids]
 
     def _cover(self, env_ids: np.ndarray, positions: np.ndarray) -> None:
@@ -183,8 +206,27 @@ class FeatureState:
             return
         gx, gy = self.grid
         ids = np.asarray(env_ids, dtype=np.int64)
-        _cover_cells(self.covered, ids, np.ascontiguousarray(positions, dtype=np.float64), self.window,
-                     self.centres, gx, gy, self.map_size[0] / gx, self.map_size[1] / gy, self.cfg.coverage_radius**2)
+        cw, ch, r2 = self.map_size[0] / gx, self.map_size[1] / gy, self.cfg.coverage_radius**2
+        if isinstance(self.covered, np.ndarray):
+            _cover_cells(self.covered, ids, np.ascontiguousarray(positions, dtype=np.float64), self.window,
+                         self.centres, gx, gy, cw, ch, r2)
+        else:
+            self._cover_vectorised(ids, positions, cw, ch, r2)
+
+    def _cover_vectorised(self, env_ids: np.ndarray, positions: Any, cw: float, ch: float, r2: float) -> None:
+        """``_cover_cells`` over whole arrays: the window's cells around every rover, covered where in reach."""
+        xp = namespace(positions)
+        gx, gy = self.grid
+        col0 = xp.astype(xp.floor(positions[..., 0] / cw), xp.int64)[..., None]  # [A, N, 1]
+        row0 = xp.astype(xp.floor(positions[..., 1] / ch), xp.int64)[..., None]
+        col, row = col0 + self.window[:, 0], row0 + self.window[:, 1]  # [A, N, K]
+        inside = (col >= 0) & (col < gx) & (row >= 0) & (row < gy)
+        cell = xp.where(inside, row * gx + col, 0)
+        dx = self.centres[:, 0][cell] - positions[..., 0:1]
+        dy = self.centres[:, 1][cell] - positions[..., 1:2]
+        hit = inside & (dx * dx + dy * dy <= r2)
+        envs = xp.broadcast_to(xp.asarray(env_ids, device=cell.device)[:, None, None], hit.shape)
+        self.covered[envs[hit], cell[hit]] = True
 
     def observe(self, positions: np.ndarray, step_count: np.ndarray, targets: np.ndarray | None = None,
                 targets_alive: np.ndarray | None = None) -> np.ndarray | None:
@@ -193,30 +235,51 @@ class FeatureState:
         cfg = self.cfg
         if cfg.dim == 0:
             return None
+        xp = namespace(positions)
         e, n = positions.shape[:2]
         parts = []
         if cfg.position:
-            size = np.asarray(self.map_size)
+            size = np.asarray(self.map_size) if xp is np else self._size
             parts.append(2.0 * positions / size - 1.0)
         if cfg.last_action:
-            parts.append(self.last_action)
+            parts.append(xp.astype(self.last_action, positions.dtype))  # float32 -> float64, as concatenate does
         if cfg.time:
-            parts.append(np.broadcast_to((step_count / self.max_steps)[:, None, None], (e, n, 1)))
+            parts.append(xp.broadcast_to((xp.astype(step_count, xp.float64) / self.max_steps)[:, None, None], (e, n, 1)))
         if cfg.coverage:
             parts.append(self._coverage_bins(positions))
         if cfg.target_memory:
             parts.append(self._target_bins(positions, targets, targets_alive))
-        return np.concatenate(parts, axis=-1).astype(np.float32)
+        return xp.astype(xp.concat(parts, axis=-1), xp.float32)
 
     def _target_bins(self, positions: np.ndarray, targets: np.ndarray | None,
                      targets_alive: np.ndarray | None) -> np.ndarray:
+        xp = namespace(positions)
         e, n = positions.shape[:2]
+        if xp is not np:
+            counts = self._target_counts_vectorised(positions, targets, targets_alive)
+            return xp.clip(counts / self.cfg.target_memory_scale, max=1.0)
         counts = np.zeros((e, n, self.num_bins))
         if targets is not None and targets.shape[1] > 0:
             _count_remembered(self.known & targets_alive, np.ascontiguousarray(targets, dtype=np.float64),
                               np.ascontiguousarray(positions, dtype=np.float64), self.cfg.coverage_sectors,
                               np.asarray(self.cfg.coverage_rings, dtype=np.float64), counts)
         return np.minimum(counts / self.cfg.target_memory_scale, 1.0)
+
+    def _target_counts_vectorised(self, positions: Any, targets: Any, targets_alive: Any) -> Any:
+        """``_count_remembered`` over whole arrays: [E, N, bins] remembered targets per bin around each rover."""
+        xp = namespace(positions)
+        e, n = positions.shape[:2]
+        if targets is None or targets.shape[1] == 0:
+            return xp.zeros((e, n, self.num_bins), dtype=xp.float64, device=positions.device)
+        sectors = self.cfg.coverage_sectors
+        width = 2.0 * np.pi / sectors
+        dx = targets[:, None, :, 0] - positions[:, :, None, 0]  # [E, N, T]
+        dy = targets[:, None, :, 1] - positions[:, :, None, 1]
+        sector = xp.astype(xp.floor((xp.atan2(dy, dx) + width / 2) / width), xp.int64) % sectors
+        ring = xp.searchsorted(self._edges, xp.sqrt(dx * dx + dy * dy), side="right")
+        bins = sector * (self._edges.shape[0] + 1) + ring
+        remembered = xp.broadcast_to((self.known & targets_alive)[:, None, :], bins.shape)
+        return _bin_counts(bins, remembered, self.num_bins)
 
     def _bin_table(self) -> np.ndarray:
         """Bin (sector * rings + ring) of every cell, seen from the centre of every 1 m position tile."""
@@ -237,10 +300,27 @@ class FeatureState:
         e, n = positions.shape[:2]
         tx, ty = self.tiles
         w, h = self.map_size
+        if not isinstance(self.covered, np.ndarray):
+            xp = namespace(positions)
+            ix = xp.clip(xp.astype(positions[..., 0] * (tx / w), xp.int64), 0, tx - 1)  # truncation, as np.int64()
+            iy = xp.clip(xp.astype(positions[..., 1] * (ty / h), xp.int64), 0, ty - 1)
+            bins = xp.astype(self.bin_table[iy * tx + ix], xp.int64)  # [E, N, C]
+            uncovered = xp.broadcast_to(~self.covered[:, None, :], bins.shape)
+            return xp.clip(_bin_counts(bins, uncovered, self.num_bins) / self.expected, max=1.0)
         counts = np.zeros((e, n, self.num_bins))
         _count_uncovered(self.covered, np.ascontiguousarray(positions, dtype=np.float64), self.bin_table, tx, ty,
                          tx / w, ty / h, counts)
         return np.minimum(counts / self.expected, 1.0)
+
+
+def _bin_counts(bins: Any, counted: Any, num_bins: int) -> Any:
+    """[E, N, num_bins] float64: per rover, how many of its entries (``bins`` [E, N, M], where ``counted``) fall in
+    each bin, by one ``bincount`` over (rover, bin) keys."""
+    xp = namespace(bins)
+    e, n = bins.shape[:2]
+    rover = xp.reshape(xp.arange(e * n, device=bins.device), (e, n, 1))
+    keys = (rover * num_bins + bins)[counted]
+    return xp.reshape(xp.astype(xp.bincount(keys, minlength=e * n * num_bins), xp.float64), (e, n, num_bins))
 
 
 # The two loops of every step, compiled: per rover only the cells of a window around it can be covered, and
