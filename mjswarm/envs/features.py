@@ -244,7 +244,8 @@ class FeatureState:
         if cfg.last_action:
             parts.append(xp.astype(self.last_action, positions.dtype))  # float32 -> float64, as concatenate does
         if cfg.time:
-            parts.append(xp.broadcast_to((xp.astype(step_count, xp.float64) / self.max_steps)[:, None, None], (e, n, 1)))
+            used = xp.astype(step_count, xp.float64) / self.max_steps
+            parts.append(xp.broadcast_to(used[:, None, None], (e, n, 1)))
         if cfg.coverage:
             parts.append(self._coverage_bins(positions))
         if cfg.target_memory:
