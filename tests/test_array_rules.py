@@ -1,5 +1,5 @@
-"""The task rules run on torch tensors as on NumPy arrays, value for value (``mjswarm.arrays``): one
-implementation for the NumPy core and a device-resident one."""
+"""The task rules and the exploration scenario run on torch tensors as on NumPy arrays, value for value
+(``mjswarm.arrays``): one implementation for the NumPy core and a device-resident one."""
 
 from __future__ import annotations
 
@@ -78,3 +78,58 @@ def test_encode_lidar_agrees_on_torch(occlusion):
     expected = encode_lidar(distances, 20.0, occlusion)
     assert expected.shape == (4, 7, 108) and (expected == 1.0).any()
     _same(expected, encode_lidar(torch.from_numpy(distances), 20.0, occlusion))
+
+
+def test_exploration_state_and_hooks_on_torch_match_numpy():
+    """The exploration scenario built for a device keeps its state in tensors there and its hooks (episode start,
+    after_step, reward, termination) give what the NumPy scenario gives; its state resumes on the host."""
+    from types import SimpleNamespace
+
+    from mjswarm.envs.config import EnvConfig
+    from mjswarm.layout import LayoutGenerator
+    from mjswarm.scenarios.registry import make_scenario
+
+    cfg = EnvConfig(num_envs=3, num_agents=7)
+    gen = LayoutGenerator(cfg.layout, cfg.num_agents, cfg.rover_radius)
+    capacity = gen.capacity()[0]
+    host, device = make_scenario(cfg, 3, capacity), make_scenario(cfg, 3, capacity, device="cpu")
+    assert isinstance(device.targets, torch.Tensor)
+    rng = np.random.default_rng(0)
+    layouts = [gen.sample(rng) for _ in range(3)]
+    metrics = {k: np.zeros(3) for k in host.metrics}
+    t_metrics = {k: torch.zeros(3, dtype=torch.float64) for k in host.metrics}
+    for i, layout in enumerate(layouts):
+        host.load_layout(i, layout)
+        device.load_layout(i, layout)
+    positions = np.stack([lay.agents for lay in layouts])
+    view = SimpleNamespace(cfg=cfg, num_envs=3, num_agents=7, positions=positions)
+    t_view = SimpleNamespace(cfg=cfg, num_envs=3, num_agents=7, positions=torch.from_numpy(positions))
+    host.initialize_episodes(view, np.arange(3), metrics)
+    device.initialize_episodes(t_view, np.arange(3), t_metrics)
+    unstable = np.array([False, True, False])
+    for _ in range(40):  # rovers drift onto targets
+        targets = np.stack([t[rng.integers(0, len(t), 7)] for t in (lay.targets for lay in layouts)])
+        view.positions = positions = positions + 0.5 * (targets - positions)
+        t_view.positions = torch.from_numpy(positions)
+        progress = host.after_step(view, unstable, metrics)
+        t_progress = device.after_step(t_view, torch.from_numpy(unstable), t_metrics)
+        collided = rng.random((3, 7)) < 0.2
+        _same(progress.found, t_progress.found)
+        _same(progress.collected, t_progress.collected)
+        _same(host.reward(view, progress, collided), device.reward(t_view, t_progress, torch.from_numpy(collided)))
+        _same(host.terminated(view), device.terminated(t_view))
+    for k in metrics:
+        _same(metrics[k], t_metrics[k])
+    assert metrics["targets_explored"][0] > 10 and metrics["targets_explored"][1] == 0
+    resumed = make_scenario(cfg, 3, capacity)
+    resumed.load_state_dict(device.state_dict())
+    np.testing.assert_array_equal(resumed.targets_alive, host.targets_alive)
+
+
+def test_a_scenario_without_device_support_says_so():
+    from mjswarm.envs.config import EnvConfig
+    from mjswarm.scenarios.registry import make_scenario
+
+    cfg = EnvConfig(num_envs=1, scenario="coverage")
+    with pytest.raises(ValueError, match="env.scenario: 'coverage' runs on NumPy arrays only"):
+        make_scenario(cfg, 1, 0, device="cpu")

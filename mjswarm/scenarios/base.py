@@ -13,7 +13,9 @@ scenario, which owns
   tables, ablation reports; higher is better);
 - the markers it wants in a MuJoCo scene (``scene_markers``: plain data, which the scene builder turns
   into geoms);
-- its state, for a bit-identical resume (``state_dict`` / ``load_state_dict``).
+- its state, for a bit-identical resume (``state_dict`` / ``load_state_dict``);
+- where that state lives: NumPy arrays, or torch tensors on a device (``device``; a scenario that cannot run
+  there says so in ``on_device``).
 
 The common episode metrics (return, length, collisions, physics resets) stay with the env. Scenarios sit
 below the envs: they see the env and its config through the protocols ``SwarmView`` and ``EnvSettings``
@@ -108,18 +110,40 @@ class Scenario:
     """Metrics that put the primary in context in per-cell tables (e.g. how many targets were reachable)."""
     state_arrays: ClassVar[tuple[str, ...]] = ("targets", "targets_valid", "targets_alive", "targets_reachable")
     """The array attributes that hold the episode state (what ``state_dict`` saves)."""
+    on_device: ClassVar[bool] = True
+    """Whether its state and hooks run on torch tensors (``device``); False: NumPy only."""
 
-    def __init__(self, env_cfg: EnvSettings, num_envs: int, max_targets: int) -> None:
+    def __init__(self, env_cfg: EnvSettings, num_envs: int, max_targets: int, device: Any = None) -> None:
+        if device is not None and not self.on_device:
+            raise ValueError(f"env.scenario: {self.name!r} runs on NumPy arrays only, not on device {device}")
         self.env_cfg = env_cfg
         self.cfg = getattr(env_cfg.scenarios, self.name)
+        self.device = device
+        """None: the state is NumPy arrays; else the torch device its tensors live on."""
         e, t = num_envs, max_targets
-        self.targets = np.zeros((e, t, 2))
+        self.targets = self._zeros((e, t, 2), np.float64)
         """[E, T, 2] target centres (slots past a layout's targets are invalid)."""
-        self.targets_valid = np.zeros((e, t), dtype=bool)
-        self.targets_alive = np.zeros((e, t), dtype=bool)
+        self.targets_valid = self._zeros((e, t), bool)
+        self.targets_alive = self._zeros((e, t), bool)
         """[E, T] targets still there: what the LIDAR's target channel and the markers show."""
-        self.targets_reachable = np.zeros((e, t), dtype=bool)
+        self.targets_reachable = self._zeros((e, t), bool)
         """[E, T] targets some legal rover position can collect."""
+
+    def _zeros(self, shape: tuple[int, ...], dtype: Any) -> Any:
+        """A zero array of this scenario's library and device (NumPy dtypes name the torch ones)."""
+        if self.device is None:
+            return np.zeros(shape, dtype=dtype)
+        import torch
+
+        return torch.zeros(shape, dtype=torch.from_numpy(np.zeros(0, dtype=dtype)).dtype, device=self.device)
+
+    def _here(self, value: np.ndarray) -> Any:
+        """A host array as this scenario's: itself, or a tensor on its device."""
+        if self.device is None:
+            return value
+        import torch
+
+        return torch.as_tensor(value, device=self.device)
 
     # ----------------------------------------------------------------- configuration
     @classmethod
@@ -149,13 +173,13 @@ class Scenario:
         """Environment ``i`` starts on ``layout`` (the env checked that it fits the arrays)."""
         n_t = len(layout.targets)
         self.targets[i] = 0.0
-        self.targets[i, :n_t] = layout.targets
+        self.targets[i, :n_t] = self._here(np.asarray(layout.targets, dtype=np.float64))
         self.targets_valid[i] = False
         self.targets_valid[i, :n_t] = True
         self.targets_alive[i] = self.targets_valid[i]
         self.targets_reachable[i] = False
         cfg = self.env_cfg
-        self.targets_reachable[i, :n_t] = layout.reachable(cfg.rover_radius, cfg.target_radius)
+        self.targets_reachable[i, :n_t] = self._here(layout.reachable(cfg.rover_radius, cfg.target_radius))
 
     def initialize_episodes(self, env: SwarmView, env_ids: np.ndarray, metrics: Metrics) -> None:
         """After the backend placed the rovers of new episodes in ``env_ids``; ``metrics`` are zero there."""
@@ -164,7 +188,7 @@ class Scenario:
     def after_step(self, env: SwarmView, unstable: np.ndarray, metrics: Metrics) -> StepProgress:
         """After the rovers moved to ``env.positions``: progress, credit and metrics. ``unstable`` [E] marks
         environments whose physics was reset: they make no progress."""
-        zero = np.zeros((env.num_envs, env.num_agents), dtype=np.int64)
+        zero = self._zeros((env.num_envs, env.num_agents), np.int64)
         return StepProgress(found=zero, gain=zero)
 
     def reward(self, env: SwarmView, progress: StepProgress, collided: np.ndarray) -> np.ndarray:
@@ -174,7 +198,7 @@ class Scenario:
 
     def terminated(self, env: SwarmView) -> np.ndarray:
         """[E] bool: the task is done (the env leaves physics resets out)."""
-        return np.zeros(env.num_envs, dtype=bool)
+        return self._zeros((env.num_envs,), bool)
 
     # ----------------------------------------------------------------- MuJoCo
     @classmethod
@@ -187,14 +211,17 @@ class Scenario:
         """The episode state (``state_arrays``) as tensors, loadable with ``torch.load(..., weights_only=True)``."""
         import torch
 
-        return {k: torch.from_numpy(getattr(self, k).copy()) for k in self.state_arrays}
+        def saved(a: Any) -> torch.Tensor:
+            return torch.from_numpy(a.copy()) if isinstance(a, np.ndarray) else a.detach().cpu().clone()
+
+        return {k: saved(getattr(self, k)) for k in self.state_arrays}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restore ``state_dict``'s output (ValueError when it does not fit)."""
         for k in self.state_arrays:
             if k not in state:
                 raise ValueError(f"saved {self.name} state lacks {k!r}")
-            value, mine = state[k].numpy(), getattr(self, k)
-            if value.shape != mine.shape:
-                raise ValueError(f"saved {self.name} array {k} {tuple(value.shape)} does not fit {mine.shape}")
-            setattr(self, k, value.copy())
+            value, mine = state[k], getattr(self, k)
+            if tuple(value.shape) != tuple(mine.shape):
+                raise ValueError(f"saved {self.name} array {k} {tuple(value.shape)} does not fit {tuple(mine.shape)}")
+            setattr(self, k, value.numpy().copy() if self.device is None else value.to(self.device).clone())

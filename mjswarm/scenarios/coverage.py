@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -82,9 +82,10 @@ class CoverageScenario(Scenario):
     found_label = "cells newly covered"
     context_metrics = ("free_area",)
     state_arrays = (*Scenario.state_arrays, "free", "covered", "free_cells", "covered_cells")
+    on_device = False  # its raster sweeps run on NumPy arrays
 
-    def __init__(self, env_cfg: EnvSettings, num_envs: int, max_targets: int) -> None:
-        super().__init__(env_cfg, num_envs, 0)  # layouts keep no targets
+    def __init__(self, env_cfg: EnvSettings, num_envs: int, max_targets: int, device: Any = None) -> None:
+        super().__init__(env_cfg, num_envs, 0, device)  # layouts keep no targets
         self.raster = OccupancyRaster(env_cfg.layout.map_size, raster_cells(env_cfg.layout.map_size, self.cfg.cell))
         e = num_envs
         self.free = np.zeros((e, *self.raster.shape), dtype=bool)

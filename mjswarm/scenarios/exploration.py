@@ -77,15 +77,17 @@ class ExplorationScenario(Scenario):
         return f"{int(record['targets_explored'])}/{int(record['total_targets'])} targets explored"
 
     def initialize_episodes(self, env: SwarmView, env_ids: np.ndarray, metrics: Metrics) -> None:
-        metrics["reachable_targets"][env_ids] = self.targets_reachable[env_ids].sum(axis=1)
-        metrics["total_targets"][env_ids] = self.targets_valid[env_ids].sum(axis=1)
+        xp = namespace(self.targets_valid)
+        metrics["reachable_targets"][env_ids] = xp.sum(self.targets_reachable[env_ids], axis=1, dtype=xp.float64)
+        metrics["total_targets"][env_ids] = xp.sum(self.targets_valid[env_ids], axis=1, dtype=xp.float64)
 
     def after_step(self, env: SwarmView, unstable: np.ndarray, metrics: Metrics) -> StepProgress:
+        xp = namespace(self.targets_valid)
         found, collected = collect_targets(env.positions, self.targets, self.targets_alive, env.cfg.target_radius)
         found[unstable] = 0
         collected[unstable] = False
         self.targets_alive &= ~collected
-        metrics["targets_explored"] += found.sum(axis=1)
+        metrics["targets_explored"] += xp.sum(found, axis=1, dtype=xp.float64)
         return StepProgress(found=found, gain=found, collected=collected)
 
     def terminated(self, env: SwarmView) -> np.ndarray:

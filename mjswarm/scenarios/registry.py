@@ -8,6 +8,7 @@ the two agree and runs every registered scenario on every backend).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 from mjswarm.scenarios.base import EnvSettings, Scenario
 from mjswarm.scenarios.coverage import CoverageConfig, CoverageScenario
@@ -38,6 +39,7 @@ def scenario_type(name: str) -> type[Scenario]:
         raise ValueError(f"env.scenario: {name!r} is not one of {list(SCENARIOS)}") from None
 
 
-def make_scenario(env_cfg: EnvSettings, num_envs: int, max_targets: int) -> Scenario:
-    """The scenario of ``env_cfg`` for ``num_envs`` environments of at most ``max_targets`` targets."""
-    return scenario_type(env_cfg.scenario)(env_cfg, num_envs, max_targets)
+def make_scenario(env_cfg: EnvSettings, num_envs: int, max_targets: int, device: Any = None) -> Scenario:
+    """The scenario of ``env_cfg`` for ``num_envs`` environments of at most ``max_targets`` targets, its state in
+    NumPy arrays (``device`` None) or torch tensors on ``device``."""
+    return scenario_type(env_cfg.scenario)(env_cfg, num_envs, max_targets, device)
