@@ -21,3 +21,13 @@ def namespace(*arrays: Any) -> ModuleType:
     from array_api_compat import array_namespace
 
     return array_namespace(*arrays)
+
+
+def add_at(target: Any, index: Any, values: Any) -> None:
+    """``target[index] += values`` with repeated indices accumulating (``np.add.at``; torch's ``index_put_`` with
+    ``accumulate``): the one scatter the rules need, which the array API standard does not have. ``target`` is
+    1-D; nothing here waits on a device (no mask selection, no data-dependent shapes)."""
+    if isinstance(target, np.ndarray):
+        np.add.at(target, index, values)
+    else:
+        target.index_put_((index,), values, accumulate=True)

@@ -60,3 +60,28 @@ def test_self_channel_marks_only_that_rover():
     assert s.shape == (1, 2, 100, 100)
     assert s[0, 0, 10, 10] and not s[0, 0, 40, 60]
     assert s[0, 1, 40, 60] and not s[0, 1, 10, 10]
+
+
+def test_dense_rasters_on_torch_equal_the_sparse_numpy_ones():
+    """On torch tensors the discs are rasterised densely and scattered at once: counts, removals and rectangles
+    equal the NumPy raster's cell for cell (uneven cells, discs over the map's edges, invalid slots)."""
+    import torch
+
+    rng = np.random.default_rng(4)
+    raster = OccupancyRaster((100.0, 80.0), (60, 50))
+    centres = rng.uniform(-2, [102, 82], (3, 40, 2))
+    valid = rng.random((3, 40)) < 0.8
+    counts = raster.discs(centres, valid, 1.3)
+    t_counts = raster.discs(torch.from_numpy(centres), torch.from_numpy(valid), 1.3)
+    assert t_counts.dtype == torch.uint8 and counts.max() >= 2
+    np.testing.assert_array_equal(t_counts.numpy(), counts)
+    gone = valid & (rng.random((3, 40)) < 0.5)
+    raster.add_discs(counts, centres, gone, 1.3, -1)
+    raster.add_discs(t_counts, torch.from_numpy(centres), torch.from_numpy(gone), 1.3, -1)
+    np.testing.assert_array_equal(t_counts.numpy(), counts)
+    lo = rng.uniform(0, [90, 70], (3, 6, 2))
+    rects = np.concatenate([lo, lo + rng.uniform(0.2, 9, (3, 6, 2))], axis=-1)
+    rects_valid = rng.random((3, 6)) < 0.7
+    mask = raster.rects(rects, rects_valid)
+    assert mask.any()
+    np.testing.assert_array_equal(raster.rects(torch.from_numpy(rects), torch.from_numpy(rects_valid)).numpy(), mask)

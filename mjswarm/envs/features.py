@@ -29,7 +29,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from mjswarm.arrays import namespace
+from mjswarm.arrays import add_at, namespace
 from mjswarm.typedconfig import require
 
 TILE = 1.0
@@ -225,8 +225,11 @@ class FeatureState:
         dx = self.centres[:, 0][cell] - positions[..., 0:1]
         dy = self.centres[:, 1][cell] - positions[..., 1:2]
         hit = inside & (dx * dx + dy * dy <= r2)
-        envs = xp.broadcast_to(xp.asarray(env_ids, device=cell.device)[:, None, None], hit.shape)
-        self.covered[envs[hit], cell[hit]] = True
+        envs = xp.asarray(env_ids, device=cell.device)[:, None, None]
+        hits = xp.zeros(self.covered.shape[0] * self.covered.shape[1], dtype=xp.int64, device=cell.device)
+        keys = xp.reshape(envs * self.covered.shape[1] + cell, (-1,))
+        add_at(hits, keys, xp.reshape(xp.astype(hit, xp.int64), (-1,)))
+        self.covered |= xp.reshape(hits, self.covered.shape) > 0
 
     def observe(self, positions: np.ndarray, step_count: np.ndarray, targets: np.ndarray | None = None,
                 targets_alive: np.ndarray | None = None) -> np.ndarray | None:
@@ -316,12 +319,13 @@ class FeatureState:
 
 def _bin_counts(bins: Any, counted: Any, num_bins: int) -> Any:
     """[E, N, num_bins] float64: per rover, how many of its entries (``bins`` [E, N, M], where ``counted``) fall in
-    each bin, by one ``bincount`` over (rover, bin) keys."""
+    each bin: one scatter-add over (rover, bin) keys (no mask selection, so nothing waits on a device)."""
     xp = namespace(bins)
     e, n = bins.shape[:2]
     rover = xp.reshape(xp.arange(e * n, device=bins.device), (e, n, 1))
-    keys = (rover * num_bins + bins)[counted]
-    return xp.reshape(xp.astype(xp.bincount(keys, minlength=e * n * num_bins), xp.float64), (e, n, num_bins))
+    counts = xp.zeros(e * n * num_bins, dtype=xp.float64, device=bins.device)
+    add_at(counts, xp.reshape(rover * num_bins + bins, (-1,)), xp.reshape(xp.astype(counted, xp.float64), (-1,)))
+    return xp.reshape(counts, (e, n, num_bins))
 
 
 # The two loops of every step, compiled: per rover only the cells of a window around it can be covered, and

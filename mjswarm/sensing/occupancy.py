@@ -4,6 +4,10 @@ A cell is occupied by a shape when the shape overlaps the cell (not only its cen
 target of radius 1 never vanishes on a 1 m grid. Grids are ``[E, 3, H, W]`` uint8 with
 channels (agents, targets, rocks), row index growing with y and column with x. The
 agent-specific "self" channel is made on demand from positions.
+
+The grids are NumPy arrays or, for a device-resident core, torch tensors (``mjswarm.arrays``): on NumPy the
+discs' cells are gathered sparsely (``disc_cells``), elsewhere every disc's window is rasterised densely and
+scattered at once, with nothing that waits on the device (``tests/test_occupancy.py`` checks they agree).
 """
 
 from __future__ import annotations
@@ -11,6 +15,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from mjswarm.arrays import add_at, namespace
 
 
 class OccupancyRaster:
@@ -52,13 +58,16 @@ class OccupancyRaster:
 
     def discs(self, centres: np.ndarray, valid: np.ndarray, radius: float) -> np.ndarray:
         """[E, H, W] uint8 count of discs covering each cell; centres [E, M, 2], valid [E, M]."""
+        xp = namespace(centres)
         e, m = valid.shape
-        out = np.zeros((e, self.height, self.width), dtype=np.uint8)
+        out = xp.zeros((e, self.height, self.width), dtype=xp.uint8, device=getattr(centres, "device", None))
         self.add_discs(out, centres, valid, radius, +1)
         return out
 
     def add_discs(self, counts: np.ndarray, centres: np.ndarray, valid: np.ndarray, radius: float, sign: int) -> None:
-        """Add (sign=+1) or remove (-1) the footprints of the valid discs to per-cell counts."""
+        """Add (sign=+1) or remove (-1) the footprints of the valid discs to per-cell counts [E, H, W]."""
+        if not isinstance(counts, np.ndarray):
+            return self._add_discs_dense(counts, centres, valid, radius, sign)
         env_idx, disc_idx = np.nonzero(valid)
         if env_idx.size == 0:
             return
@@ -70,16 +79,42 @@ class OccupancyRaster:
         else:
             np.subtract.at(flat, index, 1)
 
+    def _add_discs_dense(self, counts, centres, valid, radius: float, sign: int) -> None:
+        """``add_discs`` with every disc's window of cells rasterised at once: the same overlap test as
+        ``disc_cells`` (touch), one scatter of the cells' counts, no data-dependent shapes."""
+        xp = namespace(centres)
+        device = centres.device
+        cx, cy = self.cell
+        wx = int(math.ceil(2 * radius / cx)) + 1
+        wy = int(math.ceil(2 * radius / cy)) + 1
+        px, py = centres[..., 0, None, None], centres[..., 1, None, None]  # [E, M, 1, 1]
+        ix = xp.astype(xp.floor((px - radius) / cx), xp.int64) + xp.arange(wx, device=device)  # [E, M, 1, wx]
+        iy = xp.astype(xp.floor((py - radius) / cy), xp.int64) + xp.reshape(xp.arange(wy, device=device), (wy, 1))
+        qx = xp.clip(px, ix * cx, (ix + 1) * cx)
+        qy = xp.clip(py, iy * cy, (iy + 1) * cy)
+        inside = (qx - px) ** 2 + (qy - py) ** 2 < radius * radius  # [E, M, wy, wx]
+        inside &= (ix >= 0) & (ix < self.width) & (iy >= 0) & (iy < self.height) & valid[..., None, None]
+        e = counts.shape[0]
+        env = xp.reshape(xp.arange(e, device=device), (e, 1, 1, 1))
+        cell = (env * self.height + xp.clip(iy, 0, self.height - 1)) * self.width + xp.clip(ix, 0, self.width - 1)
+        delta = xp.zeros(e * self.height * self.width, dtype=xp.int32, device=device)
+        add_at(delta, xp.reshape(cell, (-1,)), xp.reshape(xp.astype(inside, xp.int32), (-1,)))
+        delta = xp.astype(xp.reshape(delta, counts.shape), counts.dtype)
+        counts[...] = counts + delta if sign > 0 else counts - delta
+
     def rects(self, rects: np.ndarray, valid: np.ndarray) -> np.ndarray:
         """[E, H, W] uint8 mask of cells overlapped by rectangles; rects [E, K, 4], valid [E, K]."""
+        xp = namespace(rects)
+        device = getattr(rects, "device", None)
         cx, cy = self.cell
-        xs = np.arange(self.width) * cx
-        ys = np.arange(self.height) * cy
+        xs = xp.astype(xp.arange(self.width, device=device), xp.float64) * cx
+        ys = xp.astype(xp.arange(self.height, device=device), xp.float64) * cy
         # Open overlap: cell [x, x + cx) meets (xmin, xmax).
         col = (xs[None, None, :] + cx > rects[..., 0:1]) & (xs[None, None, :] < rects[..., 2:3])
         row = (ys[None, None, :] + cy > rects[..., 1:2]) & (ys[None, None, :] < rects[..., 3:4])
         row &= valid[..., None]
-        return (np.einsum("ekh,ekw->ehw", row.astype(np.int32), col.astype(np.int32)) > 0).astype(np.uint8)
+        overlaps = xp.matmul(xp.matrix_transpose(xp.astype(row, xp.int32)), xp.astype(col, xp.int32))  # [E, H, W]
+        return xp.astype(overlaps > 0, xp.uint8)
 
 
 def self_channel(raster: OccupancyRaster, positions: np.ndarray, radius: float) -> np.ndarray:
