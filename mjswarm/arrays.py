@@ -31,3 +31,48 @@ def add_at(target: Any, index: Any, values: Any) -> None:
         np.add.at(target, index, values)
     else:
         target.index_put_((index,), values, accumulate=True)
+
+
+def zeros(shape: tuple[int, ...], dtype: Any, device: Any = None) -> Any:
+    """Zeros of a NumPy ``dtype``: a NumPy array (``device`` None) or a torch tensor of that dtype on ``device``."""
+    if device is None:
+        return np.zeros(shape, dtype=dtype)
+    import torch
+
+    return torch.zeros(shape, dtype=torch.from_numpy(np.zeros(0, dtype=dtype)).dtype, device=device)
+
+
+def on(value: Any, device: Any = None) -> Any:
+    """A host array (NumPy, or anything ``np.asarray`` takes) as the library of ``device``: itself for None, else a
+    torch tensor there."""
+    if device is None:
+        return value
+    import torch
+
+    return torch.as_tensor(np.asarray(value), device=device)
+
+
+def to_host(value: Any) -> np.ndarray:
+    """Any array as a NumPy array (a copy off a device; NumPy arrays as they are)."""
+    if isinstance(value, np.ndarray):
+        return value
+    return value.detach().cpu().numpy()
+
+
+def copy(value: Any) -> Any:
+    """An independent copy, in the array's own library."""
+    return value.copy() if isinstance(value, np.ndarray) else value.clone()
+
+
+def saved(value: Any) -> Any:
+    """A checkpoint's copy of an array: a CPU torch tensor (``torch.load(..., weights_only=True)`` reads it)."""
+    import torch
+
+    if isinstance(value, np.ndarray):
+        return torch.from_numpy(np.ascontiguousarray(value).copy())
+    return value.detach().cpu().clone()
+
+
+def restored(value: Any, device: Any = None) -> Any:
+    """A checkpoint's tensor back in the library of ``device``: a NumPy array (None) or a tensor on ``device``."""
+    return value.numpy().copy() if device is None else value.to(device).clone()

@@ -102,3 +102,56 @@ def test_the_backend_comparison_script_runs(tmp_path: Path, monkeypatch) -> None
     records = json.loads((tmp_path / "runs" / "slide_warp.json").read_text())["records"]
     assert len(records) == 2 and all(r["length"] == 3 for r in records)
     assert "| slide | targets_explored |" in (tmp_path / "table.md").read_text()
+
+
+@pytest.mark.slow
+def test_the_device_resident_state_steps_as_the_host_state() -> None:
+    """env.device=cpu keeps the core's state in torch tensors beside the Warp worlds: over episodes that collect
+    targets, hit rocks and end (autoreset), observations, rewards, flags and episode records are the host state's
+    value for value, as tensors; a checkpoint of it resumes on the device and steps on the same."""
+    import torch
+
+    sets = ["env.num_envs=3", "env.num_agents=4", "env.layout.num_targets=120", "env.backend=warp",
+            "env.max_steps=12", "env.occupancy=raster"]
+    host = make_env(load_config("configs/mujoco/slide.yaml", sets).env)
+    device = make_env(load_config("configs/mujoco/slide.yaml", [*sets, "env.device=cpu"]).env)
+    assert isinstance(device.reset(2).lidar, torch.Tensor)
+    host.reset(2)
+    plan = np.random.default_rng(0).uniform(-2, 2, (30, 3, 4, 2))
+    ended, found, after = 0, 0, []
+    for step, actions in enumerate(plan):
+        rh, rd = host.step(actions), device.step(torch.from_numpy(actions))
+        for name in ("lidar", "positions", "grid", "features", "elapsed"):
+            value = getattr(rd.obs, name)
+            assert isinstance(value, torch.Tensor), name
+            np.testing.assert_array_equal(value.numpy(), getattr(rh.obs, name), err_msg=f"step {step}: {name}")
+        np.testing.assert_array_equal(rd.rewards.numpy(), rh.rewards)
+        for key in ("found", "collided", "agent_collisions", "obstacle_collisions"):
+            np.testing.assert_array_equal(rd.info[key].numpy(), rh.info[key], err_msg=key)
+        np.testing.assert_array_equal(rd.terminated.numpy(), rh.terminated)
+        np.testing.assert_array_equal(rd.truncated.numpy(), rh.truncated)
+        if rh.info["episode"] is not None:
+            ended += 1
+            for key, value in rh.info["episode"].items():
+                np.testing.assert_array_equal(rd.info["episode"][key].numpy(), value, err_msg=key)
+        found += int(rh.info["found"].sum())
+        if step == 20:
+            saved = device.state_dict()
+        if step > 20:
+            after.append(rd)
+    assert ended == 2 and found > 0
+    resumed = make_env(load_config("configs/mujoco/slide.yaml", [*sets, "env.device=cpu"]).env)
+    resumed.load_state_dict(saved)
+    for actions, expected in zip(plan[21:], after, strict=True):  # across the second episode's end
+        got = resumed.step(torch.from_numpy(actions))
+        torch.testing.assert_close(got.obs.lidar, expected.obs.lidar, rtol=0, atol=0)
+        torch.testing.assert_close(got.rewards, expected.rewards, rtol=0, atol=0)
+
+
+def test_a_device_resident_state_needs_the_warp_backend() -> None:
+    from mjswarm.config import ConfigError
+
+    with pytest.raises(ConfigError, match="env.backend: a device-resident state needs env.backend=warp"):
+        load_config("configs/mujoco/slide.yaml", ["env.device=cpu"])
+    with pytest.raises(ConfigError, match="env.device: must be 'host' or a torch device"):
+        load_config("configs/mujoco/slide.yaml", ["env.backend=warp", "env.occupancy=raster", "env.device=gpu"])

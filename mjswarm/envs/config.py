@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -57,6 +58,11 @@ class EnvConfig:
     """Guidance actions reach the rovers this many steps late (0: none); a fidelity knob."""
     lidar_noise: float = 0.0
     """Std of Gaussian noise added to normalised LIDAR readings (clipped to [0, 1])."""
+    device: str = "host"
+    """Where the environment's state and task rules live: host keeps them in NumPy arrays (every backend); a torch
+    device (cpu, cuda, cuda:N) keeps them in torch tensors there beside the physics, so a step's rules,
+    observations and rewards never leave it (env.backend=warp with the slide rover and the exploration task,
+    without faults, LIDAR noise, action latency or worker processes)."""
     workers: int = 1
     """Processes that step the environments, each a contiguous shard of them (1: this process). Results are
     bit-identical for any count; on a 2-core machine 2 pays where env steps are costly (MuJoCo)."""
@@ -142,6 +148,22 @@ class EnvConfig:
             "perturbs the policy's own-position inputs; it needs env.features.position or env.features.coverage "
             f"(both off), got {self.faults.pose_noise}",
         )
+        if self.device != "host":
+            require(re.fullmatch(r"cpu|cuda(:\d+)?", self.device) is not None, "env.device",
+                    f"must be 'host' or a torch device: 'cpu', 'cuda', 'cuda:N'; got {self.device!r}")
+            for ok, name, what in (
+                (self.backend == "warp", "env.backend", f"a device-resident state needs env.backend=warp, got "
+                                                        f"{self.backend!r} (allowed: ['warp'])"),
+                (self.mujoco.rover == "slide", "env.mujoco.rover",
+                 f"the device-resident state runs the slide rover so far, got {self.mujoco.rover!r}"),
+                (self.scenario == "exploration", "env.scenario",
+                 f"the device-resident state runs the exploration task so far, got {self.scenario!r}"),
+                (not self.faults.any, "env.faults", "faults run on the host state only (env.device=host)"),
+                (self.lidar_noise == 0, "env.lidar_noise", "LIDAR noise runs on the host state only"),
+                (self.action_latency == 0, "env.action_latency", "action latency runs on the host state only"),
+                (self.workers == 1 and self.ray is None, "env.workers", "a device-resident state is one process"),
+            ):
+                require(ok, name, what)
         if self.backend == "warp":
             require(self.mujoco.world == "flat", "env.backend",
                     "warp runs either rover on flat ground so far (env.mujoco.world=flat); got world "

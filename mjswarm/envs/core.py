@@ -6,6 +6,11 @@ scenario for layouts, progress, rewards, termination and its metrics (``self.sce
 backend subclass provides the hooks named after when they run: ``_initialize_episodes`` (after
 new layouts are loaded), ``_apply_guidance`` (move the rovers for one guidance step),
 ``_on_targets_collected`` (targets disappeared) and ``_scan_lidar`` / ``_observe_grid`` (sense).
+
+The state lives where ``env.device`` says: NumPy arrays on the host, or torch tensors on a device beside a
+batched physics backend (``warp``), where the same code runs through ``mjswarm.arrays`` and a step's only
+host contacts are one check of the actions and, when an episode ends, which environments restart (their new
+layouts are drawn on the host).
 """
 
 from __future__ import annotations
@@ -14,6 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from mjswarm.arrays import copy, namespace, on, restored, saved, to_host, zeros
 from mjswarm.envs import rules
 from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.faults import FaultState
@@ -53,25 +59,17 @@ class Observation:
     policy with memory starts afresh (None: not known, e.g. an observation saved before the field existed)."""
 
     def copy(self) -> Observation:
-        return Observation(
-            self.lidar.copy(),
-            self.positions.copy(),
-            None if self.grid is None else self.grid.copy(),
-            None if self.features is None else self.features.copy(),
-            None if self.elapsed is None else self.elapsed.copy(),
-        )
+        return Observation(*(None if v is None else copy(v) for v in vars(self).values()))
 
     def policy_input(self) -> np.ndarray:
         """[E, N, 3 * B + F] what the shared actor sees: the LIDAR, then the features."""
         if self.features is None:
             return self.lidar
-        return np.concatenate([self.lidar, self.features], axis=-1)
+        return namespace(self.lidar).concat([self.lidar, self.features], axis=-1)
 
     def state_dict(self) -> dict:
         """The arrays as tensors (for checkpoints loaded with weights_only=True)."""
-        import torch
-
-        return {k: None if v is None else torch.from_numpy(v.copy()) for k, v in vars(self).items()}
+        return {k: None if v is None else saved(v) for k, v in vars(self).items()}
 
     @classmethod
     def from_state_dict(cls, state: dict) -> Observation:
@@ -142,18 +140,23 @@ class SwarmEnv:
         self.generators = [LayoutGenerator(cfg.layout, cfg.num_agents, cfg.rover_radius) for _ in range(self.num_envs)]
         num_targets, num_obstacles = self.generators[0].capacity()
         e, n = self.num_envs, self.num_agents
-        self.scenario = make_scenario(cfg, e, num_targets)
-        self.positions = np.zeros((e, n, 2))
-        self.obstacles = np.zeros((e, num_obstacles, 4))
-        self.obstacles_valid = np.zeros((e, num_obstacles), dtype=bool)
-        self.step_count = np.zeros(e, dtype=np.int64)
+        self.device = None if cfg.device == "host" else cfg.device
+        """None: the state is NumPy arrays; else the torch device its tensors live on (``env.device``)."""
+        self.xp = np if self.device is None else namespace(zeros((0,), bool, self.device))
+        """The array library of the state (``mjswarm.arrays``)."""
+        dev = self.device
+        self.scenario = make_scenario(cfg, e, num_targets, dev)
+        self.positions = zeros((e, n, 2), np.float64, dev)
+        self.obstacles = zeros((e, num_obstacles, 4), np.float64, dev)
+        self.obstacles_valid = zeros((e, num_obstacles), bool, dev)
+        self.step_count = zeros((e,), np.int64, dev)
         self.layouts: list[Layout | None] = [None] * e
         self.raster = OccupancyRaster(self.map_size, cfg.grid_cells) if cfg.occupancy_grid else None
-        self._rock_grid = None if self.raster is None else np.zeros((e, *self.raster.shape), dtype=np.uint8)
-        self._target_count = None if self.raster is None else np.zeros((e, *self.raster.shape), dtype=np.uint8)
-        self._stats = {k: np.zeros(e) for k in episode_keys(self.scenario)}
+        self._rock_grid = None if self.raster is None else zeros((e, *self.raster.shape), np.uint8, dev)
+        self._target_count = None if self.raster is None else zeros((e, *self.raster.shape), np.uint8, dev)
+        self._stats = {k: zeros((e,), np.float64, dev) for k in episode_keys(self.scenario)}
         self.memory = FeatureState(cfg.features, e, n, self.map_size, cfg.max_action, cfg.max_steps,
-                                   self.scenario.targets.shape[1])
+                                   self.scenario.targets.shape[1], device=dev)
         self.faults = FaultState(cfg.faults, e, n, cfg.lidar_beams)
         self.seed_slots = (0, e)
         """(first slot, slots): where these environments sit in the seed tree of ``reset`` - a worker of a
@@ -218,28 +221,30 @@ class SwarmEnv:
         if not self._started:
             raise RuntimeError("call reset() before step()")
         actions = self._check_actions(actions)
-        clipped = self.faults.actions(np.clip(actions, -self.cfg.max_action, self.cfg.max_action))
-        previous = self.positions.copy()
+        xp = self.xp
+        clipped = self.faults.actions(xp.clip(actions, -self.cfg.max_action, self.cfg.max_action))
+        previous = copy(self.positions)
         outcome = self._apply_guidance(clipped)
         e = self.num_envs
-        unstable = np.zeros(e, dtype=bool) if outcome.unstable is None else outcome.unstable.astype(bool)
-        positions = np.where(unstable[:, None, None], previous, outcome.positions)
+        unstable = (zeros((e,), bool, self.device) if outcome.unstable is None
+                    else xp.astype(outcome.unstable, xp.bool))
+        positions = xp.where(unstable[:, None, None], previous, outcome.positions)
         self.positions = positions
-        self.memory.record_step(positions, np.where(unstable[:, None, None], 0.0, clipped), self.targets,
+        self.memory.record_step(positions, xp.where(unstable[:, None, None], 0.0, clipped), self.targets,
                                 self.targets_valid)
-        obstacle_flag = outcome.obstacle_contact.astype(bool) & ~unstable[:, None]
+        obstacle_flag = xp.astype(outcome.obstacle_contact, xp.bool) & ~unstable[:, None]
 
         if outcome.agent_contact is None or outcome.agent_pairs is None:
             agent_flag, pairs = rules.agent_contacts(positions, self.cfg.collision_radius)
         else:
-            agent_flag, pairs = outcome.agent_contact.astype(bool), outcome.agent_pairs
+            agent_flag, pairs = xp.astype(outcome.agent_contact, xp.bool), outcome.agent_pairs
         agent_flag = agent_flag & ~unstable[:, None]
-        pairs = np.where(unstable, 0, pairs)
+        pairs = xp.where(unstable, 0, pairs)
 
         s = self._stats
         progress = self.scenario.after_step(self, unstable, s)
         collected = progress.collected
-        if collected is not None and collected.any():
+        if collected is not None and (self.device is not None or collected.any()):  # no wait on a device
             if self._target_count is not None:
                 self.raster.add_discs(self._target_count, self.targets, collected, self.cfg.target_radius, -1)
             self._on_targets_collected(collected)
@@ -248,11 +253,12 @@ class SwarmEnv:
         reward[unstable] = 0.0
 
         self.step_count += 1
-        s["return"] += reward.sum(axis=1)
+        obstacle_count = xp.sum(obstacle_flag, axis=1, dtype=xp.int64)
+        s["return"] += xp.sum(reward, axis=1)
         s["length"] += 1
         s["agent_collisions"] += pairs
-        s["obstacle_collisions"] += obstacle_flag.sum(axis=1)
-        s["physics_resets"] += unstable
+        s["obstacle_collisions"] += obstacle_count
+        s["physics_resets"] += xp.astype(unstable, xp.float64)
         terminated = self.scenario.terminated(self) & ~unstable
         truncated = ((self.step_count >= self.cfg.max_steps) & ~terminated) | unstable
         self.faults.after_step()
@@ -263,17 +269,18 @@ class SwarmEnv:
             "found": progress.found,
             "collided": collided,
             "agent_collisions": pairs,
-            "obstacle_collisions": obstacle_flag.sum(axis=1),
+            "obstacle_collisions": obstacle_count,
             "physics_reset": unstable,
             "final_obs": None,
             "episode": None,
         }
-        if done.any():
-            info["episode"] = {k: v.copy() for k, v in s.items()}
-            info["episode"]["done"] = done.copy()
+        ended = np.flatnonzero(to_host(done))  # the one wait on a device: new layouts are drawn on the host
+        if ended.size:
+            info["episode"] = {k: copy(v) for k, v in s.items()}
+            info["episode"]["done"] = copy(done)
             if self.autoreset:
                 info["final_obs"] = obs.copy()
-                self._start_episodes(np.flatnonzero(done))
+                self._start_episodes(ended)
                 obs.take(done, self.observe())
         return StepResult(obs, reward, terminated, truncated, info)
 
@@ -281,15 +288,17 @@ class SwarmEnv:
         """Sense the current state of every environment."""
         scan = self._scan_lidar()
         lidar = encode_lidar(scan, self.cfg.lidar_range, self.cfg.lidar_occlusion)
-        if self.cfg.lidar_noise > 0:
+        if self.cfg.lidar_noise > 0:  # host state only (EnvConfig.validate)
             for i, rng in enumerate(self._noise_rngs):  # per environment, so shards draw what serial draws
                 lidar[i] += rng.normal(0.0, self.cfg.lidar_noise, lidar.shape[1:]).astype(np.float32)
             np.clip(lidar, 0.0, 1.0, out=lidar)
-        self.faults.degrade_lidar(lidar)
+        if self.device is None:  # faults: host state only; with none, degrading changes nothing
+            self.faults.degrade_lidar(lidar)
         grid = self._observe_grid() if self.raster is not None else None
         features = self.memory.observe(self.faults.believed_positions(self.positions), self.step_count,
                                        self.targets, self.targets_alive)
-        return Observation(lidar, self.positions.astype(np.float32), grid, features, self.step_count.copy())
+        xp = self.xp
+        return Observation(lidar, xp.astype(self.positions, xp.float32), grid, features, copy(self.step_count))
 
     def close(self) -> None:
         """Release backend resources (nothing for the kinematic backend)."""
@@ -301,20 +310,15 @@ class SwarmEnv:
     def state_dict(self) -> dict:
         """The full episode state (arrays as tensors, RNG states as plain data): what a bit-identical resume
         needs, loadable with ``torch.load(..., weights_only=True)``."""
-        import torch
-
-        def t(a: np.ndarray) -> torch.Tensor:
-            return torch.from_numpy(np.ascontiguousarray(a).copy())
-
-        arrays = {name: t(getattr(self, name)) for name in _STATE_ARRAYS}
+        arrays = {name: saved(getattr(self, name)) for name in _STATE_ARRAYS}
         if self.raster is not None:
-            arrays["rock_grid"], arrays["target_count"] = t(self._rock_grid), t(self._target_count)
+            arrays["rock_grid"], arrays["target_count"] = saved(self._rock_grid), saved(self._target_count)
         return {
             "backend": self.backend,
             "shape": [self.num_envs, self.num_agents, *self.targets.shape[1:2], *self.obstacles.shape[1:2]],
             "arrays": arrays,
-            "stats": {k: t(v) for k, v in self._stats.items()},
-            "layouts": [None if lay is None else {k: t(getattr(lay, k)) for k in ("agents", "targets", "obstacles")}
+            "stats": {k: saved(v) for k, v in self._stats.items()},
+            "layouts": [None if lay is None else {k: saved(getattr(lay, k)) for k in ("agents", "targets", "obstacles")}
                         | {"map_size": list(lay.map_size)} for lay in self.layouts],
             "scenario_name": self.scenario.name,
             "scenario": self.scenario.state_dict(),
@@ -340,22 +344,23 @@ class SwarmEnv:
                 f"{state.get('shape')}) does not fit this {self.backend} environment ({self.scenario.name}, {shape})"
             )
         self.scenario.load_state_dict(state.get("scenario", state["arrays"]))
+        dev = self.device
         for name in _STATE_ARRAYS:
-            setattr(self, name, state["arrays"][name].numpy().copy())
+            setattr(self, name, restored(state["arrays"][name], dev))
         if self.raster is not None:
-            self._rock_grid = state["arrays"]["rock_grid"].numpy().copy()
-            self._target_count = state["arrays"]["target_count"].numpy().copy()
-        self._stats = {k: v.numpy().copy() for k, v in state["stats"].items()}
+            self._rock_grid = restored(state["arrays"]["rock_grid"], dev)
+            self._target_count = restored(state["arrays"]["target_count"], dev)
+        self._stats = {k: restored(v, dev) for k, v in state["stats"].items()}
         self.layouts = [
             None if lay is None else Layout(lay["map_size"], lay["agents"].numpy(), lay["targets"].numpy(),
                                             lay["obstacles"].numpy())
             for lay in state["layouts"]
         ]
-        for rng, saved in zip(self._rngs, state["rngs"], strict=True):
-            rng.bit_generator.state = saved
+        for rng, rng_state in zip(self._rngs, state["rngs"], strict=True):
+            rng.bit_generator.state = rng_state
         # states written before noise was drawn per environment hold one stream: its first env keeps it
-        for rng, saved in zip(self._noise_rngs, state.get("noise_rngs", [state.get("noise_rng")]), strict=False):
-            rng.bit_generator.state = saved
+        for rng, rng_state in zip(self._noise_rngs, state.get("noise_rngs", [state.get("noise_rng")]), strict=False):
+            rng.bit_generator.state = rng_state
         self.memory.load_state_dict(state["memory"])
         self.faults.load_state_dict(state.get("faults"))
         self._started = bool(state["started"])
@@ -392,10 +397,10 @@ class SwarmEnv:
         if len(layout.agents) != self.num_agents:
             raise ValueError(f"layout has {len(layout.agents)} rovers, env.num_agents is {self.num_agents}")
         self.layouts[i] = layout
-        self.positions[i] = layout.agents
+        self.positions[i] = on(np.asarray(layout.agents, dtype=np.float64), self.device)
         self.scenario.load_layout(i, layout)
         self.obstacles[i] = 0.0
-        self.obstacles[i, :n_k] = layout.obstacles
+        self.obstacles[i, :n_k] = on(np.asarray(layout.obstacles, dtype=np.float64), self.device)
         self.obstacles_valid[i] = False
         self.obstacles_valid[i, :n_k] = True
 
@@ -405,11 +410,16 @@ class SwarmEnv:
         self._started = True
 
     def _check_actions(self, actions: np.ndarray) -> np.ndarray:
-        actions = np.asarray(actions, dtype=np.float64)
+        if self.device is None:
+            actions = np.asarray(actions, dtype=np.float64)
+        else:  # a tensor stays where it is (a host array moves to the device)
+            import torch
+
+            actions = torch.as_tensor(actions, dtype=torch.float64, device=self.device)
         expected = (self.num_envs, self.num_agents, 2)
-        if actions.shape != expected:
-            raise ValueError(f"actions must have shape {expected} (envs, agents, dx/dy), got {actions.shape}")
-        if not np.isfinite(actions).all():
+        if tuple(actions.shape) != expected:
+            raise ValueError(f"actions must have shape {expected} (envs, agents, dx/dy), got {tuple(actions.shape)}")
+        if not bool(self.xp.all(self.xp.isfinite(actions))):
             raise ValueError("actions contain NaN or inf")
         return actions
 
@@ -434,8 +444,8 @@ class SwarmEnv:
     def _observe_grid(self) -> np.ndarray:
         """Occupancy [E, 3, H, W] uint8; analytic raster by default."""
         e = self.num_envs
-        grid = np.zeros((e, 3, *self.raster.shape), dtype=np.uint8)
-        everyone = np.ones((e, self.num_agents), dtype=bool)
+        grid = zeros((e, 3, *self.raster.shape), np.uint8, self.device)
+        everyone = zeros((e, self.num_agents), bool, self.device) | True
         grid[:, 0] = self.raster.discs(self.positions, everyone, self.cfg.rover_radius) > 0
         grid[:, 1] = self._target_count > 0
         grid[:, 2] = self._rock_grid

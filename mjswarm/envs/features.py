@@ -29,7 +29,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from mjswarm.arrays import add_at, namespace
+from mjswarm.arrays import add_at, namespace, restored, saved
 from mjswarm.typedconfig import require
 
 TILE = 1.0
@@ -162,21 +162,16 @@ class FeatureState:
 
     def state_dict(self) -> dict:
         """The memory (coverage, last actions, remembered targets) as tensors, for a bit-identical resume."""
-        import torch
-
-        def saved(a: Any) -> torch.Tensor:
-            return torch.from_numpy(a.copy()) if isinstance(a, np.ndarray) else a.detach().cpu().clone()
-
         state = {"covered": saved(self.covered), "last_action": saved(self.last_action)}
         if self.cfg.target_memory:
             state["known"] = saved(self.known)
         return state
 
     def load_state_dict(self, state: dict) -> None:
-        def loaded(saved: Any, mine: Any, what: str) -> Any:
-            if tuple(saved.shape) != tuple(mine.shape):
-                raise ValueError(f"saved {what} {tuple(saved.shape)} does not fit {tuple(mine.shape)}")
-            return saved.numpy().copy() if isinstance(mine, np.ndarray) else saved.to(mine.device).clone()
+        def loaded(value: Any, mine: Any, what: str) -> Any:
+            if tuple(value.shape) != tuple(mine.shape):
+                raise ValueError(f"saved {what} {tuple(value.shape)} does not fit {tuple(mine.shape)}")
+            return restored(value, None if isinstance(mine, np.ndarray) else mine.device)
 
         self.covered = loaded(state["covered"], self.covered, "feature memory")
         self.last_action = loaded(state["last_action"], self.last_action, "feature memory")

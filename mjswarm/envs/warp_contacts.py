@@ -52,8 +52,13 @@ class ContactFlags:
         two = (rover.sum(dim=1) == 2)[:, None, None]
         self.pairs |= both & (two | near)
 
-    def read(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """([E, N] obstacle contact, [E, N] rover contact, [E] touching pairs) of the steps since ``clear``."""
+    def read(self, on_device: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """([E, N] obstacle contact, [E, N] rover contact, [E] touching pairs) of the steps since ``clear``: NumPy
+        arrays, or tensors on the Warp device (``on_device``)."""
+        if on_device:
+            pairs = self.pairs
+            agent = pairs.any(dim=2) | pairs.any(dim=1)
+            return self.obstacle.clone(), agent, pairs.sum(dim=(1, 2)).to(self.torch.int64)
         pairs = self.pairs.cpu().numpy()
         agent = pairs.any(axis=2) | pairs.any(axis=1)
         return self.obstacle.cpu().numpy(), agent, pairs.sum(axis=(1, 2)).astype(np.int64)

@@ -15,6 +15,10 @@ Supported: both rovers on flat ground (the diffdrive rover's go-to-goal controll
 host before each control period, over every world at once, as ``guidance.update_controllers`` does). Not yet:
 terrain, the rendered occupancy (the raster serves). Checkpoints keep every world's integration state
 (``PHYSICS``), so a training on it resumes.
+
+With ``env.device`` a torch device (the slide rover), the core's state lives there too and every hook reads and
+writes zero-copy torch views of MuJoCo Warp's arrays (``wp.to_torch``): servo goals, rover positions, contact
+flags, hidden markers and the LIDAR never visit the host; only a new episode's layout comes from it.
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from mjswarm.arrays import to_host, zeros
 from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.core import GuidanceOutcome, SwarmEnv
 from mjswarm.envs.mujoco.controller import make_controller
@@ -99,9 +104,18 @@ class WarpSwarmEnv(SwarmEnv):
         rovers = index.rovers
         self.rover_bodies = rovers.bodies
         self.controller = make_controller(mjm, rovers, self.mj)
-        self.goals = np.zeros((e, self.num_agents, 2))
+        self.goals = zeros((e, self.num_agents, 2), np.float64, self.device)
         """Each world's guidance setpoints [E, N, 2] (the go-to-goal controller's goals)."""
         self._contacts = ContactFlags(self.wp, self.data, index, mjm)
+        self._views = {name: wp.to_torch(getattr(self.data, name)) for name in ("ctrl", "xpos", "geom_xpos")}
+        """Zero-copy torch views of the batch's arrays the device-resident hooks write and read."""
+        physics_device = self._views["xpos"].device
+        if self.device is not None:
+            import torch
+
+            if torch.device(self.device) != physics_device:
+                raise ValueError(f"env.device: {self.device!r} is not where MuJoCo Warp runs here ({physics_device}); "
+                                 f"set env.device={physics_device.type!r} or host")
         self._lidar_setup(cfg)
 
     # ----------------------------------------------------------------- layouts
@@ -120,11 +134,12 @@ class WarpSwarmEnv(SwarmEnv):
         for i in ids:
             d = self.scratch  # the rovers' rest state, as World.reset composes it on the mujoco backend
             mujoco.mj_resetData(mjm, d)
-            away = self.positions[i] - centre
-            rovers.place(d, self.positions[i], np.arctan2(away[:, 1], away[:, 0]))  # diffdrive: facing outwards
-            self.controller.set_goal(d, self.positions[i])
-            self.goals[i] = self.positions[i]
+            start = np.asarray(self.layouts[i].agents, dtype=np.float64)  # what the core's positions hold
+            away = start - centre
+            rovers.place(d, start, np.arctan2(away[:, 1], away[:, 0]))  # diffdrive: facing outwards
+            self.controller.set_goal(d, start)
             qpos[i], act[i], ctrl[i] = d.qpos, d.act, d.ctrl
+        self.goals[ids] = self.positions[ids]
         for name, value in (("qpos", qpos), ("act", act), ("ctrl", ctrl)):
             self._assign(name, value)
         self.mjw.forward(self.model, self.data)  # the positions stay the layout's (float64), not float32 poses
@@ -148,7 +163,7 @@ class WarpSwarmEnv(SwarmEnv):
             geom_xpos[i, self.markers, 2] = PARK_Z
             if t:
                 geom_xpos[i, self.markers[:t], :2] = layout.targets
-                shown = self.targets_alive[i, :t] if hide_collected else np.ones(t, dtype=bool)
+                shown = to_host(self.targets_alive[i, :t]) if hide_collected else np.ones(t, dtype=bool)
                 geom_xpos[i, self.markers[:t], 2] = np.where(shown, self.marker_z, PARK_Z)
         self._assign("geom_xpos", geom_xpos)
         for name, value in (("geom_size", size), ("geom_aabb", aabb), ("geom_rbound", rbound)):
@@ -181,7 +196,9 @@ class WarpSwarmEnv(SwarmEnv):
         self.mjw.kinematics(self.model, self.data)  # the poses a step leaves: the controller reads them first
 
     def _rover_positions(self) -> np.ndarray:
-        """[E, N, 2] rover centres from the body frames (kinematics up to date)."""
+        """[E, N, 2] rover centres from the body frames (kinematics up to date), float64 in the core's library."""
+        if self.device is not None:
+            return self._views["xpos"][:, self._bodies_t, :2].double()
         return self.data.xpos.numpy()[:, self.rover_bodies, :2].astype(np.float64)
 
     def _assign(self, name: str, value: np.ndarray) -> None:
@@ -189,6 +206,13 @@ class WarpSwarmEnv(SwarmEnv):
         field.assign(self.wp.array(value, dtype=field.dtype))
 
     def _on_targets_collected(self, collected: np.ndarray) -> None:
+        if self.device is not None:  # park the collected markers in place, on the device
+            import torch
+
+            xpos = self._views["geom_xpos"]
+            xpos[:, self._markers_t, 2] = torch.where(collected[:, : len(self.markers)], PARK_Z,
+                                                      xpos[:, self._markers_t, 2])
+            return
         if not collected.any():
             return
         geom_xpos = self.data.geom_xpos.numpy()
@@ -203,9 +227,14 @@ class WarpSwarmEnv(SwarmEnv):
         before each control period of physics steps (``env.mujoco.control_substeps``)."""
         ctl, cfg = self.controller, self.mj
         self.goals = self.positions + actions
-        ctrl = self.data.ctrl.numpy()
-        if not ctl.needs_updates:  # the slide servos' goals: the setpoints in joint coordinates (SlideController)
-            rovers = self.index.rovers
+        rovers = self.index.rovers
+        if self.device is not None:  # the slide servos' goals written on the device (EnvConfig.validate: slide)
+            goals = self.goals - self._home_t
+            self._views["ctrl"][:, self._actuators_t] = goals.reshape(self.num_envs, -1).to(self._views["ctrl"].dtype)
+            ctrl = None
+        else:
+            ctrl = self.data.ctrl.numpy()
+        if ctrl is not None and not ctl.needs_updates:  # the slide servos' goals: the setpoints in joint coordinates
             ctrl[:, rovers.actuators] = self.goals - rovers.home[None, :, :2]
             self._assign("ctrl", ctrl)
         chunk = cfg.control_substeps if ctl.needs_updates else cfg.substeps
@@ -220,7 +249,7 @@ class WarpSwarmEnv(SwarmEnv):
                 contacts.add_step()
             done += chunk
         self.mjw.kinematics(self.model, self.data)  # a step leaves the poses of its last physics step's start
-        obstacle, agent, pairs = contacts.read()
+        obstacle, agent, pairs = contacts.read(on_device=self.device is not None)
         return GuidanceOutcome(positions=self._rover_positions(), obstacle_contact=obstacle, agent_contact=agent,
                                agent_pairs=pairs)
 
@@ -250,7 +279,12 @@ class WarpSwarmEnv(SwarmEnv):
         self._pnt_t = wp.to_torch(self._pnt)  # [E, N * B, 3]
         self._pnt_t[..., 2] = self.mj.beam_height
         self._xpos_t = wp.to_torch(self.data.xpos)
-        self._bodies_t = torch.as_tensor(self.rover_bodies, device=self._pnt_t.device)
+        device = self._pnt_t.device
+        self._bodies_t = torch.as_tensor(self.rover_bodies, device=device)
+        self._markers_t = torch.as_tensor(self.markers, device=device)
+        rovers = self.index.rovers
+        self._actuators_t = torch.as_tensor(np.asarray(rovers.actuators).ravel(), device=device)
+        self._home_t = torch.as_tensor(rovers.home[None, :, :2], dtype=torch.float64, device=device)
         self._groups = [vec6(*[int(v) for v in g]) for g in CHANNEL_GROUPS]
         self._exclude = [wp.array(np.repeat(self.rover_bodies, b).astype(np.int32), dtype=int),
                          wp.array(np.full(n * b, -1, dtype=np.int32), dtype=int)]
@@ -274,4 +308,6 @@ class WarpSwarmEnv(SwarmEnv):
             dist[:, c] = view
         hit = (dist >= 0) & (dist <= self.cfg.lidar_range)
         dist = torch.where(hit, dist, torch.inf).reshape(self.num_envs, 3, n, b).transpose(1, 2)
+        if self.device is not None:
+            return dist.double()
         return dist.cpu().numpy().astype(np.float64)

@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 
 import numpy as np
 
+from mjswarm.arrays import on, restored, saved, zeros
 from mjswarm.scenarios.sharing import rewards
 
 if TYPE_CHECKING:
@@ -130,20 +131,12 @@ class Scenario:
         """[E, T] targets some legal rover position can collect."""
 
     def _zeros(self, shape: tuple[int, ...], dtype: Any) -> Any:
-        """A zero array of this scenario's library and device (NumPy dtypes name the torch ones)."""
-        if self.device is None:
-            return np.zeros(shape, dtype=dtype)
-        import torch
-
-        return torch.zeros(shape, dtype=torch.from_numpy(np.zeros(0, dtype=dtype)).dtype, device=self.device)
+        """A zero array of this scenario's library and device (``arrays.zeros``)."""
+        return zeros(shape, dtype, self.device)
 
     def _here(self, value: np.ndarray) -> Any:
-        """A host array as this scenario's: itself, or a tensor on its device."""
-        if self.device is None:
-            return value
-        import torch
-
-        return torch.as_tensor(value, device=self.device)
+        """A host array as this scenario's (``arrays.on``)."""
+        return on(value, self.device)
 
     # ----------------------------------------------------------------- configuration
     @classmethod
@@ -209,11 +202,6 @@ class Scenario:
     # ----------------------------------------------------------------- resume
     def state_dict(self) -> dict[str, Any]:
         """The episode state (``state_arrays``) as tensors, loadable with ``torch.load(..., weights_only=True)``."""
-        import torch
-
-        def saved(a: Any) -> torch.Tensor:
-            return torch.from_numpy(a.copy()) if isinstance(a, np.ndarray) else a.detach().cpu().clone()
-
         return {k: saved(getattr(self, k)) for k in self.state_arrays}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
@@ -224,4 +212,4 @@ class Scenario:
             value, mine = state[k], getattr(self, k)
             if tuple(value.shape) != tuple(mine.shape):
                 raise ValueError(f"saved {self.name} array {k} {tuple(value.shape)} does not fit {tuple(mine.shape)}")
-            setattr(self, k, value.numpy().copy() if self.device is None else value.to(self.device).clone())
+            setattr(self, k, restored(value, self.device))
