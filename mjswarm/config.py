@@ -276,6 +276,10 @@ class Config:
     def validate(self) -> None:
         """Checks that span sections (each section validates itself first)."""
         self.algo.check_env(self.env)
+        env_device = self.env.device.split(":")[0]
+        require(self.env.device == "host" or self.train.device in ("auto", env_device), "train.device",
+                f"must be where the environment's state is (env.device={self.env.device}: {env_device} or auto), "
+                f"got {self.train.device}")
 
 
 def config_from_dict(data: dict[str, Any], overrides: list[str] | None = None) -> Config:

@@ -155,3 +155,31 @@ def test_a_device_resident_state_needs_the_warp_backend() -> None:
         load_config("configs/mujoco/slide.yaml", ["env.device=cpu"])
     with pytest.raises(ConfigError, match="env.device: must be 'host' or a torch device"):
         load_config("configs/mujoco/slide.yaml", ["env.backend=warp", "env.occupancy=raster", "env.device=gpu"])
+
+
+@pytest.mark.slow
+def test_the_learner_collects_and_updates_on_the_device_state() -> None:
+    """With env.device the rollout buffer, actions and advantages stay tensors beside the environment, and one
+    collect + update moves the networks as the host state's run does (to float32 rounding: the advantages'
+    mean and spread are reduced in another order)."""
+    import torch
+
+    from mjswarm.learn.ppo import PPO
+
+    sets = ["env.num_envs=3", "env.num_agents=4", "env.layout.num_targets=60", "env.backend=warp",
+            "env.occupancy=raster", "train.device=cpu"]
+    nets = {}
+    for device in ("host", "cpu"):
+        cfg = load_config("configs/mujoco/slide.yaml", [*sets, f"env.device={device}"])
+        env = make_env(cfg.env)
+        learner = PPO(cfg.algo, cfg.env, "cpu", seed=1)
+        buf, _, _ = learner.collect(env, env.reset(4), 6)
+        assert isinstance(buf.own, torch.Tensor if device == "cpu" else np.ndarray)
+        assert isinstance(buf.actions, torch.Tensor if device == "cpu" else np.ndarray)
+        stats = learner.update(buf)
+        assert np.isfinite(stats["critic_loss"])
+        critic = {f"critic.{k}": v for k, v in learner.critic.state_dict().items()}
+        nets[device] = {**learner.actor.state_dict(), **critic}
+        env.close()
+    for key, value in nets["host"].items():
+        torch.testing.assert_close(nets["cpu"][key], value, rtol=0, atol=1e-5, msg=key)

@@ -4,12 +4,18 @@ One slot per env step: per-rover policy inputs (LIDAR and features), positions, 
 shared occupancy grid stored *once per env step* as uint8 (never a float 4 x H x W per
 agent-sample). Observations of truncated episodes (``info['final_obs']``) are kept for the
 bootstrap ``V(final_obs)``.
+
+The buffer lives where the environment's state does (``env.device``): NumPy arrays on the host, or torch tensors
+on the device, where the estimators below run the same arithmetic (``mjswarm.arrays``).
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
+from mjswarm.arrays import copy, namespace, to_host, zeros
 from mjswarm.envs.core import Observation
 
 
@@ -18,22 +24,25 @@ class RolloutBuffer:
 
     def __init__(
         self, steps: int, num_envs: int, num_agents: int, own_dim: int, grid_shape: tuple[int, ...] | None,
-        memory_size: int = 0,
+        memory_size: int = 0, device: Any = None,
     ) -> None:
         t, e, n = steps, num_envs, num_agents
         self.steps, self.num_envs, self.num_agents = t, e, n
-        self.own = np.zeros((t, e, n, own_dim), dtype=np.float32)
+        self.device = device
+        """None: NumPy arrays; else the torch device of its tensors (the environment's ``env.device``)."""
+        f32 = np.float32
+        self.own = zeros((t, e, n, own_dim), f32, device)
         """What each rover's actor saw (``Observation.policy_input``)."""
-        self.positions = np.zeros((t, e, n, 2), dtype=np.float32)
-        self.grid = None if grid_shape is None else np.zeros((t, e, *grid_shape), dtype=np.uint8)
-        self.actions = np.zeros((t, e, n, 2), dtype=np.float32)
-        self.logp = np.zeros((t, e, n), dtype=np.float32)
-        self.rewards = np.zeros((t, e, n), dtype=np.float32)
-        self.terminated = np.zeros((t, e), dtype=bool)
-        self.truncated = np.zeros((t, e), dtype=bool)
-        self.memory = np.zeros((t, e, n, memory_size), dtype=np.float32) if memory_size else None
+        self.positions = zeros((t, e, n, 2), f32, device)
+        self.grid = None if grid_shape is None else zeros((t, e, *grid_shape), np.uint8, device)
+        self.actions = zeros((t, e, n, 2), f32, device)
+        self.logp = zeros((t, e, n), f32, device)
+        self.rewards = zeros((t, e, n), f32, device)
+        self.terminated = zeros((t, e), bool, device)
+        self.truncated = zeros((t, e), bool, device)
+        self.memory = zeros((t, e, n, memory_size), f32, device) if memory_size else None
         """A recurrent actor's memory at the start of each step (after the reset where an episode starts)."""
-        self.starts = np.zeros((t, e), dtype=bool)
+        self.starts = zeros((t, e), bool, device)
         """The step's observation is its episode's first (``Observation.elapsed == 0``)."""
         self.final_index: list[tuple[int, int]] = []  # (t, e) of each truncated episode
         self.final_obs: list[Observation] = []  # single-env observations [1, ...]
@@ -66,15 +75,15 @@ class RolloutBuffer:
         self.terminated[t] = terminated
         self.truncated[t] = truncated
         if final_obs is not None:
-            for e in np.flatnonzero(truncated):
+            for e in np.flatnonzero(to_host(truncated)):
                 self.final_index.append((t, int(e)))
                 self.final_obs.append(
                     Observation(
-                        final_obs.lidar[e : e + 1].copy(),
-                        final_obs.positions[e : e + 1].copy(),
-                        None if final_obs.grid is None or self.grid is None else final_obs.grid[e : e + 1].copy(),
-                        None if final_obs.features is None else final_obs.features[e : e + 1].copy(),
-                        None if final_obs.elapsed is None else final_obs.elapsed[e : e + 1].copy(),
+                        copy(final_obs.lidar[e : e + 1]),
+                        copy(final_obs.positions[e : e + 1]),
+                        None if final_obs.grid is None or self.grid is None else copy(final_obs.grid[e : e + 1]),
+                        None if final_obs.features is None else copy(final_obs.features[e : e + 1]),
+                        None if final_obs.elapsed is None else copy(final_obs.elapsed[e : e + 1]),
                     )
                 )
         self.ptr += 1
@@ -91,15 +100,17 @@ def rewards_to_go(
 
     rewards [T, ...]; dones [T, ...] (the episode ended after step t); bootstrap [T, ...] the value
     of the state a truncated episode was cut at (0 where it terminated or is not bootstrapped);
-    last_value [...] V of the observation after the last step (episodes still running).
+    last_value [...] V of the observation after the last step (episodes still running). NumPy arrays or any
+    array API library's.
     """
-    returns = np.zeros_like(rewards, dtype=np.float64)
-    running = last_value.astype(np.float64)
-    for t in reversed(range(len(rewards))):
-        d = dones[t].astype(np.float64)
+    xp = namespace(rewards)
+    returns = xp.zeros_like(rewards, dtype=xp.float64)
+    running = xp.astype(last_value, xp.float64)
+    for t in reversed(range(rewards.shape[0])):
+        d = xp.astype(dones[t], xp.float64)
         running = rewards[t] + gamma * ((1.0 - d) * running + d * bootstrap[t])
         returns[t] = running
-    return returns.astype(np.float32)
+    return xp.astype(returns, xp.float32)
 
 
 def gae(
@@ -116,13 +127,14 @@ def gae(
     delta_t = r_t + gamma * ((1 - d_t) V_{t+1} + d_t b_t) - V_t, A_t = delta_t + gamma lam (1 - d_t) A_{t+1}.
     Same argument conventions as ``rewards_to_go``; values [T, ...] are V(o_t).
     """
-    adv = np.zeros_like(rewards, dtype=np.float64)
-    running = np.zeros_like(last_value, dtype=np.float64)
-    next_value = last_value.astype(np.float64)
-    for t in reversed(range(len(rewards))):
-        d = dones[t].astype(np.float64)
+    xp = namespace(rewards)
+    adv = xp.zeros_like(rewards, dtype=xp.float64)
+    running = xp.zeros_like(last_value, dtype=xp.float64)
+    next_value = xp.astype(last_value, xp.float64)
+    for t in reversed(range(rewards.shape[0])):
+        d = xp.astype(dones[t], xp.float64)
         delta = rewards[t] + gamma * ((1.0 - d) * next_value + d * bootstrap[t]) - values[t]
         running = delta + gamma * lam * (1.0 - d) * running
         adv[t] = running
         next_value = values[t]
-    return adv.astype(np.float32), (adv + values).astype(np.float32)
+    return xp.astype(adv, xp.float32), xp.astype(adv + values, xp.float32)

@@ -76,7 +76,9 @@ def evaluate(
     chunk = 0
     while done_total < episodes:
         e = min(batch, episodes - done_total)
-        cfg = dataclasses.replace(env_cfg, num_envs=e, occupancy_grid=False)
+        # episodes are recorded from host arrays: a device-resident state steps value for value as the host
+        # state (tests/test_warp_backend.py), so the evaluation runs the same episodes on the host's
+        cfg = dataclasses.replace(env_cfg, num_envs=e, occupancy_grid=False, device="host")
         env = make_env(cfg, autoreset=False)
         bind_env(policy, env)
         try:

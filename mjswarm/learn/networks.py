@@ -238,8 +238,11 @@ class SharedGridCritic(nn.Module):
 
     def prepare_grid(self, grid: np.ndarray) -> np.ndarray:
         """The float32 input of the trunk from uint8 grids [B, 3, H, W]: pooled once, so that every
-        epoch's forward pass skips the pooling (``forward`` takes either form)."""
+        epoch's forward pass skips the pooling (``forward`` takes either form). A tensor (a device-resident
+        environment's grids) is pooled by torch where it lies."""
         p = self.pool
+        if isinstance(grid, torch.Tensor):
+            return self._pooled(grid.to(torch.float32))
         if p == 1:
             return grid.astype(np.float32)
         b, c, h, w = grid.shape

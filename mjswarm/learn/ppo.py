@@ -15,6 +15,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from mjswarm.arrays import namespace, to_host
 from mjswarm.config import PPOConfig
 from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.core import Observation, SwarmEnv
@@ -81,7 +82,10 @@ class PPO:
     def _prepared(self, grid: np.ndarray) -> np.ndarray:
         # to float32 in NumPy (torch's CPU conversion into a fresh tensor was ~10x slower here), pooled once
         prepare = getattr(self.critic, "prepare_grid", None)
-        return prepare(grid) if prepare is not None else grid.astype(np.float32)
+        if prepare is not None:
+            return prepare(grid)
+        xp = namespace(grid)
+        return xp.astype(grid, xp.float32)
 
     def _grid(self, grid: np.ndarray) -> torch.Tensor:
         return self._t(self._prepared(grid))
@@ -101,37 +105,48 @@ class PPO:
         else:
             noise = torch.randn(dist.mean.shape, generator=self.gen).to(self.device)
             action = dist.mean + dist.stddev * noise
-        return action.cpu().numpy(), dist.log_prob(action).sum(-1).cpu().numpy()
+        logp = dist.log_prob(action).sum(-1)
+        if isinstance(obs.lidar, torch.Tensor):  # a device-resident environment: the actions stay on the device
+            return action, logp
+        return action.cpu().numpy(), logp.cpu().numpy()
 
     @torch.inference_mode()
     def values(self, own: np.ndarray, positions: np.ndarray, grid: np.ndarray | None) -> np.ndarray:
         """V [B, N] in return units for B env steps, computed in chunks; ``grid`` raw (uint8) or prepared."""
         b, n = own.shape[:2]
         step = max(1, self.cfg.chunk_size // n)
+        on_device = isinstance(own, torch.Tensor)  # the values stay in the buffer's library
         out = []
         for s in range(0, b, step):
             g = None
             if grid is not None and self.uses_grid:
-                g = self._t(grid[s : s + step]) if grid.dtype == np.float32 else self._grid(grid[s : s + step])
+                prepared = grid.dtype in (np.float32, torch.float32)
+                g = self._t(grid[s : s + step]) if prepared else self._grid(grid[s : s + step])
             v = self.critic(self._t(own[s : s + step]), self._t(positions[s : s + step]), g)
-            out.append(self.value_norm.denormalize(v).cpu().numpy())
-        return np.concatenate(out).astype(np.float32)
+            v = self.value_norm.denormalize(v)
+            out.append(v if on_device else v.cpu().numpy())
+        xp = namespace(out[0])
+        return xp.astype(xp.concat(out), xp.float32)
 
     # ------------------------------------------------------------------ collection
     def collect(self, env: SwarmEnv, obs: Observation, steps: int) -> tuple[RolloutBuffer, Observation, list[dict]]:
         """Run the stochastic policy for ``steps`` env steps; returns (buffer, next obs, finished episodes)."""
         grid_shape = env.grid_shape if self.uses_grid else None
         memory_size = self.actor.memory_size if self.recurrent else 0
-        buf = RolloutBuffer(steps, env.num_envs, env.num_agents, env.cfg.policy_dim, grid_shape, memory_size)
+        device = getattr(env, "device", None)  # a device-resident environment's buffer lives beside it
+        buf = RolloutBuffer(steps, env.num_envs, env.num_agents, env.cfg.policy_dim, grid_shape, memory_size, device)
         episodes: list[dict] = []
         for _ in range(steps):
             actions, logp = self.act(obs)
             res = env.step(actions)
             final = res.info["final_obs"] if self.cfg.bootstrap_truncation else None
-            memory = self.memory_in.cpu().numpy() if self.recurrent else None
+            memory = None
+            if self.recurrent:
+                memory = self.memory_in if device is not None else self.memory_in.cpu().numpy()
             buf.add(obs, actions, logp, res.rewards, res.terminated, res.truncated, final, memory)
             ep = res.info["episode"]
             if ep is not None:
+                ep = {k: to_host(v) for k, v in ep.items()}  # an episode's record, once per episode end
                 for e in np.flatnonzero(ep["done"]):
                     episodes.append({k: float(v[e]) for k, v in ep.items() if k != "done"})
             obs = res.obs
@@ -145,28 +160,29 @@ class PPO:
         """(advantages, returns, values), each [T, E, N]; advantages z-scored if configured.
         ``grid``: the buffer's grids [T * E, ...] already prepared for the critic (else taken from ``buf``)."""
         t, e, n = buf.rewards.shape
-        flat = lambda x: None if x is None else x.reshape(t * e, *x.shape[2:])  # noqa: E731
+        xp = namespace(buf.rewards)
+        flat = lambda x: None if x is None else xp.reshape(x, (t * e, *x.shape[2:]))  # noqa: E731
         grid = flat(buf.grid) if grid is None else grid
-        values = self.values(flat(buf.own), flat(buf.positions), grid).reshape(t, e, n)
+        values = xp.reshape(self.values(flat(buf.own), flat(buf.positions), grid), (t, e, n))
         last = buf.last_obs
         last_value = self.values(last.policy_input(), last.positions, last.grid if self.uses_grid else None)
-        bootstrap = np.zeros((t, e, n), dtype=np.float32)
+        bootstrap = xp.zeros_like(buf.rewards)
         if self.cfg.bootstrap_truncation and buf.final_obs:
             fo = buf.final_obs
-            grid = np.concatenate([o.grid for o in fo]) if self.uses_grid else None
-            own = np.concatenate([o.policy_input() for o in fo])
-            v = self.values(own, np.concatenate([o.positions for o in fo]), grid)
-            for (ti, ei), vi in zip(buf.final_index, v, strict=True):
-                bootstrap[ti, ei] = vi
-        dones = np.broadcast_to(buf.dones[:, :, None], (t, e, n))
+            grid = xp.concat([o.grid for o in fo]) if self.uses_grid else None
+            own = xp.concat([o.policy_input() for o in fo])
+            v = self.values(own, xp.concat([o.positions for o in fo]), grid)
+            for k, (ti, ei) in enumerate(buf.final_index):
+                bootstrap[ti, ei] = v[k]
+        dones = xp.broadcast_to(buf.dones[:, :, None], (t, e, n))
         if self.cfg.advantage == "gae":
             adv, returns = gae(buf.rewards, values, dones, bootstrap, last_value, self.cfg.gamma, self.cfg.gae_lambda)
         else:  # thesis: rewards-to-go, advantage = R - V
             returns = rewards_to_go(buf.rewards, dones, bootstrap, last_value, self.cfg.gamma)
             adv = returns - values
         if self.cfg.normalize_advantage:
-            adv = (adv - adv.mean()) / (adv.std() + 1e-8)
-        return adv.astype(np.float32), returns, values
+            adv = (adv - xp.mean(adv)) / (xp.std(adv) + 1e-8)
+        return xp.astype(adv, xp.float32), returns, values
 
     # ------------------------------------------------------------------ update
     def set_progress(self, fraction_done: float) -> None:
@@ -242,13 +258,14 @@ class PPO:
                 stats["approx_kl"].append(kl)
                 stats["clip_frac"].append(clipped)
 
-        var_r = float(np.var(returns))
-        explained = float("nan") if var_r == 0 else 1.0 - float(np.var(returns - values)) / var_r
+        xp = namespace(returns)
+        var_r = float(xp.var(returns))
+        explained = float("nan") if var_r == 0 else 1.0 - float(xp.var(returns - values)) / var_r
         out = {k: float(np.mean(v)) for k, v in stats.items()}
         out.update(
             explained_variance=explained,
-            value_mean=float(values.mean()),
-            return_mean=float(returns.mean()),
+            value_mean=float(xp.mean(values)),
+            return_mean=float(xp.mean(returns)),
             action_std=float(self.actor.log_std.detach().exp().mean()),
             actor_lr=self.actor_opt.param_groups[0]["lr"],
         )

@@ -206,7 +206,8 @@ class TrainingRun:
         torch.set_num_threads(cfg.train.torch_threads)
         seed_everything(cfg.train.seed)
         try:
-            self.device = resolve_device(cfg.train.device)
+            on_device = cfg.env.device != "host" and cfg.train.device == "auto"  # auto: beside the env's state
+            self.device = resolve_device(cfg.env.device if on_device else cfg.train.device)
         except RuntimeError as exc:
             raise ConfigError(str(exc)) from None
         self.text = config_yaml(cfg)

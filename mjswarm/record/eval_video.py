@@ -19,9 +19,10 @@ from mjswarm.record.video import check_writable
 
 
 def episode_env_config(cfg: Any, backend: str | None = None) -> EnvConfig:
-    """A one-environment copy of ``cfg`` (a Config or an EnvConfig) without the critic's grid."""
+    """A one-environment copy of ``cfg`` (a Config or an EnvConfig) without the critic's grid, its state on the
+    host (episodes are recorded from host arrays; a device-resident state steps as the host state does)."""
     env = cfg.env if hasattr(cfg, "env") else cfg
-    changes: dict[str, Any] = {"num_envs": 1, "occupancy_grid": False, "occupancy": "raster"}
+    changes: dict[str, Any] = {"num_envs": 1, "occupancy_grid": False, "occupancy": "raster", "device": "host"}
     if backend is not None:
         changes["backend"] = backend
     return dataclasses.replace(env, **changes)
