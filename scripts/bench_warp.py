@@ -1,10 +1,11 @@
 """Guidance steps per second of the MuJoCo Warp backend (``env.backend: warp``) at several batch sizes, and the
 default learner's agent-samples per second on it: what ``scripts/gpu_check.sh`` records on a CUDA device.
 
-Per batch size E: the slide scene with 7 rovers on flat ground, LIDAR and the task included (the core's rules
-run on the host today), random guidance actions, ``--steps`` timed steps after one warm-up step (the first call
-compiles Warp's kernels, cached afterwards). The learner: a short ``mjswarm-train`` run of the default MAPPO on
-the same backend and device, its samples_per_s from metrics.csv.
+Per batch size E: the slide scene with 7 rovers on flat ground, LIDAR and the task included, random guidance
+actions, ``--steps`` timed steps after one warm-up step (the first call compiles Warp's kernels, cached
+afterwards). ``--env-device`` says where the task's state and rules run (``env.device``): auto puts them beside
+the worlds on a CUDA device and on the host elsewhere. The learner: a short ``mjswarm-train`` run of the default
+MAPPO on the same backend and state, its samples_per_s from metrics.csv.
 
     .venv/bin/python scripts/bench_warp.py --sizes 4 16 --steps 2 --learner-samples 0 --out /tmp/warp.json
 """
@@ -33,12 +34,21 @@ def device_name() -> str:
     return f"{device.alias}: {getattr(device, 'name', platform.processor() or 'cpu')}"
 
 
-def guidance_steps_per_s(num_envs: int, steps: int) -> dict:
+def env_device(name: str) -> str:
+    """``env.device`` for --env-device: auto is the Warp device's torch type on CUDA, the host elsewhere."""
+    if name != "auto":
+        return name
+    import warp as wp
+
+    return "cuda" if wp.get_device().is_cuda else "host"
+
+
+def guidance_steps_per_s(num_envs: int, steps: int, state: str = "host") -> dict:
     from mjswarm.config import load_config
     from mjswarm.envs import make_env
 
     cfg = load_config("configs/mujoco/slide.yaml", [f"env.num_envs={num_envs}", "env.backend=warp",
-                                                    "env.occupancy=raster"])
+                                                    "env.occupancy=raster", f"env.device={state}"])
     t0 = time.perf_counter()
     env = make_env(cfg.env)
     env.reset(0)
@@ -55,11 +65,11 @@ def guidance_steps_per_s(num_envs: int, steps: int) -> dict:
             "guidance_steps_per_s": num_envs * steps / dt}
 
 
-def learner_samples_per_s(samples: int, device: str, num_envs: int) -> float:
+def learner_samples_per_s(samples: int, device: str, num_envs: int, state: str = "host") -> float:
     """The default MAPPO on ``num_envs`` Warp worlds, 16 env steps an iteration."""
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [sys.executable, "-m", "mjswarm.cli.train", "--config", "configs/default.yaml", "--out", f"{tmp}/run",
-               "--device", device, "--set", "env.backend=warp", f"env.num_envs={num_envs}",
+               "--device", device, "--set", "env.backend=warp", f"env.num_envs={num_envs}", f"env.device={state}",
                f"algo.batch_size={num_envs * 7 * 16}", f"train.total_samples={samples}",
                "train.progress=false", "train.tensorboard=false", "train.final_eval_episodes=0"]
         subprocess.run(cmd, cwd=ROOT, check=True)
@@ -84,16 +94,19 @@ def main() -> None:
     p.add_argument("--learner-samples", type=int, default=200_000, help="0: skip the learner run")
     p.add_argument("--learner-envs", type=int, default=1024, help="Warp worlds of the learner run")
     p.add_argument("--device", default="auto", help="the learner's train.device")
+    p.add_argument("--env-device", default="auto", help="env.device: host, cpu, cuda or auto (see above)")
     p.add_argument("--out", type=Path, default=ROOT / "results" / "benchmarks" / "gpu.json")
     args = p.parse_args()
-    out = {"device": device_name(), "command": " ".join(sys.argv), "rows": [], "peak_gpu_memory_mib": None}
+    state = env_device(args.env_device)
+    out = {"device": device_name(), "command": " ".join(sys.argv), "env_device": state, "rows": [],
+           "peak_gpu_memory_mib": None}
     args.out.parent.mkdir(parents=True, exist_ok=True)
 
     def save() -> None:  # after every measurement: a run cut short by its time limit keeps what it measured
         args.out.write_text(json.dumps(out, indent=1) + "\n")
 
     for e in args.sizes:
-        row = guidance_steps_per_s(e, args.steps)
+        row = guidance_steps_per_s(e, args.steps, state)
         row["gpu_memory_used_mib"] = gpu_memory_used_mib()
         out["rows"].append(row)
         used = [r["gpu_memory_used_mib"] for r in out["rows"] if r["gpu_memory_used_mib"] is not None]
@@ -102,7 +115,7 @@ def main() -> None:
         save()
     if args.learner_samples:
         out["learner_agent_samples_per_s"] = learner_samples_per_s(args.learner_samples, args.device,
-                                                                   args.learner_envs)
+                                                                   args.learner_envs, state)
         save()
     print(json.dumps(out, indent=1))
 
