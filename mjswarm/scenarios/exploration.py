@@ -52,7 +52,12 @@ def collect_targets(
     within = (d2 < radius * radius) & alive[:, None, :]
     collected = xp.any(within, axis=1)
     winner = xp.argmin(xp.where(within, d2, xp.inf), axis=1)  # first minimum = lowest index
-    rovers = xp.arange(n, device=getattr(positions, "device", None))
+    if xp is np:  # the few collected targets credited sparsely
+        found = np.zeros((e, n), dtype=np.int64)
+        ei, ti = np.nonzero(collected)
+        np.add.at(found, (ei, winner[ei, ti]), 1)
+        return found, collected
+    rovers = xp.arange(n, device=positions.device)  # on a device: every (rover, target) at once, no waiting
     credited = (winner[:, None, :] == rovers[None, :, None]) & collected[:, None, :]  # [E, N, T]
     return xp.sum(credited, axis=2, dtype=xp.int64), collected
 
