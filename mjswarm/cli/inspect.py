@@ -8,6 +8,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -95,7 +96,8 @@ def main() -> int:
     if not 0 <= args.beams_of < cfg.env.num_agents:
         raise ValueError(f"--beams-of must lie in [0, {cfg.env.num_agents - 1}], got {args.beams_of}")
     policy, _ = load_named_policy(args.policy, cfg.env, args.seed)
-    env = make_env(as_seen_by(policy, cfg.env), autoreset=False)
+    # episodes are recorded from host arrays; a device-resident state (env.device) steps as the host state does
+    env = make_env(as_seen_by(policy, dataclasses.replace(cfg.env, device="host")), autoreset=False)
     bind_env(policy, env)
     try:
         rec = run_episode(env, lambda obs: policy.act(obs, deterministic=True), args.seed, max_steps=args.steps)
