@@ -105,19 +105,23 @@ def test_the_backend_comparison_script_runs(tmp_path: Path, monkeypatch) -> None
 
 
 @pytest.mark.slow
-def test_the_device_resident_state_steps_as_the_host_state() -> None:
-    """env.device=cpu keeps the core's state in torch tensors beside the Warp worlds: over episodes that collect
-    targets, hit rocks and end (autoreset), observations, rewards, flags and episode records are the host state's
-    value for value, as tensors; a checkpoint of it resumes on the device and steps on the same."""
+@pytest.mark.parametrize("rover,max_steps,steps,resume_at", [("slide", 12, 30, 20), ("diffdrive", 4, 10, 6)])
+def test_the_device_resident_state_steps_as_the_host_state(rover: str, max_steps: int, steps: int,
+                                                           resume_at: int) -> None:
+    """env.device=cpu keeps the core's state in torch tensors beside the Warp worlds (the diffdrive controller's
+    commands computed there too): over episodes that collect targets, hit rocks and end (autoreset),
+    observations, rewards, flags and episode records are the host state's value for value, as tensors; a
+    checkpoint of it resumes on the device and steps on the same."""
     import torch
 
     sets = ["env.num_envs=3", "env.num_agents=4", "env.layout.num_targets=120", "env.backend=warp",
-            "env.max_steps=12", "env.occupancy=raster"]
-    host = make_env(load_config("configs/mujoco/slide.yaml", sets).env)
-    device = make_env(load_config("configs/mujoco/slide.yaml", [*sets, "env.device=cpu"]).env)
+            f"env.max_steps={max_steps}", "env.occupancy=raster"]
+    config = f"configs/mujoco/{rover}.yaml"
+    host = make_env(load_config(config, sets).env)
+    device = make_env(load_config(config, [*sets, "env.device=cpu"]).env)
     assert isinstance(device.reset(2).lidar, torch.Tensor)
     host.reset(2)
-    plan = np.random.default_rng(0).uniform(-2, 2, (30, 3, 4, 2))
+    plan = np.random.default_rng(0).uniform(-2, 2, (steps, 3, 4, 2))
     ended, found, after = 0, 0, []
     for step, actions in enumerate(plan):
         rh, rd = host.step(actions), device.step(torch.from_numpy(actions))
@@ -135,14 +139,14 @@ def test_the_device_resident_state_steps_as_the_host_state() -> None:
             for key, value in rh.info["episode"].items():
                 np.testing.assert_array_equal(rd.info["episode"][key].numpy(), value, err_msg=key)
         found += int(rh.info["found"].sum())
-        if step == 20:
+        if step == resume_at:
             saved = device.state_dict()
-        if step > 20:
+        if step > resume_at:
             after.append(rd)
-    assert ended == 2 and found > 0
-    resumed = make_env(load_config("configs/mujoco/slide.yaml", [*sets, "env.device=cpu"]).env)
+    assert ended == 2 and (found > 0 or rover != "slide")
+    resumed = make_env(load_config(config, [*sets, "env.device=cpu"]).env)
     resumed.load_state_dict(saved)
-    for actions, expected in zip(plan[21:], after, strict=True):  # across the second episode's end
+    for actions, expected in zip(plan[resume_at + 1:], after, strict=True):  # across the second episode's end
         got = resumed.step(torch.from_numpy(actions))
         torch.testing.assert_close(got.obs.lidar, expected.obs.lidar, rtol=0, atol=0)
         torch.testing.assert_close(got.rewards, expected.rewards, rtol=0, atol=0)

@@ -16,9 +16,10 @@ host before each control period, over every world at once, as ``guidance.update_
 terrain, the rendered occupancy (the raster serves). Checkpoints keep every world's integration state
 (``PHYSICS``), so a training on it resumes.
 
-With ``env.device`` a torch device (the slide rover), the core's state lives there too and every hook reads and
+With ``env.device`` a torch device, the core's state lives there too and every hook reads and
 writes zero-copy torch views of MuJoCo Warp's arrays (``wp.to_torch``): servo goals, rover positions, contact
-flags, hidden markers and the LIDAR never visit the host; only a new episode's layout comes from it.
+flags, hidden markers, the diffdrive controller's commands and the LIDAR never visit the host; only a new
+episode's layout comes from it.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from mjswarm.arrays import to_host, zeros
+from mjswarm.arrays import namespace, to_host, zeros
 from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.core import GuidanceOutcome, SwarmEnv
 from mjswarm.envs.mujoco.controller import make_controller
@@ -107,7 +108,8 @@ class WarpSwarmEnv(SwarmEnv):
         self.goals = zeros((e, self.num_agents, 2), np.float64, self.device)
         """Each world's guidance setpoints [E, N, 2] (the go-to-goal controller's goals)."""
         self._contacts = ContactFlags(self.wp, self.data, index, mjm)
-        self._views = {name: wp.to_torch(getattr(self.data, name)) for name in ("ctrl", "xpos", "geom_xpos")}
+        self._views = {name: wp.to_torch(getattr(self.data, name))
+                       for name in ("ctrl", "act", "xpos", "xmat", "geom_xpos")}
         """Zero-copy torch views of the batch's arrays the device-resident hooks write and read."""
         physics_device = self._views["xpos"].device
         if self.device is not None:
@@ -228,15 +230,14 @@ class WarpSwarmEnv(SwarmEnv):
         ctl, cfg = self.controller, self.mj
         self.goals = self.positions + actions
         rovers = self.index.rovers
-        if self.device is not None:  # the slide servos' goals written on the device (EnvConfig.validate: slide)
-            goals = self.goals - self._home_t
-            self._views["ctrl"][:, self._actuators_t] = goals.reshape(self.num_envs, -1).to(self._views["ctrl"].dtype)
-            ctrl = None
-        else:
-            ctrl = self.data.ctrl.numpy()
-        if ctrl is not None and not ctl.needs_updates:  # the slide servos' goals: the setpoints in joint coordinates
-            ctrl[:, rovers.actuators] = self.goals - rovers.home[None, :, :2]
-            self._assign("ctrl", ctrl)
+        ctrl = None if self.device is not None else self.data.ctrl.numpy()
+        if not ctl.needs_updates:  # the slide servos' goals: the setpoints in joint coordinates (SlideController)
+            if ctrl is None:  # written on the device
+                goals = (self.goals - self._home_t).reshape(self.num_envs, -1)
+                self._views["ctrl"][:, self._actuators_t] = goals.to(self._views["ctrl"].dtype)
+            else:
+                ctrl[:, rovers.actuators] = self.goals - rovers.home[None, :, :2]
+                self._assign("ctrl", ctrl)
         chunk = cfg.control_substeps if ctl.needs_updates else cfg.substeps
         contacts = self._contacts
         contacts.clear()
@@ -253,9 +254,18 @@ class WarpSwarmEnv(SwarmEnv):
         return GuidanceOutcome(positions=self._rover_positions(), obstacle_contact=obstacle, agent_contact=agent,
                                agent_pairs=pairs)
 
-    def _update_controller(self, ctrl: np.ndarray) -> None:
-        """The go-to-goal commands of every world from its current poses (``guidance.update_controllers``)."""
+    def _update_controller(self, ctrl: np.ndarray | None) -> None:
+        """The go-to-goal commands of every world from its current poses (``guidance.update_controllers``): on the
+        host into ``ctrl``, or (None) on the device through the torch views."""
         ctl = self.controller
+        if ctrl is None:
+            v = self._views
+            xpos, xmat = v["xpos"][:, self._bodies_t], v["xmat"][:, self._bodies_t]
+            yaw = namespace(xmat).atan2(xmat[..., 1, 0], xmat[..., 0, 0])  # RoverJoints.headings
+            act = v["act"][:, self._act_t].double() if ctl.ramped else None
+            command = ctl.commands(xpos[..., :2].double(), yaw.double(), self.goals, act)
+            v["ctrl"][:, self._actuators_t] = command.reshape(self.num_envs, -1).to(v["ctrl"].dtype)
+            return
         xpos, xmat = self.data.xpos.numpy()[:, self.rover_bodies], self.data.xmat.numpy()[:, self.rover_bodies]
         yaw = np.arctan2(xmat[..., 1, 0], xmat[..., 0, 0])  # RoverJoints.headings
         act = self.data.act.numpy()[:, ctl.act] if ctl.ramped else None
@@ -285,6 +295,8 @@ class WarpSwarmEnv(SwarmEnv):
         rovers = self.index.rovers
         self._actuators_t = torch.as_tensor(np.asarray(rovers.actuators).ravel(), device=device)
         self._home_t = torch.as_tensor(rovers.home[None, :, :2], dtype=torch.float64, device=device)
+        ctl = self.controller
+        self._act_t = torch.as_tensor(ctl.act, device=device) if getattr(ctl, "ramped", False) else None
         self._groups = [vec6(*[int(v) for v in g]) for g in CHANNEL_GROUPS]
         self._exclude = [wp.array(np.repeat(self.rover_bodies, b).astype(np.int32), dtype=int),
                          wp.array(np.full(n * b, -1, dtype=np.int32), dtype=int)]

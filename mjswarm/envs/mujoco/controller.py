@@ -12,6 +12,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from mjswarm.arrays import namespace
 from mjswarm.envs.mujoco.rover import RoverJoints
 from mjswarm.envs.mujoco_config import MujocoConfig
 
@@ -93,33 +94,35 @@ class GoToGoalController:
     def commands(self, pos: np.ndarray, yaw: np.ndarray, goal: np.ndarray, act: np.ndarray | None) -> np.ndarray:
         """Wheel commands [..., N, 2] from rover centres [..., N, 2], headings [..., N], goals [..., N, 2] and, for
         ramped servos, the wheels' current speed setpoints [..., N, 2]: element-wise, so one call over the stacked
-        rovers of many worlds gives each world exactly what ``update`` gives it."""
+        rovers of many worlds gives each world exactly what ``update`` gives it. NumPy arrays or any array API
+        library's (``mjswarm.arrays``: the warp backend's device-resident state)."""
         cfg = self.cfg
+        xp = namespace(pos)
         delta = goal - pos
-        dist = np.hypot(delta[..., 0], delta[..., 1])
-        err = np.arctan2(delta[..., 1], delta[..., 0]) - yaw
+        dist = xp.hypot(delta[..., 0], delta[..., 1])
+        err = xp.atan2(delta[..., 1], delta[..., 0]) - yaw
         err = (err + np.pi) % (2 * np.pi) - np.pi
         # A goal behind the rover is reached driving backwards: turn by at most 90 degrees.
-        backwards = np.abs(err) > np.pi / 2
-        err = np.where(backwards, (err + 2 * np.pi) % (2 * np.pi) - np.pi, err)
-        speed = np.minimum(cfg.drive_gain * dist, cfg.max_speed)
-        turn = np.minimum(cfg.heading_gain * np.abs(err), cfg.max_turn_rate)
+        backwards = xp.abs(err) > np.pi / 2
+        err = xp.where(backwards, (err + 2 * np.pi) % (2 * np.pi) - np.pi, err)
+        speed = xp.clip(cfg.drive_gain * dist, max=cfg.max_speed)
+        turn = xp.clip(cfg.heading_gain * xp.abs(err), max=cfg.max_turn_rate)
         if self.ramped:
             # Never faster than the ramp can brake to a stop at the goal (half the wheel acceleration for
             # each motion): the P law alone overshoots under the ramp, and its commands then chatter.
-            speed = np.minimum(speed, np.sqrt(self.brake * dist))
-            turn = np.minimum(turn, np.sqrt(self.brake_turn * np.abs(err)))
-        speed = speed * np.maximum(np.cos(err), 0.0)
-        speed = np.where(backwards, -speed, speed)
-        turn = np.copysign(turn, err)
+            speed = xp.minimum(speed, xp.sqrt(self.brake * dist))
+            turn = xp.minimum(turn, xp.sqrt(self.brake_turn * xp.abs(err)))
+        speed = speed * xp.clip(xp.cos(err), min=0.0)
+        speed = xp.where(backwards, -speed, speed)
+        turn = xp.copysign(turn, err)
         arrived = dist < cfg.goal_tolerance
         speed[arrived] = 0.0
         turn[arrived] = 0.0
         half = 0.5 * self.track
-        target = np.stack([speed - turn * half, speed + turn * half], axis=-1) / self.wheel_radius  # rad/s
+        target = xp.stack([speed - turn * half, speed + turn * half], axis=-1) / self.wheel_radius  # rad/s
         if self.ramped:
             rate = (target - act) / self.period
-            target = np.clip(rate, -self.max_rate, self.max_rate)
+            target = xp.clip(rate, min=-self.max_rate, max=self.max_rate)
         return target
 
 
