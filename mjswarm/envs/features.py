@@ -15,7 +15,7 @@ Every feature is a switch; the thesis preset turns all of them off (LIDAR only).
 
 The memory lives in the array library it is built for (``FeatureState(..., device=...)``: NumPy by default, torch
 tensors on a device for a device-resident core). On NumPy two compiled loops cover the cells and count the bins;
-any other library runs the same arithmetic vectorised (``_cover_vectorised``, ``_count_vectorised``; tested value
+any other library runs the same arithmetic vectorised (``_cover_vectorised``, ``_bin_counts``; tested value
 for value against the compiled loops in ``tests/test_features.py``).
 """
 
@@ -29,7 +29,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from mjswarm.arrays import add_at, namespace, restored, saved
+from mjswarm.arrays import add_at, namespace, on, restored, saved
 from mjswarm.typedconfig import require
 
 TILE = 1.0
@@ -141,14 +141,12 @@ class FeatureState:
 
     def _to_torch(self, device: Any) -> None:
         """Every array as a torch tensor on ``device`` (the memory, its tables and its constants)."""
-        import torch
-
         for name in ("known", "last_action", "centres", "covered", "window", "expected", "bin_table"):
             value = getattr(self, name)
             if value is not None:
-                setattr(self, name, torch.as_tensor(value, device=torch.device(device)))
-        self._size = torch.tensor(self.map_size, dtype=torch.float64, device=self.centres.device)
-        self._edges = torch.tensor(self.cfg.coverage_rings, dtype=torch.float64, device=self.centres.device)
+                setattr(self, name, on(value, device))
+        self._size = on(np.asarray(self.map_size, dtype=np.float64), device)
+        self._edges = on(np.asarray(self.cfg.coverage_rings, dtype=np.float64), device)
 
     def reset(self, env_ids: np.ndarray, positions: np.ndarray, targets: np.ndarray | None = None,
               targets_valid: np.ndarray | None = None) -> None:

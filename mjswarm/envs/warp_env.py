@@ -288,7 +288,6 @@ class WarpSwarmEnv(SwarmEnv):
         self._pnt = wp.zeros((self.num_envs, n * b), dtype=wp.vec3)
         self._pnt_t = wp.to_torch(self._pnt)  # [E, N * B, 3]
         self._pnt_t[..., 2] = self.mj.beam_height
-        self._xpos_t = wp.to_torch(self.data.xpos)
         device = self._pnt_t.device
         self._bodies_t = torch.as_tensor(self.rover_bodies, device=device)
         self._markers_t = torch.as_tensor(self.markers, device=device)
@@ -310,7 +309,7 @@ class WarpSwarmEnv(SwarmEnv):
         import torch
 
         n, b = self.num_agents, self._beams
-        self._pnt_t[..., :2] = self._xpos_t[:, self._bodies_t, :2].repeat_interleave(b, dim=1)
+        self._pnt_t[..., :2] = self._views["xpos"][:, self._bodies_t, :2].repeat_interleave(b, dim=1)
         dist = torch.empty((self.num_envs, 3, n * b), dtype=self._pnt_t.dtype, device=self._pnt_t.device)
         view = self.wp.to_torch(self._dist)
         for c, groups in enumerate(self._groups):

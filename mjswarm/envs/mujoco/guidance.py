@@ -22,7 +22,7 @@ import mujoco
 import numba
 import numpy as np
 
-from mjswarm.envs.mujoco.native_steps import NWARNING, kinematics_worlds, step_worlds
+from mjswarm.envs.mujoco.native_steps import NWARNING, STATE, kinematics_worlds, step_worlds
 
 if TYPE_CHECKING:
     from mjswarm.envs.mujoco.world import DataViews, World
@@ -121,7 +121,7 @@ def run_chunk(worlds: Sequence[World], handles: np.ndarray, nstep: int) -> tuple
     start, warned [W, NWARNING] which MuJoCo warnings fired; a world stops stepping at its first warning)."""
     m = worlds[0].model
     w = len(worlds)
-    states = np.empty((w, nstep + 1, mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS)))
+    states = np.empty((w, nstep + 1, mujoco.mj_stateSize(m, STATE)))
     sensors = np.empty((w, nstep, m.nsensordata))
     warned = np.empty((w, NWARNING), dtype=bool)
     step_worlds(handles, nstep, m.nsensordata, states, sensors, warned)

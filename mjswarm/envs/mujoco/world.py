@@ -23,16 +23,12 @@ import numpy as np
 
 from mjswarm.envs.mujoco.controller import make_controller
 from mjswarm.envs.mujoco.guidance import GuidanceReport, guide_worlds
-from mjswarm.envs.mujoco.native_steps import handles
+from mjswarm.envs.mujoco.native_steps import STATE, handles
 from mjswarm.envs.mujoco.ray_scene import RayData
 from mjswarm.envs.mujoco.scene import Scene
 from mjswarm.envs.mujoco_config import MujocoConfig
 from mjswarm.sensing.mujoco_lidar import RayChannel
 from mjswarm.sensing.scene_index import HIDDEN, TARGET, SceneIndex
-
-_STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
-"""What a physics step's recorded state holds: time, qpos, qvel, act, plugin state (``native_steps.STATE``)."""
-
 
 _RESUME = mujoco.mjtState.mjSTATE_INTEGRATION
 """What a checkpoint keeps of a world: the full integration state, warm start included."""
@@ -66,8 +62,6 @@ class DataViews:
     qvel: np.ndarray
     xpos: np.ndarray
     xmat: np.ndarray
-    warnings: np.ndarray
-    """[mjNWARNING] how often each MuJoCo warning fired since it was last cleared."""
 
 
 class World:
@@ -103,7 +97,7 @@ class World:
         self._scratch = mujoco.MjData(m)
         """Where the poses of steps with three or more touching rovers are recomputed (never stepped)."""
         d = self.data
-        self.views = DataViews(d.qpos, d.qvel, d.xpos, d.xmat, d.warning.number)
+        self.views = DataViews(d.qpos, d.qvel, d.xpos, d.xmat)
         """Views into ``data`` that the guidance step reads every step (each binding access makes a new one)."""
 
     def reset(self, positions: np.ndarray, yaw: np.ndarray) -> None:
@@ -191,7 +185,7 @@ class World:
     def _add_touching(self, touched: set[tuple[int, int]], state: np.ndarray, rovers: list[int]) -> None:
         """Add the pairs among ``rovers`` whose shells penetrate in ``state``."""
         m, d = self.model, self._scratch
-        mujoco.mj_setState(m, d, state, _STATE)
+        mujoco.mj_setState(m, d, state, STATE)
         mujoco.mj_kinematics(m, d)
         shells = self.index.rovers.shells
         for a, i in enumerate(rovers):
