@@ -25,12 +25,21 @@ def namespace(*arrays: Any) -> ModuleType:
 
 def add_at(target: Any, index: Any, values: Any) -> None:
     """``target[index] += values`` with repeated indices accumulating (``np.add.at``; torch's ``index_put_`` with
-    ``accumulate``): the one scatter the rules need, which the array API standard does not have. ``target`` is
+    ``accumulate``): a scatter the rules need, which the array API standard does not have. ``target`` is
     1-D; nothing here waits on a device (no mask selection, no data-dependent shapes)."""
     if isinstance(target, np.ndarray):
         np.add.at(target, index, values)
     else:
         target.index_put_((index,), values, accumulate=True)
+
+
+def min_at(target: Any, index: Any, values: Any) -> None:
+    """``target[index] = min(target[index], values)`` with repeated indices taking the least (``np.minimum.at``;
+    torch's ``scatter_reduce_`` with ``amin``): a winner per slot without sorting. ``target`` is 1-D."""
+    if isinstance(target, np.ndarray):
+        np.minimum.at(target, index, values)
+    else:
+        target.scatter_reduce_(0, index, values, reduce="amin")
 
 
 def zeros(shape: tuple[int, ...], dtype: Any, device: Any = None) -> Any:

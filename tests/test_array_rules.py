@@ -10,6 +10,7 @@ import torch
 from mjswarm.arrays import namespace
 from mjswarm.envs.rules import agent_contacts
 from mjswarm.scenarios.exploration import collect_targets
+from mjswarm.scenarios.registry import SCENARIOS
 from mjswarm.scenarios.sharing import REWARD_TYPES, rewards
 from mjswarm.sensing.lidar import encode_lidar
 
@@ -80,56 +81,94 @@ def test_encode_lidar_agrees_on_torch(occlusion):
     _same(expected, encode_lidar(torch.from_numpy(distances), 20.0, occlusion))
 
 
-def test_exploration_state_and_hooks_on_torch_match_numpy():
-    """The exploration scenario built for a device keeps its state in tensors there and its hooks (episode start,
-    after_step, reward, termination) give what the NumPy scenario gives; its state resumes on the host."""
+@pytest.mark.parametrize("scenario", sorted(SCENARIOS))
+def test_every_scenario_state_and_hooks_on_torch_match_numpy(scenario: str):
+    """Each scenario built for a device keeps its state in tensors there and its hooks (episode start,
+    after_step, reward, termination) give what the NumPy scenario gives, over steps where rovers reach
+    targets and sweep ground, one environment unstable; its state resumes on the host."""
     from types import SimpleNamespace
 
     from mjswarm.envs.config import EnvConfig
     from mjswarm.layout import LayoutGenerator
     from mjswarm.scenarios.registry import make_scenario
 
-    cfg = EnvConfig(num_envs=3, num_agents=7)
+    cfg = EnvConfig(num_envs=3, num_agents=7, scenario=scenario)
     gen = LayoutGenerator(cfg.layout, cfg.num_agents, cfg.rover_radius)
-    capacity = gen.capacity()[0]
+    capacity, rocks = gen.capacity()
     host, device = make_scenario(cfg, 3, capacity), make_scenario(cfg, 3, capacity, device="cpu")
-    assert isinstance(device.targets, torch.Tensor)
+    assert all(isinstance(getattr(device, k), torch.Tensor) for k in device.state_arrays)
     rng = np.random.default_rng(0)
-    layouts = [gen.sample(rng) for _ in range(3)]
+    layouts = [host.adapt_layout(gen.sample(rng)) for _ in range(3)]
     metrics = {k: np.zeros(3) for k in host.metrics}
     t_metrics = {k: torch.zeros(3, dtype=torch.float64) for k in host.metrics}
+    obstacles, valid = np.zeros((3, rocks, 4)), np.zeros((3, rocks), bool)
     for i, layout in enumerate(layouts):
         host.load_layout(i, layout)
         device.load_layout(i, layout)
+        obstacles[i, :len(layout.obstacles)], valid[i, :len(layout.obstacles)] = layout.obstacles, True
     positions = np.stack([lay.agents for lay in layouts])
-    view = SimpleNamespace(cfg=cfg, num_envs=3, num_agents=7, positions=positions)
-    t_view = SimpleNamespace(cfg=cfg, num_envs=3, num_agents=7, positions=torch.from_numpy(positions))
+    positions[0, 1] = positions[0, 0]  # two rovers on one spot: ties go to the lower index
+
+    def views(positions):
+        common = dict(cfg=cfg, num_envs=3, num_agents=7)
+        return (SimpleNamespace(**common, positions=positions, obstacles=obstacles, obstacles_valid=valid),
+                SimpleNamespace(**common, positions=torch.from_numpy(positions),
+                                obstacles=torch.from_numpy(obstacles), obstacles_valid=torch.from_numpy(valid)))
+
+    view, t_view = views(positions)
     host.initialize_episodes(view, np.arange(3), metrics)
     device.initialize_episodes(t_view, np.arange(3), t_metrics)
     unstable = np.array([False, True, False])
-    for _ in range(40):  # rovers drift onto targets
-        targets = np.stack([t[rng.integers(0, len(t), 7)] for t in (lay.targets for lay in layouts)])
-        view.positions = positions = positions + 0.5 * (targets - positions)
-        t_view.positions = torch.from_numpy(positions)
+    for _ in range(40):  # rovers drift onto targets (exploration) or wander (coverage)
+        if len(layouts[0].targets):
+            goals = np.stack([t[rng.integers(0, len(t), 7)] for t in (lay.targets for lay in layouts)])
+            positions = positions + 0.5 * (goals - positions)
+        else:
+            positions = np.clip(positions + rng.uniform(-2, 2, positions.shape), 0, 100)
+            positions[0, 1] = positions[0, 0]
+        view, t_view = views(positions)
         progress = host.after_step(view, unstable, metrics)
         t_progress = device.after_step(t_view, torch.from_numpy(unstable), t_metrics)
         collided = rng.random((3, 7)) < 0.2
         _same(progress.found, t_progress.found)
-        _same(progress.collected, t_progress.collected)
+        _same(progress.gain, t_progress.gain)
+        assert (progress.collected is None) == (t_progress.collected is None)
+        if progress.collected is not None:
+            _same(progress.collected, t_progress.collected)
         _same(host.reward(view, progress, collided), device.reward(t_view, t_progress, torch.from_numpy(collided)))
         _same(host.terminated(view), device.terminated(t_view))
     for k in metrics:
         _same(metrics[k], t_metrics[k])
-    assert metrics["targets_explored"][0] > 10 and metrics["targets_explored"][1] == 0
+    primary = metrics[host.primary]
+    assert primary[0] > 10 and primary[0] > primary[1]  # progress made, none where unstable after the start
     resumed = make_scenario(cfg, 3, capacity)
     resumed.load_state_dict(device.state_dict())
-    np.testing.assert_array_equal(resumed.targets_alive, host.targets_alive)
+    for k in host.state_arrays:
+        np.testing.assert_array_equal(getattr(resumed, k), getattr(host, k), err_msg=k)
 
 
-def test_a_scenario_without_device_support_says_so():
+def test_the_dense_coverage_sweep_matches_the_sparse_one_on_numpy():
+    """Coverage's device sweep (every footprint window at once, winners by scatter-minimums) credits the same
+    cells to the same rovers as the NumPy sweep (sparse, sorted), ties and the map's edges included."""
     from mjswarm.envs.config import EnvConfig
     from mjswarm.scenarios.registry import make_scenario
 
-    cfg = EnvConfig(num_envs=1, scenario="coverage")
-    with pytest.raises(ValueError, match="env.scenario: 'coverage' runs on NumPy arrays only"):
-        make_scenario(cfg, 1, 0, device="cpu")
+    cfg = EnvConfig(num_envs=4, num_agents=5, scenario="coverage")
+    sparse, dense = make_scenario(cfg, 4, 0), make_scenario(cfg, 4, 0)
+    rng = np.random.default_rng(3)
+    free = rng.random(sparse.free.shape) < 0.9
+    for s in (sparse, dense):
+        s.free[...] = free
+    active = np.array([True, True, False, True])
+    for _ in range(6):
+        positions = rng.uniform(-3, 103, (4, 5, 2))  # footprints past the edges too
+        positions[1, 2] = positions[1, 0]
+        positions[3, 4] = np.round(positions[3, 4]) + [0.5, 0.0]  # a cell centre equally far from two rovers
+        positions[3, 3] = positions[3, 4] + [0.0, 1.0]
+        found = np.zeros((4, 5), np.int64)
+        found[active] = sparse._sweep(positions, np.flatnonzero(active))
+        got = dense._sweep_dense(positions, active)
+        np.testing.assert_array_equal(got, found)
+        np.testing.assert_array_equal(dense.covered, sparse.covered)
+        np.testing.assert_array_equal(dense.covered_cells, sparse.covered_cells)
+    assert found.sum() > 0 and sparse.covered.any()

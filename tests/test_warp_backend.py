@@ -105,17 +105,18 @@ def test_the_backend_comparison_script_runs(tmp_path: Path, monkeypatch) -> None
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("rover,max_steps,steps,resume_at", [("slide", 12, 30, 20), ("diffdrive", 4, 10, 6)])
-def test_the_device_resident_state_steps_as_the_host_state(rover: str, max_steps: int, steps: int,
+@pytest.mark.parametrize("rover,scenario,max_steps,steps,resume_at", [
+    ("slide", "exploration", 12, 30, 20), ("diffdrive", "exploration", 4, 10, 6), ("slide", "coverage", 5, 12, 7)])
+def test_the_device_resident_state_steps_as_the_host_state(rover: str, scenario: str, max_steps: int, steps: int,
                                                            resume_at: int) -> None:
     """env.device=cpu keeps the core's state in torch tensors beside the Warp worlds (the diffdrive controller's
-    commands computed there too): over episodes that collect targets, hit rocks and end (autoreset),
-    observations, rewards, flags and episode records are the host state's value for value, as tensors; a
-    checkpoint of it resumes on the device and steps on the same."""
+    commands computed there too): over episodes that collect targets or sweep ground, hit rocks and end
+    (autoreset), observations, rewards, flags and episode records are the host state's value for value, as
+    tensors; a checkpoint of it resumes on the device and steps on the same."""
     import torch
 
     sets = ["env.num_envs=3", "env.num_agents=4", "env.layout.num_targets=120", "env.backend=warp",
-            f"env.max_steps={max_steps}", "env.occupancy=raster"]
+            f"env.max_steps={max_steps}", "env.occupancy=raster", f"env.scenario={scenario}"]
     config = f"configs/mujoco/{rover}.yaml"
     host = make_env(load_config(config, sets).env)
     device = make_env(load_config(config, [*sets, "env.device=cpu"]).env)

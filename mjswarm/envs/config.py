@@ -61,7 +61,7 @@ class EnvConfig:
     device: str = "host"
     """Where the environment's state and task rules live: host keeps them in NumPy arrays (every backend); a torch
     device (cpu, cuda, cuda:N) keeps them in torch tensors there beside the physics, so a step's rules,
-    observations and rewards never leave it (env.backend=warp with the exploration task, without faults, LIDAR
+    observations and rewards never leave it (env.backend=warp with either task, without faults, LIDAR
     noise, action latency or worker processes)."""
     workers: int = 1
     """Processes that step the environments, each a contiguous shard of them (1: this process). Results are
@@ -154,8 +154,6 @@ class EnvConfig:
             for ok, name, what in (
                 (self.backend == "warp", "env.backend", f"a device-resident state needs env.backend=warp, got "
                                                         f"{self.backend!r} (allowed: ['warp'])"),
-                (self.scenario == "exploration", "env.scenario",
-                 f"the device-resident state runs the exploration task so far, got {self.scenario!r}"),
                 (not self.faults.any, "env.faults", "faults run on the host state only (env.device=host)"),
                 (self.lidar_noise == 0, "env.lidar_noise", "LIDAR noise runs on the host state only"),
                 (self.action_latency == 0, "env.action_latency", "action latency runs on the host state only"),

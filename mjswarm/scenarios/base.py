@@ -14,8 +14,9 @@ scenario, which owns
 - the markers it wants in a MuJoCo scene (``scene_markers``: plain data, which the scene builder turns
   into geoms);
 - its state, for a bit-identical resume (``state_dict`` / ``load_state_dict``);
-- where that state lives: NumPy arrays, or torch tensors on a device (``device``; a scenario that cannot run
-  there says so in ``on_device``).
+- where that state lives: NumPy arrays, or torch tensors on a device (``device``): its hooks are written against
+  the array API (``mjswarm.arrays``), so one implementation serves both (``tests/test_array_rules.py`` runs
+  every scenario on both).
 
 The common episode metrics (return, length, collisions, physics resets) stay with the env. Scenarios sit
 below the envs: they see the env and its config through the protocols ``SwarmView`` and ``EnvSettings``
@@ -111,12 +112,7 @@ class Scenario:
     """Metrics that put the primary in context in per-cell tables (e.g. how many targets were reachable)."""
     state_arrays: ClassVar[tuple[str, ...]] = ("targets", "targets_valid", "targets_alive", "targets_reachable")
     """The array attributes that hold the episode state (what ``state_dict`` saves)."""
-    on_device: ClassVar[bool] = True
-    """Whether its state and hooks run on torch tensors (``device``); False: NumPy only."""
-
     def __init__(self, env_cfg: EnvSettings, num_envs: int, max_targets: int, device: Any = None) -> None:
-        if device is not None and not self.on_device:
-            raise ValueError(f"env.scenario: {self.name!r} runs on NumPy arrays only, not on device {device}")
         self.env_cfg = env_cfg
         self.cfg = getattr(env_cfg.scenarios, self.name)
         self.device = device

@@ -17,6 +17,11 @@ at its edges. The footprint is a disc that rocks do not occlude (the sensor look
 
 Layouts keep no targets: the LIDAR's target channel reads 1.0, the critic's target layer is empty
 and the MuJoCo scene has no markers; rocks, rovers and motion are the env's as in exploration.
+
+The rasters are NumPy arrays or torch tensors on a device (a device-resident core). On NumPy the footprints'
+new cells are gathered sparsely and sorted to find each cell's winner (``_sweep``); elsewhere every footprint's
+window is tested at once and the winners found by two scatter-minimums (distance, then rover index), with
+nothing that waits on the device (``_sweep_dense``; ``tests/test_coverage.py`` checks the two agree).
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from mjswarm.arrays import add_at, min_at, namespace
 from mjswarm.layout import Layout
 from mjswarm.scenarios.base import EnvSettings, Metrics, Scenario, StepProgress, SwarmView
 from mjswarm.sensing.occupancy import OccupancyRaster
@@ -82,18 +88,17 @@ class CoverageScenario(Scenario):
     found_label = "cells newly covered"
     context_metrics = ("free_area",)
     state_arrays = (*Scenario.state_arrays, "free", "covered", "free_cells", "covered_cells")
-    on_device = False  # its raster sweeps run on NumPy arrays
 
     def __init__(self, env_cfg: EnvSettings, num_envs: int, max_targets: int, device: Any = None) -> None:
         super().__init__(env_cfg, num_envs, 0, device)  # layouts keep no targets
         self.raster = OccupancyRaster(env_cfg.layout.map_size, raster_cells(env_cfg.layout.map_size, self.cfg.cell))
         e = num_envs
-        self.free = np.zeros((e, *self.raster.shape), dtype=bool)
+        self.free = self._zeros((e, *self.raster.shape), bool)
         """[E, H, W] cells no rock overlaps."""
-        self.covered = np.zeros((e, *self.raster.shape), dtype=bool)
+        self.covered = self._zeros((e, *self.raster.shape), bool)
         """[E, H, W] free cells covered this episode."""
-        self.free_cells = np.ones(e, dtype=np.int64)
-        self.covered_cells = np.zeros(e, dtype=np.int64)
+        self.free_cells = self._zeros((e,), np.int64) + 1
+        self.covered_cells = self._zeros((e,), np.int64)
 
     @classmethod
     def check_env(cls, env_cfg: EnvSettings) -> None:
@@ -114,31 +119,44 @@ class CoverageScenario(Scenario):
 
     def initialize_episodes(self, env: SwarmView, env_ids: np.ndarray, metrics: Metrics) -> None:
         ids = np.asarray(env_ids)
+        xp = namespace(self.free)
         self.free[ids] = self.raster.rects(env.obstacles[ids], env.obstacles_valid[ids]) == 0
         self.covered[ids] = False
-        self.free_cells[ids] = np.maximum(self.free[ids].sum(axis=(1, 2)), 1)
+        self.free_cells[ids] = xp.clip(xp.sum(self.free[ids], axis=(1, 2), dtype=xp.int64), 1, None)
         self.covered_cells[ids] = 0
-        self._sweep(env.positions, ids)  # the start footprints are covered, for no reward
+        if xp is np:
+            self._sweep(env.positions, ids)  # the start footprints are covered, for no reward
+        else:
+            starting = self._zeros((env.num_envs,), bool)
+            starting[ids] = True
+            self._sweep_dense(env.positions, starting)
         self._write(metrics, ids)
 
     def after_step(self, env: SwarmView, unstable: np.ndarray, metrics: Metrics) -> StepProgress:
-        found = np.zeros((env.num_envs, env.num_agents), dtype=np.int64)
-        ids = np.flatnonzero(~unstable)
-        found[ids] = self._sweep(env.positions, ids)
-        self._write(metrics, ids)
-        return StepProgress(found=found, gain=found * (100.0 / self.free_cells)[:, None])
+        if isinstance(self.free, np.ndarray):
+            found = np.zeros((env.num_envs, env.num_agents), dtype=np.int64)
+            ids = np.flatnonzero(~unstable)
+            found[ids] = self._sweep(env.positions, ids)
+            self._write(metrics, ids)
+        else:  # every environment at once (an unstable one covers nothing, so its metrics stay as they were)
+            found = self._sweep_dense(env.positions, ~unstable)
+            self._write(metrics, slice(None))
+        xp = namespace(found)
+        return StepProgress(found=found, gain=found * (100.0 / xp.astype(self.free_cells, xp.float64))[:, None])
 
     def terminated(self, env: SwarmView) -> np.ndarray:
         return self._percent() >= self.cfg.terminate_at
 
     def _percent(self) -> np.ndarray:
-        return 100.0 * self.covered_cells / self.free_cells
+        xp = namespace(self.covered_cells)  # float64 in every library (torch divides integers into float32)
+        return 100.0 * xp.astype(self.covered_cells, xp.float64) / xp.astype(self.free_cells, xp.float64)
 
-    def _write(self, metrics: Metrics, ids: np.ndarray) -> None:
+    def _write(self, metrics: Metrics, ids: np.ndarray | slice) -> None:
         cell_area = self.raster.cell[0] * self.raster.cell[1]
         metrics["coverage"][ids] = self._percent()[ids]
-        metrics["covered_area"][ids] = self.covered_cells[ids] * cell_area
-        metrics["free_area"][ids] = self.free_cells[ids] * cell_area
+        xp = namespace(self.covered_cells)
+        metrics["covered_area"][ids] = xp.astype(self.covered_cells[ids], xp.float64) * cell_area
+        metrics["free_area"][ids] = xp.astype(self.free_cells[ids], xp.float64) * cell_area
 
     def _sweep(self, positions: np.ndarray, ids: np.ndarray) -> np.ndarray:
         """Cover the free cells under the footprints of environments ``ids``; returns the newly covered
@@ -160,4 +178,42 @@ class CoverageScenario(Scenario):
         found = np.zeros((k, n), dtype=np.int64)
         np.add.at(found, (local[first], rover[first]), 1)
         self.covered_cells[ids] += found.sum(axis=1)
+        return found
+
+    def _sweep_dense(self, positions: np.ndarray, active: np.ndarray) -> np.ndarray:
+        """``_sweep`` for the environments where ``active`` [E] holds, in any array API library, over every
+        rover's whole footprint window at once: each newly covered cell goes to the nearest rover covering it,
+        lowest index on ties. Returns the cells credited to each rover, [E, N] int64 (0 where not active)."""
+        xp = namespace(positions)
+        device = positions.device
+        e, n = positions.shape[:2]
+        h, w = self.raster.shape
+        cx, cy = self.raster.cell
+        radius = self.cfg.footprint_radius
+        wx = math.ceil(2 * radius / cx) + 1
+        wy = math.ceil(2 * radius / cy) + 1
+        px, py = positions[..., 0, None, None], positions[..., 1, None, None]  # [E, N, 1, 1]
+        ix = xp.astype(xp.floor((px - radius) / cx), xp.int64) + xp.arange(wx, device=device)  # [E, N, 1, wx]
+        iy = xp.astype(xp.floor((py - radius) / cy), xp.int64) + xp.reshape(xp.arange(wy, device=device), (wy, 1))
+        d2 = ((ix + 0.5) * cx - px) ** 2 + ((iy + 0.5) * cy - py) ** 2  # [E, N, wy, wx], as _sweep measures
+        env = xp.reshape(xp.arange(e, device=device), (e, 1, 1, 1))
+        cell = (env * h + xp.clip(iy, 0, h - 1)) * w + xp.clip(ix, 0, w - 1)
+        shape = cell.shape
+        cell = xp.reshape(cell, (-1,))
+        free, covered = xp.reshape(self.free, (-1,)), xp.reshape(self.covered, (-1,))
+        new = (d2 < radius * radius) & (ix >= 0) & (ix < w) & (iy >= 0) & (iy < h) & active[:, None, None, None]
+        new = xp.reshape(new, (-1,)) & xp.take(free, cell) & ~xp.take(covered, cell)
+        d2 = xp.where(new, xp.reshape(d2, (-1,)), xp.inf)
+        nearest = xp.full(e * h * w, xp.inf, dtype=d2.dtype, device=device)
+        min_at(nearest, cell, d2)
+        rover = xp.reshape(xp.broadcast_to(xp.reshape(xp.arange(n, device=device), (1, n, 1, 1)), shape), (-1,))
+        tied = new & (d2 == xp.take(nearest, cell))
+        first = xp.full(e * h * w, n, dtype=xp.int64, device=device)
+        min_at(first, cell, xp.where(tied, rover, n))
+        won = tied & (rover == xp.take(first, cell))
+        claimed = xp.zeros(e * h * w, dtype=xp.int32, device=device)
+        add_at(claimed, cell, xp.astype(won, xp.int32))
+        self.covered[...] = xp.reshape(covered | (claimed > 0), self.covered.shape)
+        found = xp.sum(xp.reshape(xp.astype(won, xp.int64), (e, n, -1)), axis=2)
+        self.covered_cells += xp.sum(found, axis=1)
         return found
