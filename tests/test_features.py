@@ -151,9 +151,40 @@ def test_target_memory_remembers_what_the_swarm_passed_until_it_is_collected():
     assert env.memory.state_dict()["known"].shape == (1, env.targets.shape[1])
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_nearby_targets_are_the_nearest_alive_ones_in_range(seed):
+    """Each rover's K slots hold, nearest first, the alive targets within range as (dx, dy) / range and a flag,
+    then empty slots: checked against a loop over every rover; fewer targets than slots pad with zeros."""
+    rng = np.random.default_rng(seed)
+    k, reach = int(rng.integers(1, 8)), float(rng.uniform(5, 30))
+    cfg = FeatureConfig(nearby_targets=k, nearby_targets_range=reach)
+    e, n, t = 3, 4, int(rng.integers(2, 30))
+    state = FeatureState(cfg, e, n, (100.0, 80.0), 2.0, 100, num_targets=t)
+    positions = rng.uniform(0, [100, 80], (e, n, 2))
+    targets = rng.uniform(0, [100, 80], (e, t, 2))
+    targets[0, 1] = positions[0, 0] + [0.01 * reach, 0]  # two nearest at one distance: the lower index first
+    targets[0, 0] = positions[0, 0] + [0, 0.01 * reach]
+    alive = rng.random((e, t)) < 0.8
+    alive[0, :2] = True
+    got = state.observe(positions, np.zeros(e, dtype=np.int64), targets, alive)
+    assert got.shape == (e, n, 3 * k) == (e, n, cfg.dim)
+    for i in range(e):
+        for j in range(n):
+            d = np.hypot(*(targets[i] - positions[i, j]).T)
+            near = [m for m in np.argsort(d, kind="stable") if alive[i, m] and d[m] <= reach][:k]
+            want = np.zeros((k, 3))
+            for slot, m in enumerate(near):
+                want[slot] = [*(targets[i, m] - positions[i, j]) / reach, 1.0]
+            np.testing.assert_allclose(got[i, j], want.ravel(), atol=1e-6, err_msg=f"env {i} rover {j}")
+    np.testing.assert_allclose(got[0, 0, :3 * min(k, 2)], [0, 0.01, 1, 0.01, 0, 1][:3 * min(k, 2)], atol=1e-6)
+    assert (got[..., 2::3] == 1).any() and (got[..., 2::3] == 0).any()
+
+
 @pytest.mark.parametrize(
     ("override", "field"),
     [("env.features.coverage_cell=0", "env.features.coverage_cell"),
+     ("env.features.nearby_targets=-1", "env.features.nearby_targets"),
+     ("env.features.nearby_targets_range=0", "env.features.nearby_targets_range"),
      ("env.features.coverage_sectors=0", "env.features.coverage_sectors"),
      ("env.features.coverage_rings=[40,15]", "env.features.coverage_rings"),
      ("env.features.coverage_radius=-1", "env.features.coverage_radius"),
@@ -190,7 +221,8 @@ def test_the_memory_on_torch_matches_the_compiled_loops(seed):
     rng = np.random.default_rng(seed)
     cfg = FeatureConfig(**ALL_ON, coverage_cell=float(rng.uniform(2, 9)), coverage_radius=float(rng.uniform(0, 20)),
                         coverage_sectors=int(rng.integers(1, 12)), coverage_rings=(float(rng.uniform(5, 20)), 45.0),
-                        target_memory=True, target_memory_radius=float(rng.uniform(3, 15)))
+                        target_memory=True, target_memory_radius=float(rng.uniform(3, 15)),
+                        nearby_targets=int(rng.integers(1, 6)), nearby_targets_range=float(rng.uniform(5, 30)))
     e, n, t, size = 5, 4, 30, (100.0, 80.0)
     host = FeatureState(cfg, e, n, size, 2.0, 100, num_targets=t)
     device = FeatureState(cfg, e, n, size, 2.0, 100, num_targets=t, device="cpu")

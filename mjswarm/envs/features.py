@@ -67,6 +67,14 @@ class FeatureConfig:
     where 36 beams stop missing a 1 m target)."""
     target_memory_scale: float = 4.0
     """Remembered targets in a bin that read as 1.0."""
+    nearby_targets: int = 0
+    """The K nearest targets within nearby_targets_range of the rover, nearest first, each as (dx, dy) / range and
+    a flag that the slot holds one (3 K values; 0: off). A target detector's bearings and ranges, where the
+    LIDAR's target channel gives only the nearest target per 10 degree beam: exact enough to end a step on a
+    1 m target. It sees over rocks (5 m rocks hide few targets within 10 m)."""
+    nearby_targets_range: float = 10.0
+    """How far the target detector sees, in metres (the coverage radius: where 36 beams stop missing a 1 m
+    target)."""
 
     def validate(self) -> None:
         require(self.coverage_cell > 0, "env.features.coverage_cell", f"must be > 0, got {self.coverage_cell}")
@@ -80,6 +88,10 @@ class FeatureConfig:
                 f"must be >= 0, got {self.target_memory_radius}")
         require(self.target_memory_scale > 0, "env.features.target_memory_scale",
                 f"must be > 0, got {self.target_memory_scale}")
+        require(0 <= self.nearby_targets <= 64, "env.features.nearby_targets",
+                f"must lie in [0, 64] targets, got {self.nearby_targets}")
+        require(self.nearby_targets_range > 0, "env.features.nearby_targets_range",
+                f"must be > 0, got {self.nearby_targets_range}")
         edges = list(self.coverage_rings)
         require(
             all(e > 0 for e in edges) and edges == sorted(set(edges)),
@@ -92,7 +104,7 @@ class FeatureConfig:
         """Number of feature values per rover."""
         n = 2 * self.position + 2 * self.last_action + self.time
         bins = self.coverage_sectors * (len(self.coverage_rings) + 1)
-        return n + bins * self.coverage + bins * self.target_memory
+        return n + bins * self.coverage + bins * self.target_memory + 3 * self.nearby_targets
 
 
 def as_seen_by(policy: Any, env_cfg: Any) -> Any:
@@ -227,7 +239,7 @@ class FeatureState:
     def observe(self, positions: np.ndarray, step_count: np.ndarray, targets: np.ndarray | None = None,
                 targets_alive: np.ndarray | None = None) -> np.ndarray | None:
         """Features [E, N, dim] float32 in [-1, 1], or None when every feature is off (``targets`` [E, T, 2] and
-        ``targets_alive`` [E, T]: what target_memory reads the remembered targets from)."""
+        ``targets_alive`` [E, T]: what target_memory and nearby_targets read)."""
         cfg = self.cfg
         if cfg.dim == 0:
             return None
@@ -246,7 +258,33 @@ class FeatureState:
             parts.append(self._coverage_bins(positions))
         if cfg.target_memory:
             parts.append(self._target_bins(positions, targets, targets_alive))
+        if cfg.nearby_targets:
+            parts.append(self._nearby_targets(positions, targets, targets_alive))
         return xp.astype(xp.concat(parts, axis=-1), xp.float32)
+
+    def _nearby_targets(self, positions: np.ndarray, targets: np.ndarray | None,
+                        targets_alive: np.ndarray | None) -> np.ndarray:
+        """[E, N, 3 K]: per rover, the K nearest alive targets in range as (dx / range, dy / range, 1), nearest first
+        (a stable sort: equal distances keep the target order), then (0, 0, 0) slots."""
+        xp = namespace(positions)
+        e, n = positions.shape[:2]
+        k, reach = self.cfg.nearby_targets, self.cfg.nearby_targets_range
+        device = getattr(positions, "device", None)
+        if targets is None or targets.shape[1] == 0:
+            return xp.zeros((e, n, 3 * k), dtype=xp.float64, device=device)
+        rel = targets[:, None, :, :] - positions[:, :, None, :]  # [E, N, T, 2]
+        d2 = xp.sum(rel * rel, axis=-1)
+        d2 = xp.where((d2 <= reach * reach) & targets_alive[:, None, :], d2, xp.inf)
+        order = xp.argsort(d2, axis=-1, stable=True)[..., :k]  # [E, N, min(K, T)]
+        present = xp.isfinite(xp.take_along_axis(d2, order, axis=-1))[..., None]
+        dx = xp.take_along_axis(rel[..., 0], order, axis=-1)[..., None]
+        dy = xp.take_along_axis(rel[..., 1], order, axis=-1)[..., None]
+        slots = xp.where(present, xp.concat([dx / reach, dy / reach, xp.ones_like(dx)], axis=-1), 0.0)
+        slots = xp.reshape(slots, (e, n, -1))
+        if slots.shape[-1] < 3 * k:  # fewer targets than slots
+            pad = xp.zeros((e, n, 3 * k - slots.shape[-1]), dtype=slots.dtype, device=device)
+            slots = xp.concat([slots, pad], axis=-1)
+        return slots
 
     def _target_bins(self, positions: np.ndarray, targets: np.ndarray | None,
                      targets_alive: np.ndarray | None) -> np.ndarray:
