@@ -188,3 +188,32 @@ def test_the_learner_collects_and_updates_on_the_device_state() -> None:
         env.close()
     for key, value in nets["host"].items():
         torch.testing.assert_close(nets["cpu"][key], value, rtol=0, atol=1e-5, msg=key)
+
+
+@pytest.mark.slow
+def test_mujoco_warp_gives_each_world_its_own_heightfield() -> None:
+    """The fact a terrain world on warp would rest on: MuJoCo Warp keeps one pool of elevation data but batches
+    each geom's heightfield id per world (``geom_dataid``), so worlds of one model can stand on different ground:
+    a ball settles on its own world's heightfield, 1 m higher where that ground is 1 m higher."""
+    import mujoco
+
+    from mjswarm.envs.warp_env import _warp
+
+    wp, mjw = _warp()
+    spec = mujoco.MjSpec()
+    for k in range(2):
+        spec.add_hfield(name=f"ground{k}", nrow=5, ncol=5, size=[5, 5, 1, 0.1], userdata=[0.0] * 25)
+    spec.worldbody.add_geom(name="ground", type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname="ground0")
+    ball = spec.worldbody.add_body(name="ball", pos=[0, 0, 2])
+    ball.add_freejoint()
+    ball.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.2, 0, 0])
+    mjm = spec.compile()
+    mjm.hfield_data[25:] = 1.0  # the second heightfield: 1 m (its elevation range) everywhere
+    model = mjw.put_model(mjm)
+    dataid = np.tile(mjm.geom_dataid, (2, 1))
+    dataid[1, 0] = 1  # world 1's ground is the second heightfield
+    model.geom_dataid = wp.array(dataid, dtype=int)
+    data = mjw.make_data(mjm, nworld=2, nconmax=16, njmax=64)
+    for _ in range(600):
+        mjw.step(model, data)
+    np.testing.assert_allclose(data.qpos.numpy()[:, 2], [0.2, 1.2], atol=0.01)
