@@ -82,19 +82,21 @@ def latest_checkpoint(folder: Path) -> Path | None:
 
 def experiment_config(task: str, algorithm: str, samples: int, envs: int, folder: Path,
                       checkpoint_batches: int) -> ExperimentConfig:
-    """BenchMARL's experiment defaults with the budget, the batch (one episode per environment), the CPU and
-    checkpoints every ``checkpoint_batches`` batches under ``folder`` (restoring the newest there)."""
+    """BenchMARL's experiment defaults with the budget, the CPU, checkpoints every ``checkpoint_batches`` batches
+    under ``folder`` (restoring the newest there) and the batch: one episode per environment on-policy, BenchMARL's
+    own off-policy (rounded down to whole steps of the ``envs`` environments)."""
     env_cfg = get_task(task).env_config()
     frames = max(1, samples // env_cfg.num_agents)  # BenchMARL counts env steps of the whole swarm
     config = ExperimentConfig.get_from_yaml()
     config.sampling_device = config.train_device = config.buffer_device = "cpu"
     config.max_n_frames = frames
-    per_batch = min(envs * env_cfg.max_steps, frames)
-    if algorithm in ON_POLICY:
+    if algorithm in ON_POLICY:  # one episode per environment per batch
+        per_batch = min(envs * env_cfg.max_steps, frames)
         config.on_policy_collected_frames_per_batch = per_batch
         config.on_policy_n_envs_per_worker = envs
         config.on_policy_minibatch_size = min(config.on_policy_minibatch_size, per_batch)
-    else:
+    else:  # BenchMARL's own batch (6,000 frames between its 1,000 optimiser steps), whole steps of the envs
+        per_batch = min(max(envs, config.off_policy_collected_frames_per_batch // envs * envs), frames)
         config.off_policy_collected_frames_per_batch = per_batch
         config.off_policy_n_envs_per_worker = envs
     config.evaluation = False  # scored under the task's protocol instead

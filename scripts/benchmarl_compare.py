@@ -3,8 +3,9 @@
 For each algorithm (default: BenchMARL's MAPPO, IPPO and MASAC) and seed: BenchMARL's ``Experiment`` with its own
 yaml configs (algorithm, MLP actor and critic, experiment), on ``MjswarmTask[TASK]`` (the task's environment with
 the occupancy grid off: BenchMARL's MLP critics take the observations), on --envs environments on the CPU, for
---samples agent-samples (frames x rovers); its other settings stay BenchMARL's defaults except the batch (one
-100-step episode per environment per on-policy batch). The trained policy is then played under the task's
+--samples agent-samples (frames x rovers); its other settings stay BenchMARL's defaults except the on-policy
+batch (one 100-step episode per environment; off-policy keeps BenchMARL's 6,000 frames between its 1,000
+optimiser steps). The trained policy is then played under the task's
 protocol by ``mjswarm.learn.evaluate`` (the task's held-out evaluation seed and episodes, deterministic actions),
 the way ``mjswarm-bench`` plays mjswarm's own policies. Each (algorithm, seed) writes OUT/runs/ALGO_sSEED.json
 when it finishes (a rerun skips finished ones), with its learning curve (BenchMARL's mean return after every

@@ -53,6 +53,20 @@ def test_benchmarl_trains_on_an_mjswarm_task(algorithm, tmp_path):
     assert experiment.total_frames == 80
 
 
+def test_the_comparison_keeps_benchmarl_s_batches(tmp_path):
+    """On-policy: one 100-step episode per environment per batch; off-policy: BenchMARL's own 6,000 frames between
+    its optimiser rounds (whole steps of the environments); the budget in frames of the whole swarm."""
+    from mjswarm.benchmarl_policy import experiment_config
+
+    on = experiment_config("thesis_rich", "mappo", 5_000_000, 16, tmp_path / "on", 20)
+    off = experiment_config("thesis_rich", "masac", 5_000_000, 16, tmp_path / "off", 20)
+    assert on.on_policy_collected_frames_per_batch == 1600 and on.max_n_frames == 5_000_000 // 7
+    assert off.off_policy_collected_frames_per_batch == 6000 and off.off_policy_n_envs_per_worker == 16
+    assert off.checkpoint_interval == 20 * 6000
+    assert experiment_config("thesis_rich", "masac", 5_000_000, 7, tmp_path / "odd", 1)\
+        .off_policy_collected_frames_per_batch == 5999
+
+
 def test_compare_script_trains_scores_and_resumes(tmp_path, monkeypatch):
     """scripts/benchmarl_compare.py on a tiny budget: a run's JSON with its protocol-scored episodes, the summary,
     and a rerun that skips the finished run."""

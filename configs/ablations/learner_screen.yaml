@@ -1,0 +1,40 @@
+# One-seed screening of recipes for issue #23's stronger baselines (>= 115 targets on unseen thesis_rich layouts
+# within 10M agent-samples; results/learner_screen): each arm at the full 10M budget, seed 0 only; an arm that
+# beats the default's seeds (109.2-110.2 on these layouts, results/learner_recipe) by more than their spread
+# goes to 3 seeds in a study of its own, which reuses this cell by digest.
+#   mjswarm-ablate configs/ablations/learner_screen.yaml --resume --workers 1 --threads 1
+# The coverage memory marks a cell covered once a rover passes within 10 m of its centre, whether or not the
+# targets there were collected, and the miss census (results/learner_detector/miss_census.md) finds most missed
+# targets passed within 10 m: coverage_r5 covers only within 5 m, so ground a rover saw but did not visit stays
+# "unexplored"; nearby_cov_r5 adds the target detector (env.features.nearby_targets) to it.
+name: learner_screen
+description: >
+  IPPO on the thesis task (7 rovers, 140 targets, rich layouts, mixed reward, 100 steps), default recipe
+  (configs/ippo.yaml) for 10.0M agent-samples with one change each, seed 0: coverage memory radius 5 m instead
+  of 10 (coverage_r5); the same with the target detector, the 4 nearest alive targets within 10 m
+  (nearby_cov_r5).
+base: ../ippo.yaml
+overrides:
+  train.device: cpu
+  train.checkpoint_every: 20
+train_backends: [kinematic]
+eval_backends: [kinematic]
+seeds: [0]
+axes:
+  - name: actor
+    stage: train
+    values:
+      coverage_r5: {env.features.coverage_radius: 5.0, train.total_samples: 10000000}
+      nearby_cov_r5: {env.features.coverage_radius: 5.0, env.features.nearby_targets: 4,
+                      train.total_samples: 10000000}
+budgets:
+  train_samples: 5000000
+  eval_episodes: 50
+  eval_num_envs: 10
+  eval_seed: 20261221
+  torch_threads: 1
+report:
+  notes: >
+    Budget: 10.0M agent-samples per training, one torch thread, the default IPPO otherwise; one seed per arm (a
+    screen, not a result). Evaluation: 50 deterministic episodes per policy on rich layouts from evaluation seed
+    20261221, never used in training.
