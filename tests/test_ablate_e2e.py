@@ -347,9 +347,19 @@ def test_fidelity_ladder_matrix(tmp_path: Path, monkeypatch: pytest.MonkeyPatch)
     compared = ladder.split("Policy against policy", 1)[1].split("\n\n", 2)[1]
     line = next(r for r in compared.splitlines() if r.startswith("| trained on kinematic, fine-tuned on slide - "))
     minutes = [float(m) for m in line.rstrip(" |").rsplit("|", 1)[1].split("/")]
-    walls = {k: json.loads((out / "cells" / f"train.{b}.trained={k}.s0.json").read_text())["wall_s"] / 60
-             for k, b in (("kinematic", "kinematic"), ("slide", "mujoco"))}
+    walls = {k: json.loads((out / "cells" / f"train.{b}.trained={k}.s0.json").read_text())["result"]["train_wall_s"]
+             / 60 for k, b in (("kinematic", "kinematic"), ("slide", "mujoco"))}
     assert minutes == pytest.approx([walls["slide"] + walls["kinematic"], walls["kinematic"]], abs=0.06)
+    # a training resumed across sessions: its cell's wall_s is the last session's, the column its whole training's
+    first = out / "cells" / "train.kinematic.trained=kinematic.s0.json"
+    record = json.loads(first.read_text())
+    record["wall_s"], record["result"]["train_wall_s"] = 0.6, 600.0
+    first.write_text(json.dumps(record))
+    assert run_cli(monkeypatch, grid, "--out", out, "--report-only") == 0
+    ladder = (out / "report.md").read_text().split("## The fidelity ladder", 1)[1]
+    line = next(r for r in ladder.splitlines() if r.startswith("| trained on kinematic, fine-tuned on slide - "))
+    assert [float(m) for m in line.rstrip(" |").rsplit("|", 1)[1].split("/")] == pytest.approx(
+        [walls["slide"] + 10.0, 10.0], abs=0.06)
     assert mpimg.imread(out / "ladder.png").shape[0] > 100
     # the same rung twice through the backends list is refused before any work
     spec["train_backends"] = ["kinematic", "mujoco"]

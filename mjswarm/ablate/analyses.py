@@ -9,7 +9,15 @@ import numpy as np
 from mjswarm.ablate.cells import Cell
 from mjswarm.ablate.grid import GridSpec
 from mjswarm.ablate.stats import estimate, gap
-from mjswarm.ablate.tables import eval_key_names, groups, samples, scenario_of, select, train_key_names
+from mjswarm.ablate.tables import (
+    eval_key_names,
+    groups,
+    samples,
+    scenario_of,
+    select,
+    train_key_names,
+    training_wall_s,
+)
 from mjswarm.scenarios import Scenario
 
 Records = dict[str, dict[str, Any]]
@@ -78,9 +86,7 @@ def training_table(grid: GridSpec, cells: list[Cell], records: Records) -> str:
         change = "n/a" if not changes else f"{np.mean(changes):+.1f}" + (
             f" ({min(changes):+.1f} to {max(changes):+.1f})" if len(changes) > 1 else "")
         samples_ = sorted({r["result"]["samples"] for r in ok})
-        # the training's own wall time, summed over the sessions a resumed one ran in (the cell's wall_s is its
-        # last session's)
-        wall = [r["result"].get("train_wall_s", r["wall_s"]) for r in ok]
+        wall = [training_wall_s(r) for r in ok]
         rows.append([*key, f"{len(ok)}/{len(members)}", ",".join(str(s) for s in samples_) or "n/a",
                      col("return"), col(scenario.primary), change, f"{np.mean(wall):.0f}" if wall else "n/a"])
     header = [*names, "seeds ok", "samples", "train return (last 10%)", f"train {scenario.short} (last 10%)",

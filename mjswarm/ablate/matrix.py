@@ -23,7 +23,7 @@ import numpy as np  # noqa: E402
 from mjswarm.ablate.cells import Cell  # noqa: E402
 from mjswarm.ablate.grid import GridSpec  # noqa: E402
 from mjswarm.ablate.stats import estimate, gap  # noqa: E402
-from mjswarm.ablate.tables import samples, scenario_of, select  # noqa: E402
+from mjswarm.ablate.tables import samples, scenario_of, select, training_wall_s  # noqa: E402
 
 Records = dict[str, dict[str, Any]]
 
@@ -111,7 +111,7 @@ def _minutes(cells: list[Cell], records: Records, rows: Any, value: str) -> str:
 
 
 def _wall_s(cells: list[Cell], records: Records, rows: Any, value: str) -> float | None:
-    walls = [records[c.id]["wall_s"] for c in select(cells, "train", **{rows.name: value})
+    walls = [training_wall_s(records[c.id]) for c in select(cells, "train", **{rows.name: value})
              if records.get(c.id, {}).get("status") == "ok" and "wall_s" in records[c.id]]
     if not walls:
         return None

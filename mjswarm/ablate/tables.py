@@ -13,6 +13,12 @@ from mjswarm.ablate.stats import Samples
 from mjswarm.scenarios import Scenario, scenario_type
 
 
+def training_wall_s(record: dict[str, Any]) -> float:
+    """A finished training cell's own wall seconds, summed over the sessions a resumed one ran in (the cell's
+    ``wall_s`` is its last session's)."""
+    return float(record["result"].get("train_wall_s", record["wall_s"]))
+
+
 def scenario_of(cells: Iterable[Cell]) -> type[Scenario]:
     """The scenario the grid's cells run (``expand`` allows one per grid; exploration for no cells)."""
     return scenario_type(next((c.config["env"]["scenario"] for c in cells), "exploration"))
