@@ -21,7 +21,7 @@ and the MuJoCo scene has no markers; rocks, rovers and motion are the env's as i
 The rasters are NumPy arrays or torch tensors on a device (a device-resident core). On NumPy the footprints'
 new cells are gathered sparsely and sorted to find each cell's winner (``_sweep``); elsewhere every footprint's
 window is tested at once and the winners found by two scatter-minimums (distance, then rover index), with
-nothing that waits on the device (``_sweep_dense``; ``tests/test_coverage.py`` checks the two agree).
+nothing that waits on the device (``_sweep_dense``; ``tests/test_array_rules.py`` checks the two agree).
 """
 
 from __future__ import annotations
@@ -66,6 +66,12 @@ class CoverageConfig:
                 f"cell={self.cell:g}), got {self.footprint_radius}")
         require(0 < self.terminate_at <= 100, "env.scenarios.coverage.terminate_at",
                 f"must lie in (0, 100] percent, got {self.terminate_at}")
+
+
+def xp_float(counts: np.ndarray) -> np.ndarray:
+    """Integer counts as float64 in their own library (torch divides integers into float32)."""
+    xp = namespace(counts)
+    return xp.astype(counts, xp.float64)
 
 
 def raster_cells(map_size: tuple[float, float], cell: float) -> tuple[int, int]:
@@ -124,39 +130,38 @@ class CoverageScenario(Scenario):
         self.covered[ids] = False
         self.free_cells[ids] = xp.clip(xp.sum(self.free[ids], axis=(1, 2), dtype=xp.int64), 1, None)
         self.covered_cells[ids] = 0
-        if xp is np:
-            self._sweep(env.positions, ids)  # the start footprints are covered, for no reward
-        else:
-            starting = self._zeros((env.num_envs,), bool)
-            starting[ids] = True
-            self._sweep_dense(env.positions, starting)
-        self._write(metrics, ids)
+        starting = self._zeros((env.num_envs,), bool)
+        starting[ids] = True
+        self._sweep_where(env.positions, starting)  # the start footprints are covered, for no reward
+        self._write(metrics)
 
     def after_step(self, env: SwarmView, unstable: np.ndarray, metrics: Metrics) -> StepProgress:
-        if isinstance(self.free, np.ndarray):
-            found = np.zeros((env.num_envs, env.num_agents), dtype=np.int64)
-            ids = np.flatnonzero(~unstable)
-            found[ids] = self._sweep(env.positions, ids)
-            self._write(metrics, ids)
-        else:  # every environment at once (an unstable one covers nothing, so its metrics stay as they were)
-            found = self._sweep_dense(env.positions, ~unstable)
-            self._write(metrics, slice(None))
-        xp = namespace(found)
-        return StepProgress(found=found, gain=found * (100.0 / xp.astype(self.free_cells, xp.float64))[:, None])
+        found = self._sweep_where(env.positions, ~unstable)
+        self._write(metrics)
+        return StepProgress(found=found, gain=found * (100.0 / xp_float(self.free_cells))[:, None])
 
     def terminated(self, env: SwarmView) -> np.ndarray:
         return self._percent() >= self.cfg.terminate_at
 
     def _percent(self) -> np.ndarray:
-        xp = namespace(self.covered_cells)  # float64 in every library (torch divides integers into float32)
-        return 100.0 * xp.astype(self.covered_cells, xp.float64) / xp.astype(self.free_cells, xp.float64)
+        return 100.0 * xp_float(self.covered_cells) / xp_float(self.free_cells)
 
-    def _write(self, metrics: Metrics, ids: np.ndarray | slice) -> None:
+    def _write(self, metrics: Metrics) -> None:
+        """Every environment's metrics from the rasters' counts (those that did not move keep their values)."""
         cell_area = self.raster.cell[0] * self.raster.cell[1]
-        metrics["coverage"][ids] = self._percent()[ids]
-        xp = namespace(self.covered_cells)
-        metrics["covered_area"][ids] = xp.astype(self.covered_cells[ids], xp.float64) * cell_area
-        metrics["free_area"][ids] = xp.astype(self.free_cells[ids], xp.float64) * cell_area
+        metrics["coverage"][...] = self._percent()
+        metrics["covered_area"][...] = xp_float(self.covered_cells) * cell_area
+        metrics["free_area"][...] = xp_float(self.free_cells) * cell_area
+
+    def _sweep_where(self, positions: np.ndarray, active: np.ndarray) -> np.ndarray:
+        """Cover the footprints in the environments where ``active`` [E] holds; the cells credited to each rover,
+        [E, N] int64: sparse on NumPy, dense in any other library."""
+        if not isinstance(self.free, np.ndarray):
+            return self._sweep_dense(positions, active)
+        found = np.zeros(positions.shape[:2], dtype=np.int64)
+        ids = np.flatnonzero(active)
+        found[ids] = self._sweep(positions, ids)
+        return found
 
     def _sweep(self, positions: np.ndarray, ids: np.ndarray) -> np.ndarray:
         """Cover the free cells under the footprints of environments ``ids``; returns the newly covered
