@@ -1,10 +1,11 @@
 """Does a committed policy score the same on the warp backend as on the mujoco backend? Writes JSON and a table.
 
-For each rover (slide, diffdrive) the policy plays --episodes deterministic episodes from the same evaluation
-seed on both backends, as ``mjswarm-eval`` plays it (``mjswarm.learn.evaluate``; the same layouts: the seed picks
-them, not the backend), on flat ground, with the raster occupancy (the warp backend renders none). The summary
-holds each backend's mean and 95% CI per metric, the paired difference of targets explored (same layout, both
-backends) and each run's wall time; OUT/runs/ROVER_BACKEND.json keeps every episode's record.
+For each rung (slide, diffdrive on flat ground; terrain, diffdrive_terrain on each layout's heightfield) the policy
+plays --episodes deterministic episodes from the same evaluation seed on both backends, as ``mjswarm-eval`` plays it
+(``mjswarm.learn.evaluate``; the same layouts: the seed picks them, not the backend), with the raster occupancy
+(the warp backend renders none). The summary holds each backend's mean and 95% CI per metric, the paired difference
+of targets explored (same layout, both backends) and each run's wall time; OUT/runs/RUNG_BACKEND.json keeps every
+episode's record. Rungs not run keep their entries of an existing OUT/summary.json (same policy, episodes, seed).
 
     .venv/bin/python scripts/warp_vs_mujoco.py --out results/warp [--policy P] [--episodes 20] [--seed 20261222]
 """
@@ -27,18 +28,21 @@ from mjswarm.learn.policy import Policy, load_policy
 from mjswarm.stats import mean_ci95
 
 ROVERS = {
-    "slide": {"rover": "slide", "guidance_period": 0.5},
-    "diffdrive": {"rover": "diffdrive", "guidance_period": 1.5},
+    "slide": {"rover": "slide", "guidance_period": 0.5, "world": "flat"},
+    "diffdrive": {"rover": "diffdrive", "guidance_period": 1.5, "world": "flat"},
+    "terrain": {"rover": "slide", "guidance_period": 0.5, "world": "terrain"},
+    "diffdrive_terrain": {"rover": "diffdrive", "guidance_period": 1.5, "world": "terrain"},
 }
+"""The rungs: env.mujoco settings over the policy's own (the presets configs/mujoco/*.yaml)."""
 METRICS = ("targets_explored", "agent_collisions", "obstacle_collisions")
 
 
 def run_eval(policy: Policy, backend: str, rover: dict, episodes: int, seed: int, out: Path,
              steps: int | None = None) -> float:
-    """Wall seconds of one evaluation on ``backend`` with the ``rover`` settings; its records go to ``out``."""
+    """Wall seconds of one evaluation on ``backend`` with the ``rover`` rung's settings; its records go to ``out``."""
     env = policy.config.env
     env = dataclasses.replace(env, backend=backend, occupancy="raster", max_steps=steps or env.max_steps,
-                              mujoco=dataclasses.replace(env.mujoco, world="flat", **rover))
+                              mujoco=dataclasses.replace(env.mujoco, **rover))
     env.validate()
     start = time.perf_counter()
     result = evaluate(policy, env, episodes, seed=seed, trajectories=False)
@@ -60,9 +64,13 @@ def main(argv: list[str] | None = None) -> int:
     policy = load_policy(args.policy)
     out = Path(args.out)
     (out / "runs").mkdir(parents=True, exist_ok=True)
-    summary: dict = {"policy": args.policy, "episodes": args.episodes, "seed": args.seed,
-                     "command": " ".join([".venv/bin/python scripts/warp_vs_mujoco.py",
-                                          *(argv if argv is not None else sys.argv[1:])]), "rovers": {}}
+    summary: dict = {"policy": args.policy, "episodes": args.episodes, "seed": args.seed, "rovers": {}}
+    if (out / "summary.json").exists():
+        kept = json.loads((out / "summary.json").read_text())
+        if all(kept.get(k) == summary[k] for k in ("policy", "episodes", "seed")):
+            summary["rovers"] = {k: {**v, "command": v.get("command", kept.get("command"))}
+                                 for k, v in kept["rovers"].items() if k not in args.rovers}
+    command = " ".join([".venv/bin/python scripts/warp_vs_mujoco.py", *(argv if argv is not None else sys.argv[1:])])
     for rover in args.rovers:
         runs = {}
         for backend in ("mujoco", "warp"):
@@ -76,7 +84,8 @@ def main(argv: list[str] | None = None) -> int:
         diff = np.subtract(runs["warp"].pop("targets"), runs["mujoco"].pop("targets"))
         mean, half = mean_ci95(diff.tolist())
         summary["rovers"][rover] = {**runs, "targets_warp_minus_mujoco": {"mean": round(mean, 2),
-                                                                          "ci95_half_width": round(half, 2)}}
+                                                                          "ci95_half_width": round(half, 2)},
+                                    "command": command}
         print(rover, json.dumps(summary["rovers"][rover]), file=sys.stderr, flush=True)
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=1) + "\n")
     lines = ["| rover | metric | mujoco | warp |", "|---|---|---|---|"]

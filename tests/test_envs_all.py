@@ -24,10 +24,14 @@ VARIANTS = {
     "mujoco-slide-rendered": ["env.backend=mujoco", "env.mujoco.rover=slide", "env.occupancy=rendered",
                               "env.layout.mode=rich"],
     "mujoco-diffdrive": ["env.backend=mujoco", "env.mujoco.rover=diffdrive", "env.occupancy=raster"],
+    "mujoco-diffdrive-terrain": ["env.backend=mujoco", "env.mujoco.rover=diffdrive", "env.mujoco.world=terrain",
+                                 "env.occupancy=raster"],
     "warp-slide": ["env.backend=warp", "env.mujoco.rover=slide"],
     "warp-diffdrive": ["env.backend=warp", "env.mujoco.rover=diffdrive", "env.occupancy=raster"],
+    "warp-diffdrive-terrain": ["env.backend=warp", "env.mujoco.rover=diffdrive", "env.mujoco.world=terrain",
+                               "env.occupancy=raster"],
 }
-SLOW = {"warp-slide", "warp-diffdrive"}
+SLOW = {"warp-slide", "warp-diffdrive", "warp-diffdrive-terrain"}
 """Variants that compile kernels on first use (MuJoCo Warp: ~1-2 min on a CPU, then cached)."""
 
 

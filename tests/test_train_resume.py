@@ -197,9 +197,11 @@ def test_nan_stop_keeps_the_last_good_checkpoint(tmp_path, monkeypatch, capsys):
      ("configs/mujoco/terrain.yaml", ["env.mujoco.workers=1", "env.occupancy=raster"]),  # the heightfield rung
      # every world of one batched MuJoCo Warp model (compiles Warp's kernels on first use: slow)
      pytest.param("configs/mujoco/slide.yaml", ["env.backend=warp", "env.occupancy=raster"],
+                  marks=pytest.mark.slow),
+     pytest.param("configs/mujoco/terrain.yaml", ["env.backend=warp", "env.occupancy=raster"],
                   marks=pytest.mark.slow)],
     ids=["kinematic", "kinematic-latency", "kinematic-memories",
-         "mujoco-slide-rendered", "mujoco-diffdrive", "mujoco-slide-terrain", "warp-slide"],
+         "mujoco-slide-rendered", "mujoco-diffdrive", "mujoco-slide-terrain", "warp-slide", "warp-slide-terrain"],
 )
 def test_resume_is_bit_identical(tmp_path, config, extra):
     # rich layouts, coverage memory, LIDAR noise; 30-step episodes straddle the 20-step iterations

@@ -106,7 +106,8 @@ def test_the_backend_comparison_script_runs(tmp_path: Path, monkeypatch) -> None
 
 @pytest.mark.slow
 @pytest.mark.parametrize("rover,scenario,max_steps,steps,resume_at", [
-    ("slide", "exploration", 12, 30, 20), ("diffdrive", "exploration", 4, 10, 6), ("slide", "coverage", 5, 12, 7)])
+    ("slide", "exploration", 12, 30, 20), ("diffdrive", "exploration", 4, 10, 6), ("slide", "coverage", 5, 12, 7),
+    ("terrain", "exploration", 5, 12, 7)])  # terrain: each world on its own heightfield, new ones at each episode
 def test_the_device_resident_state_steps_as_the_host_state(rover: str, scenario: str, max_steps: int, steps: int,
                                                            resume_at: int) -> None:
     """env.device=cpu keeps the core's state in torch tensors beside the Warp worlds (the diffdrive controller's

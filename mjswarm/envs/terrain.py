@@ -107,11 +107,17 @@ def layout_seed(layout: Layout, seed: int) -> int:
     return int.from_bytes(digest.digest(), "little")
 
 
+def grid_shape(map_size: tuple[float, float], cfg: TerrainConfig) -> tuple[int, int]:
+    """(rows, cols) of the heightfield samples of a map: the same for every layout of one map size."""
+    w, h = map_size
+    return math.ceil(h / cfg.resolution) + 1, math.ceil(w / cfg.resolution) + 1
+
+
 def generate_terrain(layout: Layout, cfg: TerrainConfig) -> Terrain:
     """The terrain of ``layout`` (see the module docstring)."""
     rng = np.random.default_rng(layout_seed(layout, cfg.seed))
     w, h = layout.map_size
-    cols, rows = math.ceil(w / cfg.resolution) + 1, math.ceil(h / cfg.resolution) + 1
+    rows, cols = grid_shape(layout.map_size, cfg)
     x, y = np.linspace(0.0, w, cols), np.linspace(0.0, h, rows)
     dx, dy = x[1] - x[0], y[1] - y[0]
     hills, rough = _noise_fields(rng, rows, cols, dx, dy, cfg)

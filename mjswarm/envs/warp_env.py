@@ -11,10 +11,11 @@ every world at once; obstacle and rover-rover contact flags come from the scene'
 step, as on the ``mujoco`` backend; the LIDAR is three batched ``mjw.rays`` calls (one per channel, each beam
 excluding its own rover). The task rules stay in the core.
 
-Supported: both rovers on flat ground (the diffdrive rover's go-to-goal controller computes its commands on the
-host before each control period, over every world at once, as ``guidance.update_controllers`` does). Not yet:
-terrain, the rendered occupancy (the raster serves). Checkpoints keep every world's integration state
-(``PHYSICS``), so a training on it resumes.
+Supported: both rovers (the diffdrive rover's go-to-goal controller computes its commands over every world at
+once before each control period, as ``guidance.update_controllers`` does), on flat ground and on terrain
+(``warp_terrain.py``: each world on its own heightfield, the ground-relative LIDAR cast in a flat mirror of the
+worlds). Not yet: the mast-plane LIDAR, the rendered occupancy (the raster serves). Checkpoints keep every world's
+integration state (``PHYSICS``), so a training on it resumes.
 
 With ``env.device`` a torch device, the core's state lives there too and every hook reads and
 writes zero-copy torch views of MuJoCo Warp's arrays (``wp.to_torch``): servo goals, rover positions, contact
@@ -24,7 +25,9 @@ episode's layout comes from it.
 
 from __future__ import annotations
 
+import dataclasses
 import os
+from collections.abc import Callable
 from pathlib import Path
 
 import mujoco
@@ -34,8 +37,11 @@ from mjswarm.arrays import namespace, to_host, zeros
 from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.core import GuidanceOutcome, SwarmEnv
 from mjswarm.envs.mujoco.controller import make_controller
+from mjswarm.envs.mujoco.env import flat_config
 from mjswarm.envs.mujoco.scene import build_scene
+from mjswarm.envs.terrain import Terrain
 from mjswarm.envs.warp_contacts import ContactFlags
+from mjswarm.envs.warp_terrain import FlatMirror, TerrainPool, add_heightfields, zero_terrain
 from mjswarm.layout import Layout
 from mjswarm.sensing.lidar import beam_directions
 from mjswarm.sensing.mujoco_lidar import CHANNEL_GROUPS
@@ -73,6 +79,24 @@ def capacity_layout(cfg: EnvConfig, num_targets: int, num_rocks: int) -> Layout:
     return Layout((w, h), agents, targets, rocks)
 
 
+class _Statics:
+    """Host copies of one batch's per-world static arrays (poses in ``data.geom_xpos``, sizes and bounds in the
+    model), read once, edited for many worlds, written back once."""
+
+    FIELDS = ("geom_size", "geom_aabb", "geom_rbound")
+
+    def __init__(self, model, data) -> None:
+        self.model, self.data = model, data
+        self.geom_xpos = data.geom_xpos.numpy()
+        self.size, self.aabb, self.rbound = (getattr(model, f).numpy() for f in self.FIELDS)
+
+    def assign(self, wp) -> None:
+        self.data.geom_xpos.assign(wp.array(self.geom_xpos, dtype=self.data.geom_xpos.dtype))
+        for name, value in zip(self.FIELDS, (self.size, self.aabb, self.rbound), strict=True):
+            field = getattr(self.model, name)
+            field.assign(wp.array(value, dtype=field.dtype))
+
+
 class WarpSwarmEnv(SwarmEnv):
     """E worlds of one MuJoCo Warp model behind the batched interface; rules, rewards and metrics in core."""
 
@@ -84,24 +108,48 @@ class WarpSwarmEnv(SwarmEnv):
         self.wp, self.mjw = wp, mjw = _warp()
         e = self.num_envs
         num_targets, num_rocks = self.targets.shape[1], self.obstacles.shape[1]
-        scene = build_scene(capacity_layout(cfg, num_targets, num_rocks), cfg)
+        capacity = capacity_layout(cfg, num_targets, num_rocks)
+        on_terrain = self.mj.world == "terrain"
+        batched = {"geom_size": e, "geom_aabb": e, "geom_rbound": e}
+        if on_terrain:  # one heightfield per world, each world's ground reading its own (warp_terrain.py)
+            scene = build_scene(capacity, cfg, zero_terrain(capacity.map_size, cfg))
+            add_heightfields(scene.spec, e)
+            scene = dataclasses.replace(scene, model=scene.spec.compile())
+            batched["geom_dataid"] = e
+        else:
+            scene = build_scene(capacity, cfg)
         self.scene, index = scene, scene.index
         self.index = index
         mjm = scene.model
         self.host_model = mjm
-        self.model = mjw.put_model(mjm, batch_sizes={"geom_size": e, "geom_aabb": e, "geom_rbound": e})
+        self.model = mjw.put_model(mjm, batch_sizes=batched)
+        self.pool = TerrainPool(wp, mjm, self.model, index, cfg) if on_terrain else None
+        """Each world's terrain (None: flat ground)."""
+        self.mirror = None
+        """The flat worlds the ground-relative LIDAR casts in (None: it casts in the physics' own worlds)."""
+        if on_terrain:
+            flat = build_scene(capacity, flat_config(cfg))
+            self.mirror = FlatMirror(wp, mjw, flat.model, flat.index, e)
         self.scratch = mujoco.MjData(mjm)
         """Host data where each world's start state is composed (rovers placed, controller commands) before it is
         written into the batch."""
         # room per world for twice the rovers' contacts at rest (diffdrive wheels and casters; 4 constraint rows
-        # each in a pyramidal cone of condim 3) plus rocks and other rovers
-        index.rovers.place(self.scratch, capacity_layout(cfg, 0, 0).agents, np.zeros(self.num_agents))
-        mujoco.mj_forward(mjm, self.scratch)
-        rest = self.scratch.ncon
-        self.data = mjw.make_data(mjm, nworld=e, nconmax=(2 * rest + 32) * e, njmax=8 * rest + 64)
+        # each in a pyramidal cone of condim 3) plus rocks and other rovers; four times on terrain, where a wheel
+        # on a heightfield touches up to as many triangles as it spans
+        # (counted on flat ground: on a heightfield a wheel merely touching at rest makes no contact yet)
+        rest_model, rest_rovers = (mjm, index.rovers) if self.mirror is None else (self.mirror.host_model,
+                                                                                     self.mirror.index.rovers)
+        at_rest = mujoco.MjData(rest_model)
+        rest_rovers.place(at_rest, capacity_layout(cfg, 0, 0).agents, np.zeros(self.num_agents))
+        mujoco.mj_forward(rest_model, at_rest)
+        rest = at_rest.ncon * (4 if on_terrain else 2)
+        self.data = mjw.make_data(mjm, nworld=e, nconmax=(rest + 32) * e, njmax=4 * rest + 64)
+        self._datas = [self.data] if self.mirror is None else [self.data, self.mirror.data]
+        """The batches whose static poses hold the markers: the physics and the LIDAR's mirror."""
         self.rocks, self.markers = index.rocks, index.targets
         self.rock_height = self.mj.rock_height
-        self.marker_z = float(mjm.geom_pos[self.markers[0], 2]) if len(self.markers) else 0.0
+        self.marker_z = self.mj.marker_height / 2
+        """A shown marker's centre height on flat ground (add_targets)."""
         rovers = index.rovers
         self.rover_bodies = rovers.bodies
         self.controller = make_controller(mjm, rovers, self.mj)
@@ -109,7 +157,7 @@ class WarpSwarmEnv(SwarmEnv):
         """Each world's guidance setpoints [E, N, 2] (the go-to-goal controller's goals)."""
         self._contacts = ContactFlags(self.wp, self.data, index, mjm)
         self._views = {name: wp.to_torch(getattr(self.data, name))
-                       for name in ("ctrl", "act", "xpos", "xmat", "geom_xpos")}
+                       for name in ("ctrl", "act", "xpos", "xmat")}
         """Zero-copy torch views of the batch's arrays the device-resident hooks write and read."""
         physics_device = self._views["xpos"].device
         if self.device is not None:
@@ -130,47 +178,69 @@ class WarpSwarmEnv(SwarmEnv):
         mask = np.zeros(self.num_envs, dtype=bool)
         mask[ids] = True
         self.mjw.reset_data(self.model, self.data, reset=self.wp.array(mask, dtype=bool))
-        self._write_layouts(ids)
         qpos, act, ctrl = self.data.qpos.numpy(), self.data.act.numpy(), self.data.ctrl.numpy()
-        mjm, rovers, centre = self.host_model, self.index.rovers, np.array(self.map_size) / 2
-        for i in ids:
+        mjm, centre = self.host_model, np.array(self.map_size) / 2
+
+        def compose_start(i: int, terrain: Terrain | None) -> None:
             d = self.scratch  # the rovers' rest state, as World.reset composes it on the mujoco backend
             mujoco.mj_resetData(mjm, d)
+            rovers = self.index.rovers if terrain is None else TerrainPool.placer(self.index.rovers, terrain)
             start = np.asarray(self.layouts[i].agents, dtype=np.float64)  # what the core's positions hold
             away = start - centre
             rovers.place(d, start, np.arctan2(away[:, 1], away[:, 0]))  # diffdrive: facing outwards
             self.controller.set_goal(d, start)
             qpos[i], act[i], ctrl[i] = d.qpos, d.act, d.ctrl
+
+        self._write_layouts(ids, each_world=compose_start)
         self.goals[ids] = self.positions[ids]
         for name, value in (("qpos", qpos), ("act", act), ("ctrl", ctrl)):
             self._assign(name, value)
         self.mjw.forward(self.model, self.data)  # the positions stay the layout's (float64), not float32 poses
 
-    def _write_layouts(self, env_ids: np.ndarray, hide_collected: bool = False) -> None:
-        """Write the rocks (poses and sizes) and markers of each world in ``env_ids`` from its layout; markers of
-        collected targets parked too where ``hide_collected`` (a restored state's)."""
-        geom_xpos = self.data.geom_xpos.numpy()
-        size, aabb, rbound = (getattr(self.model, f).numpy() for f in ("geom_size", "geom_aabb", "geom_rbound"))
+    def _write_layouts(self, env_ids: np.ndarray, hide_collected: bool = False,
+                       each_world: Callable[[int, Terrain | None], None] | None = None) -> None:
+        """Write the rocks (poses and sizes) and markers of each world in ``env_ids`` from its layout, in the
+        physics and in the LIDAR's mirror; markers of collected targets parked too where ``hide_collected`` (a
+        restored state's). On terrain each world's terrain goes into its heightfield and its static geoms stand
+        on it; ``each_world(i, terrain)`` then sees it (None: flat ground), one world's terrain at a time."""
+        batches = [_Statics(self.model, self.data)]
+        if self.mirror is not None:
+            batches.append(_Statics(self.mirror.model, self.mirror.data))
         for i in env_ids:
             layout = self.layouts[i]
-            geom_xpos[i, self.rocks, 2] = PARK_Z
-            k = len(layout.obstacles)
-            if k:
-                r, g = layout.obstacles, self.rocks[:k]
-                half = np.stack([(r[:, 2] - r[:, 0]) / 2, (r[:, 3] - r[:, 1]) / 2,
-                                 np.full(k, self.rock_height / 2)], axis=1)
-                geom_xpos[i, g] = np.stack([(r[:, 0] + r[:, 2]) / 2, (r[:, 1] + r[:, 3]) / 2, half[:, 2]], axis=1)
-                size[i, g], aabb[i, g, 1], rbound[i, g] = half, half, np.linalg.norm(half, axis=1)
-            t = len(layout.targets)
-            geom_xpos[i, self.markers, 2] = PARK_Z
-            if t:
-                geom_xpos[i, self.markers[:t], :2] = layout.targets
-                shown = to_host(self.targets_alive[i, :t]) if hide_collected else np.ones(t, dtype=bool)
-                geom_xpos[i, self.markers[:t], 2] = np.where(shown, self.marker_z, PARK_Z)
-        self._assign("geom_xpos", geom_xpos)
-        for name, value in (("geom_size", size), ("geom_aabb", aabb), ("geom_rbound", rbound)):
-            field = getattr(self.model, name)
-            field.assign(self.wp.array(value, dtype=field.dtype))
+            for batch in batches:
+                self._write_flat(batch, i, layout)
+            terrain = None
+            if self.pool is not None:
+                terrain = self.pool.terrain(layout)
+                first = batches[0]
+                self.pool.write(i, terrain, layout, first.geom_xpos, first.size, first.aabb, first.rbound)
+            if each_world is not None:
+                each_world(int(i), terrain)
+            if hide_collected:
+                t = len(layout.targets)
+                hidden = self.markers[:t][~to_host(self.targets_alive[i, :t])]
+                for batch in batches:
+                    batch.geom_xpos[i, hidden, 2] = PARK_Z
+        for batch in batches:
+            batch.assign(self.wp)
+
+    def _write_flat(self, batch: _Statics, i: int, layout: Layout) -> None:
+        """World ``i``'s rocks and markers on flat ground, into ``batch``; unused slots parked."""
+        geom_xpos, size, aabb, rbound = batch.geom_xpos, batch.size, batch.aabb, batch.rbound
+        geom_xpos[i, self.rocks, 2] = PARK_Z
+        k = len(layout.obstacles)
+        if k:
+            r, g = layout.obstacles, self.rocks[:k]
+            half = np.stack([(r[:, 2] - r[:, 0]) / 2, (r[:, 3] - r[:, 1]) / 2,
+                             np.full(k, self.rock_height / 2)], axis=1)
+            geom_xpos[i, g] = np.stack([(r[:, 0] + r[:, 2]) / 2, (r[:, 1] + r[:, 3]) / 2, half[:, 2]], axis=1)
+            size[i, g], aabb[i, g, 1], rbound[i, g] = half, half, np.linalg.norm(half, axis=1)
+        t = len(layout.targets)
+        geom_xpos[i, self.markers, 2] = PARK_Z
+        if t:
+            geom_xpos[i, self.markers[:t], :2] = layout.targets
+            geom_xpos[i, self.markers[:t], 2] = self.marker_z
 
     # ----------------------------------------------------------------- resume
     def state_dict(self) -> dict:
@@ -208,19 +278,21 @@ class WarpSwarmEnv(SwarmEnv):
         field.assign(self.wp.array(value, dtype=field.dtype))
 
     def _on_targets_collected(self, collected: np.ndarray) -> None:
-        if self.device is not None:  # park the collected markers in place, on the device
+        """Park the collected targets' markers, in the physics and in the LIDAR's mirror."""
+        if self.device is not None:  # in place, on the device
             import torch
 
-            xpos = self._views["geom_xpos"]
-            xpos[:, self._markers_t, 2] = torch.where(collected[:, : len(self.markers)], PARK_Z,
-                                                      xpos[:, self._markers_t, 2])
+            for xpos in self._marker_views:
+                xpos[:, self._markers_t, 2] = torch.where(collected[:, : len(self.markers)], PARK_Z,
+                                                          xpos[:, self._markers_t, 2])
             return
         if not collected.any():
             return
-        geom_xpos = self.data.geom_xpos.numpy()
         e, t = np.nonzero(collected[:, : len(self.markers)])
-        geom_xpos[e, self.markers[t], 2] = PARK_Z
-        self._assign("geom_xpos", geom_xpos)
+        for data in self._datas:
+            geom_xpos = data.geom_xpos.numpy()
+            geom_xpos[e, self.markers[t], 2] = PARK_Z
+            data.geom_xpos.assign(self.wp.array(geom_xpos, dtype=data.geom_xpos.dtype))
 
     # ----------------------------------------------------------------- motion
     def _apply_guidance(self, actions: np.ndarray) -> GuidanceOutcome:
@@ -296,8 +368,11 @@ class WarpSwarmEnv(SwarmEnv):
         self._home_t = torch.as_tensor(rovers.home[None, :, :2], dtype=torch.float64, device=device)
         ctl = self.controller
         self._act_t = torch.as_tensor(ctl.act, device=device) if getattr(ctl, "ramped", False) else None
+        self._marker_views = [wp.to_torch(data.geom_xpos) for data in self._datas]
+        """Where collected markers are parked: the physics' static poses and the mirror's."""
         self._groups = [vec6(*[int(v) for v in g]) for g in CHANNEL_GROUPS]
-        self._exclude = [wp.array(np.repeat(self.rover_bodies, b).astype(np.int32), dtype=int),
+        cast_in = self.index if self.mirror is None else self.mirror.index
+        self._exclude = [wp.array(np.repeat(cast_in.rovers.bodies, b).astype(np.int32), dtype=int),
                          wp.array(np.full(n * b, -1, dtype=np.int32), dtype=int)]
         self._dist = wp.zeros((self.num_envs, n * b), dtype=float)
         self._geomid = wp.zeros((self.num_envs, n * b), dtype=int)
@@ -309,12 +384,18 @@ class WarpSwarmEnv(SwarmEnv):
         import torch
 
         n, b = self.num_agents, self._beams
-        self._pnt_t[..., :2] = self._views["xpos"][:, self._bodies_t, :2].repeat_interleave(b, dim=1)
+        xy = self._views["xpos"][:, self._bodies_t, :2]
+        self._pnt_t[..., :2] = xy.repeat_interleave(b, dim=1)
+        model, data = self.model, self.data
+        if self.mirror is not None:  # the ground-relative LIDAR: the flat world at the same x, y and headings
+            xmat = self._views["xmat"][:, self._bodies_t]
+            self.mirror.pose(xy.double(), torch.atan2(xmat[..., 1, 0], xmat[..., 0, 0]).double())  # headings
+            model, data = self.mirror.model, self.mirror.data
         dist = torch.empty((self.num_envs, 3, n * b), dtype=self._pnt_t.dtype, device=self._pnt_t.device)
         view = self.wp.to_torch(self._dist)
         for c, groups in enumerate(self._groups):
             exclude = self._exclude[0] if c == 0 else self._exclude[1]
-            self.mjw.rays(self.model, self.data, self._pnt, self._vec, groups, True, exclude, self._dist,
+            self.mjw.rays(model, data, self._pnt, self._vec, groups, True, exclude, self._dist,
                           self._geomid, self._normal)
             dist[:, c] = view
         hit = (dist >= 0) & (dist <= self.cfg.lidar_range)

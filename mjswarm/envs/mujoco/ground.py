@@ -42,13 +42,19 @@ def add_ground(spec: mujoco.MjSpec, map_size: tuple[float, float], mj: MujocoCon
                                 size=[w / 2 + 5, h / 2 + 5, GROUND_GRID], **contact)
         return
     rows, cols = terrain.heights.shape
+    z, size, elevation = hfield_encoding(terrain)
+    spec.add_hfield(name="terrain", nrow=rows, ncol=cols, size=size, userdata=elevation)
+    spec.worldbody.add_geom(name="ground", type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname="terrain",
+                            pos=[w / 2, h / 2, z], **contact)
+
+
+def hfield_encoding(terrain: Terrain) -> tuple[float, list[float], np.ndarray]:
+    """How MuJoCo is given ``terrain``: (ground geom z, heightfield size, elevation data [rows * cols] in [0, 1]).
+    MuJoCo rescales the data to [0, 1] itself; heights are geom z + size[2] * data, row 0 at y = 0."""
+    w, h = terrain.map_size
     low = terrain.low
     rise = max(terrain.high - low, 1e-6)  # MuJoCo needs a positive elevation range
-    # MuJoCo rescales userdata to [0, 1]; heights are pos_z + size[2] * data, row 0 at y = 0.
-    spec.add_hfield(name="terrain", nrow=rows, ncol=cols, size=[w / 2, h / 2, rise, HFIELD_BASE],
-                    userdata=((terrain.heights - low) / rise).ravel())
-    spec.worldbody.add_geom(name="ground", type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname="terrain",
-                            pos=[w / 2, h / 2, low], **contact)
+    return low, [w / 2, h / 2, rise, HFIELD_BASE], ((terrain.heights - low) / rise).ravel()
 
 
 def footprint(geom: mujoco.MjsGeom) -> tuple[np.ndarray, np.ndarray, float, float] | None:
@@ -71,15 +77,20 @@ def stand(geom: mujoco.MjsGeom, terrain: Terrain) -> None:
         geom.pos[2] += float(terrain.height_at(np.asarray(geom.pos[:2], dtype=float)))
         return
     lo, hi, bottom, top = box
-    low, high = terrain.span(lo, hi)
-    new_bottom = low - SINK if bottom <= 0.0 else bottom + high  # grounded objects reach into the ground
-    new_top = top + high
+    new_bottom, new_top = standing_span(bottom, top, *terrain.span(lo, hi))
     half = 0.5 * (new_top - new_bottom)
     geom.pos[2] = 0.5 * (new_top + new_bottom)
     if geom.type == mujoco.mjtGeom.mjGEOM_BOX:
         geom.size[2] = half
     else:
         geom.size[1] = half
+
+
+def standing_span(bottom: float, top: float, low: float, high: float) -> tuple[float, float]:
+    """(bottom, top) z of an object designed to span [bottom, top] on flat ground, standing on ground that lies
+    between ``low`` and ``high`` under its footprint (module docstring)."""
+    new_bottom = low - SINK if bottom <= 0.0 else bottom + high  # grounded objects reach into the ground
+    return new_bottom, top + high
 
 
 def vertical_span(top: float, terrain: Terrain | None) -> tuple[float, float]:

@@ -18,6 +18,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from mjswarm.arrays import namespace
 from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.mujoco_config import MujocoConfig
 from mjswarm.envs.rovers import RoverModel, rover_model
@@ -151,6 +152,21 @@ class RoverJoints:
         data.ctrl[:] = 0.0
         if not self.free:
             data.ctrl[self.actuators.ravel()] = data.qpos[np.stack([self.qpos, self.qpos + 1], 1).ravel()]
+
+    def flat_qpos(self, xy, yaw, home=None) -> tuple[np.ndarray, object]:
+        """Where and what ``place`` writes for rovers at planar poses on flat ground, over any leading batch and in
+        the array library of ``xy`` [..., N, 2] and ``yaw`` [..., N]: (qpos addresses [N, k], values [..., N, k]);
+        ``home``: ``self.home`` in that library (a free rover's frame height, a slide rover's frame at qpos 0)."""
+        if self.vertical:
+            raise ValueError("flat_qpos: these slide rovers have terrain's vertical joint; place them with place()")
+        xp = namespace(xy)
+        home = self.home if home is None else home
+        if not self.free:
+            return self.qpos[:, None] + np.arange(2), xy - home[:, :2]
+        zero = xp.zeros_like(yaw)
+        height = zero + home[:, 2]
+        value = xp.stack([xy[..., 0], xy[..., 1], height, xp.cos(yaw / 2), zero, zero, xp.sin(yaw / 2)], axis=-1)
+        return self.qpos[:, None] + np.arange(7), value
 
     def poses_in(self, states: np.ndarray, nq: int) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
         """From full-physics states [..., nstate] (time, qpos, qvel, ...; e.g. [T, nstate] or [E, T, nstate]):
