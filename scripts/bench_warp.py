@@ -3,7 +3,8 @@ default learner's agent-samples per second on it: what ``scripts/gpu_check.sh`` 
 
 Per batch size E: the slide scene with 7 rovers on flat ground, LIDAR and the task included, random guidance
 actions, ``--steps`` timed steps after one warm-up step (the first call compiles Warp's kernels, cached
-afterwards). ``--env-device`` says where the task's state and rules run (``env.device``): auto puts them beside
+afterwards); then the same on terrain (``configs/mujoco/terrain.yaml``: each world on its own heightfield) at
+``--terrain-sizes``, its build time including every world's terrain drawn on the host (~15 ms a layout). ``--env-device`` says where the task's state and rules run (``env.device``): auto puts them beside
 the worlds on a CUDA device and on the host elsewhere. The learner: a short ``mjswarm-train`` run of the default
 MAPPO on the same backend and state, its samples_per_s from metrics.csv.
 
@@ -43,12 +44,13 @@ def env_device(name: str) -> str:
     return "cuda" if wp.get_device().is_cuda else "host"
 
 
-def guidance_steps_per_s(num_envs: int, steps: int, state: str = "host") -> dict:
+def guidance_steps_per_s(num_envs: int, steps: int, state: str = "host", world: str = "flat") -> dict:
     from mjswarm.config import load_config
     from mjswarm.envs import make_env
 
-    cfg = load_config("configs/mujoco/slide.yaml", [f"env.num_envs={num_envs}", "env.backend=warp",
-                                                    "env.occupancy=raster", f"env.device={state}"])
+    preset = "configs/mujoco/slide.yaml" if world == "flat" else "configs/mujoco/terrain.yaml"
+    cfg = load_config(preset, [f"env.num_envs={num_envs}", "env.backend=warp", "env.occupancy=raster",
+                               f"env.device={state}"])
     t0 = time.perf_counter()
     env = make_env(cfg.env)
     env.reset(0)
@@ -61,7 +63,7 @@ def guidance_steps_per_s(num_envs: int, steps: int, state: str = "host") -> dict
         env.step(rng.uniform(-2, 2, shape))
     dt = time.perf_counter() - t0
     env.close()
-    return {"num_envs": num_envs, "env_steps": steps, "seconds": dt, "build_and_warmup_s": build,
+    return {"num_envs": num_envs, "world": world, "env_steps": steps, "seconds": dt, "build_and_warmup_s": build,
             "guidance_steps_per_s": num_envs * steps / dt}
 
 
@@ -91,6 +93,7 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--sizes", type=int, nargs="+", default=[256, 1024, 4096, 8192], help="batch sizes E")
     p.add_argument("--steps", type=int, default=5, help="timed guidance steps per size")
+    p.add_argument("--terrain-sizes", type=int, nargs="*", default=[1024], help="batch sizes on terrain (none: skip)")
     p.add_argument("--learner-samples", type=int, default=200_000, help="0: skip the learner run")
     p.add_argument("--learner-envs", type=int, default=1024, help="Warp worlds of the learner run")
     p.add_argument("--device", default="auto", help="the learner's train.device")
@@ -105,8 +108,8 @@ def main() -> None:
     def save() -> None:  # after every measurement: a run cut short by its time limit keeps what it measured
         args.out.write_text(json.dumps(out, indent=1) + "\n")
 
-    for e in args.sizes:
-        row = guidance_steps_per_s(e, args.steps, state)
+    for world, e in [*(("flat", e) for e in args.sizes), *(("terrain", e) for e in args.terrain_sizes)]:
+        row = guidance_steps_per_s(e, args.steps, state, world)
         row["gpu_memory_used_mib"] = gpu_memory_used_mib()
         out["rows"].append(row)
         used = [r["gpu_memory_used_mib"] for r in out["rows"] if r["gpu_memory_used_mib"] is not None]

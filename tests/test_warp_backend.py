@@ -49,11 +49,12 @@ def test_warp_reproduces_the_mujoco_backend(rover: str) -> None:
 def test_the_gpu_check_benchmark_runs_on_the_cpu(tmp_path: Path) -> None:
     out = tmp_path / "warp.json"
     root = Path(__file__).resolve().parents[1]
-    subprocess.run([sys.executable, "scripts/bench_warp.py", "--sizes", "2", "--steps", "1", "--learner-samples", "0",
-                    "--out", str(out)], cwd=root, check=True, timeout=600)
+    subprocess.run([sys.executable, "scripts/bench_warp.py", "--sizes", "2", "--terrain-sizes", "3", "--steps", "1",
+                    "--learner-samples", "0", "--out", str(out)], cwd=root, check=True, timeout=600)
     data = json.loads(out.read_text())
     assert data["device"].startswith("cpu") and data["peak_gpu_memory_mib"] is None
-    assert [r["num_envs"] for r in data["rows"]] == [2] and data["rows"][0]["guidance_steps_per_s"] > 0
+    assert [(r["world"], r["num_envs"]) for r in data["rows"]] == [("flat", 2), ("terrain", 3)]
+    assert all(r["guidance_steps_per_s"] > 0 for r in data["rows"])
 
 
 @pytest.mark.slow

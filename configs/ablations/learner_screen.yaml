@@ -7,12 +7,17 @@
 # targets there were collected, and the miss census (results/learner_detector/miss_census.md) finds most missed
 # targets passed within 10 m: coverage_r5 covers only within 5 m, so ground a rover saw but did not visit stays
 # "unexplored"; nearby_cov_r5 adds the target detector (env.features.nearby_targets) to it.
+# Three more arms after those (session of 2026-12-23): gamma_095 discounts at 0.95 (a 20-step horizon: a target
+# reward reaches the steps that led to it, not the episode's far end); action_var_025 halves the fixed
+# exploration variance (a step must end within 1 m of a target: less noise, more precise landings); gru_nearby
+# gives the best arm so far (the GRU actor) the detector too.
 name: learner_screen
 description: >
   IPPO on the thesis task (7 rovers, 140 targets, rich layouts, mixed reward, 100 steps), default recipe
   (configs/ippo.yaml) for 10.0M agent-samples with one change each, seed 0: coverage memory radius 5 m instead
   of 10 (coverage_r5); the same with the target detector, the 4 nearest alive targets within 10 m
-  (nearby_cov_r5).
+  (nearby_cov_r5); discount 0.95 instead of 0.99 (gamma_095); exploration variance 0.25 instead of 0.5
+  (action_var_025); the GRU actor with the target detector (gru_nearby).
 base: ../ippo.yaml
 overrides:
   train.device: cpu
@@ -27,6 +32,10 @@ axes:
       coverage_r5: {env.features.coverage_radius: 5.0, train.total_samples: 10000000}
       nearby_cov_r5: {env.features.coverage_radius: 5.0, env.features.nearby_targets: 4,
                       train.total_samples: 10000000}
+      gamma_095: {algo.gamma: 0.95, train.total_samples: 10000000}
+      action_var_025: {algo.action_var: 0.25, train.total_samples: 10000000}
+      gru_nearby: {algo.actor_memory: gru, algo.actor_memory_size: 64, algo.bptt_steps: 16,
+                   env.features.nearby_targets: 4, train.total_samples: 10000000}
 budgets:
   train_samples: 5000000
   eval_episodes: 50
