@@ -4,8 +4,9 @@ default learner's agent-samples per second on it: what ``scripts/gpu_check.sh`` 
 Per batch size E: the slide scene with 7 rovers on flat ground, LIDAR and the task included, random guidance
 actions, ``--steps`` timed steps after one warm-up step (the first call compiles Warp's kernels, cached
 afterwards); then the same on terrain (``configs/mujoco/terrain.yaml``: each world on its own heightfield) at
-``--terrain-sizes``, its build time including every world's terrain drawn on the host (~15 ms a layout). ``--env-device`` says where the task's state and rules run (``env.device``): auto puts them beside
-the worlds on a CUDA device and on the host elsewhere. The learner: a short ``mjswarm-train`` run of the default
+``--terrain-sizes``, its build time including every world's terrain drawn on the host (tens of ms a layout).
+``--env-device`` says where the task's state and rules run (``env.device``): auto puts them beside the worlds on a
+CUDA device and on the host elsewhere. The learner: a short ``mjswarm-train`` run of the default
 MAPPO on the same backend and state, its samples_per_s from metrics.csv.
 
     .venv/bin/python scripts/bench_warp.py --sizes 4 16 --steps 2 --learner-samples 0 --out /tmp/warp.json

@@ -85,10 +85,11 @@ def test_warp_on_terrain_follows_the_mujoco_backend(rover: str) -> None:
     """The same layouts, terrains and actions on both backends: the same start, LIDAR and targets collected.
 
     The slide rover stays within 0.05 m of its mujoco twin over 3 guidance steps, every beam within 0.01. The
-    diffdrive rover on rough ground is chaotic in MuJoCo itself (``scripts/warp_terrain_gap.py``: nudging the
-    mujoco backend's start poses by float32 rounding moves a free rover by up to ~0.4 m within 3 steps on some
-    layouts), and Warp's heightfield and box colliders are its own: held here to a 1 cm median gap, 90% of the
-    rovers that touched no rock or wall within 0.05 m, and the beams of rovers within 1 cm of their twins."""
+    diffdrive rover on rough ground parts further: Warp's heightfield collider is its own, and MuJoCo itself is
+    sometimes chaotic there (``scripts/warp_terrain_gap.py``: nudging the mujoco backend's start poses by float32
+    rounding moved 2 free rover-copies of 644 by more than 5 cm, one by 0.38 m, within 3 steps). Held here to a
+    1 cm median gap, 90% of the rovers that touched no rock or wall within 0.05 m, and the beams of rovers within
+    1 cm of their twins."""
     config = "configs/mujoco/terrain.yaml" if rover == "slide" else "configs/mujoco/diffdrive_terrain.yaml"
     mujoco_env, warp_env = _pair(config)
     om, ow = mujoco_env.reset(3), warp_env.reset(3)
@@ -123,7 +124,8 @@ def test_the_gap_script_runs(tmp_path, monkeypatch) -> None:
     import warp_terrain_gap
 
     out = tmp_path / "gap.json"
-    assert warp_terrain_gap.main(["--out", str(out), "--rungs", "terrain", "--seeds", "1", "--steps", "1"]) == 0
+    argv = ["--out", str(out), "--rungs", "terrain", "--seeds", "1", "--steps", "1", "--nudges", "1"]
+    assert warp_terrain_gap.main(argv) == 0
     data = json.loads(out.read_text())
     row = data["rungs"]["terrain"]
     assert row["rovers"] + row["touched_excluded"] == 28 and row["warp_gap_m"]["p100"] < 0.05

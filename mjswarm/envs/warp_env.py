@@ -134,9 +134,9 @@ class WarpSwarmEnv(SwarmEnv):
         """Host data where each world's start state is composed (rovers placed, controller commands) before it is
         written into the batch."""
         # room per world for twice the rovers' contacts at rest (diffdrive wheels and casters; 4 constraint rows
-        # each in a pyramidal cone of condim 3) plus rocks and other rovers; four times on terrain, where a wheel
-        # on a heightfield touches up to as many triangles as it spans
-        # (counted on flat ground: on a heightfield a wheel merely touching at rest makes no contact yet)
+        # each in a pyramidal cone of condim 3) plus rocks and other rovers, four times on terrain (a wheel on a
+        # heightfield touches as many triangles as it spans); counted on flat ground, since on a heightfield a
+        # wheel that merely touches at rest makes no contact yet
         rest_model, rest_rovers = (mjm, index.rovers) if self.mirror is None else (self.mirror.host_model,
                                                                                      self.mirror.index.rovers)
         at_rest = mujoco.MjData(rest_model)
