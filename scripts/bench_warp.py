@@ -109,7 +109,7 @@ def main() -> None:
     def save() -> None:  # after every measurement: a run cut short by its time limit keeps what it measured
         args.out.write_text(json.dumps(out, indent=1) + "\n")
 
-    for world, e in [*(("flat", e) for e in args.sizes), *(("terrain", e) for e in args.terrain_sizes)]:
+    def measure(world: str, e: int) -> None:
         row = guidance_steps_per_s(e, args.steps, state, world)
         row["gpu_memory_used_mib"] = gpu_memory_used_mib()
         out["rows"].append(row)
@@ -117,10 +117,15 @@ def main() -> None:
         out["peak_gpu_memory_mib"] = max(used) if used else None
         print(json.dumps(row), flush=True)
         save()
-    if args.learner_samples:
+
+    for e in args.sizes:
+        measure("flat", e)
+    if args.learner_samples:  # before the terrain rows: the targets are flat ground's
         out["learner_agent_samples_per_s"] = learner_samples_per_s(args.learner_samples, args.device,
                                                                    args.learner_envs, state)
         save()
+    for e in args.terrain_sizes:
+        measure("terrain", e)
     print(json.dumps(out, indent=1))
 
 
