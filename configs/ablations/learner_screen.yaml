@@ -10,14 +10,17 @@
 # Three more arms after those (session of 2026-12-23): gamma_095 discounts at 0.95 (a 20-step horizon: a target
 # reward reaches the steps that led to it, not the episode's far end); action_var_025 halves the fixed
 # exploration variance (a step must end within 1 m of a target: less noise, more precise landings); gru_nearby
-# gives the best arm so far (the GRU actor) the detector too.
+# gives the best arm so far (the GRU actor) the detector too. After gamma_095's screen (111.0, its training
+# episodes 113.4 over the last tenth and still rising): gamma_090 discounts harder still, gru_gamma_095 gives the
+# GRU actor the 0.95 discount.
 name: learner_screen
 description: >
   IPPO on the thesis task (7 rovers, 140 targets, rich layouts, mixed reward, 100 steps), default recipe
   (configs/ippo.yaml) for 10.0M agent-samples with one change each, seed 0: coverage memory radius 5 m instead
   of 10 (coverage_r5); the same with the target detector, the 4 nearest alive targets within 10 m
   (nearby_cov_r5); discount 0.95 instead of 0.99 (gamma_095); exploration variance 0.25 instead of 0.5
-  (action_var_025); the GRU actor with the target detector (gru_nearby).
+  (action_var_025); the GRU actor with the target detector (gru_nearby); discount 0.90 (gamma_090); the GRU actor
+  with discount 0.95 (gru_gamma_095).
 base: ../ippo.yaml
 overrides:
   train.device: cpu
@@ -34,8 +37,11 @@ axes:
                       train.total_samples: 10000000}
       gamma_095: {algo.gamma: 0.95, train.total_samples: 10000000}
       action_var_025: {algo.action_var: 0.25, train.total_samples: 10000000}
+      gamma_090: {algo.gamma: 0.9, train.total_samples: 10000000}
       gru_nearby: {algo.actor_memory: gru, algo.actor_memory_size: 64, algo.bptt_steps: 16,
                    env.features.nearby_targets: 4, train.total_samples: 10000000}
+      gru_gamma_095: {algo.actor_memory: gru, algo.actor_memory_size: 64, algo.bptt_steps: 16, algo.gamma: 0.95,
+                      train.total_samples: 10000000}
 budgets:
   train_samples: 5000000
   eval_episodes: 50
