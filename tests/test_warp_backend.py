@@ -92,17 +92,26 @@ def test_rover_contacts_come_from_the_physics_as_on_the_mujoco_backend() -> None
 
 @pytest.mark.slow
 def test_the_backend_comparison_script_runs(tmp_path: Path, monkeypatch) -> None:
-    """scripts/warp_vs_mujoco.py on a tiny budget: both backends' records, the summary and its table."""
+    """scripts/warp_vs_mujoco.py on a tiny budget: both backends' records, the summary and its table; a rung not run
+    keeps its entry of the summary already there (same policy, episodes and seed), with its command."""
     monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[1] / "scripts"))
     import warp_vs_mujoco
 
+    scores = {"wall_s": 1.0, **{m: {"mean": 1.0, "ci95_half_width": 0.5} for m in warp_vs_mujoco.METRICS}}
+    earlier = {"mujoco": scores, "warp": scores, "targets_warp_minus_mujoco": {"mean": 0.0, "ci95_half_width": 0.5}}
+    (tmp_path / "summary.json").write_text(json.dumps({
+        "policy": "results/baselines/policies/thesis_rich_ippo_s0.pt", "episodes": 2, "seed": 20261222,
+        "command": "an earlier run", "rovers": {"terrain": earlier, "slide": earlier}}))
     assert warp_vs_mujoco.main(["--out", str(tmp_path), "--episodes", "2", "--steps", "3", "--rovers", "slide"]) == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
     slide = summary["rovers"]["slide"]
-    assert set(slide) == {"mujoco", "warp", "targets_warp_minus_mujoco"} and slide["warp"]["wall_s"] > 0
+    assert set(slide) == {"mujoco", "warp", "targets_warp_minus_mujoco", "command"} and slide["warp"]["wall_s"] > 0
+    assert slide["command"].endswith("--rovers slide")
+    assert summary["rovers"]["terrain"] == {**earlier, "command": "an earlier run"}
     records = json.loads((tmp_path / "runs" / "slide_warp.json").read_text())["records"]
     assert len(records) == 2 and all(r["length"] == 3 for r in records)
-    assert "| slide | targets_explored |" in (tmp_path / "table.md").read_text()
+    table = (tmp_path / "table.md").read_text()
+    assert "| slide | targets_explored |" in table and "| terrain | targets_explored | 1.0 +- 0.5 |" in table
 
 
 @pytest.mark.slow
