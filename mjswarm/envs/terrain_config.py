@@ -58,7 +58,8 @@ class TerrainConfig:
     at beam_height above it; the heightfield is removed from every channel (a 3-D LIDAR's ground
     segmentation) and the readings equal the flat world's at the same rover poses. mast_plane: one
     levelled plane at beam_height above the rover's own ground; terrain rising through the plane reads
-    as obstacle, rovers, markers and rocks wholly above or below it are not seen."""
+    as obstacle, rovers, markers and rocks wholly above or below it are not seen. env.backend=warp casts
+    ground_relative only (in a flat mirror of its worlds)."""
 
     def validate(self) -> None:
         pre = "env.mujoco.terrain"
