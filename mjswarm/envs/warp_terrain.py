@@ -66,8 +66,8 @@ class TerrainPool:
         self._size = wp.to_torch(model.hfield_size)
         self._torch = torch
         self.index = index
-        self.walls = index.walls
-        self.wall_top = cfg.mujoco.rock_height
+        self.rock_height = cfg.mujoco.rock_height
+        """The rocks' height above the ground under them, and the walls' above the highest ground (scene.py)."""
         self.marker_height = cfg.mujoco.marker_height
 
     def terrain(self, layout: Layout) -> Terrain:
@@ -91,20 +91,16 @@ class TerrainPool:
         size[world, g] = (hsize[0], hsize[1], rise / 4 + base / 2)
         aabb[world, g] = ((0.0, 0.0, (rise - base) / 2), (hsize[0], hsize[1], (rise + base) / 2))
         rbound[world, g] = np.sqrt(hsize[0] ** 2 + hsize[1] ** 2 + max(rise, base) ** 2)
-        bottom, top = vertical_span(self.wall_top, terrain)
-        for wall in self.walls:
+        bottom, top = vertical_span(self.rock_height, terrain)
+        for wall in self.index.walls:
             self._stand(world, wall, bottom, top, geom_xpos, size, aabb, rbound, axis=2)
         xy, half = geom_xpos[world, :, :2], aabb[world, :, 1, :2]
-        for k in range(len(layout.obstacles)):
-            rock = self.index.rocks[k]
-            spans = terrain.span(xy[rock] - half[rock], xy[rock] + half[rock])
-            self._stand(world, rock, *standing_span(0.0, self.wall_top, *spans), geom_xpos, size, aabb, rbound,
-                        axis=2)
-        for t in range(len(layout.targets)):
-            marker = self.index.targets[t]
-            spans = terrain.span(xy[marker] - half[marker], xy[marker] + half[marker])
-            self._stand(world, marker, *standing_span(0.0, self.marker_height, *spans), geom_xpos, size, aabb,
-                        rbound, axis=1)
+        # rocks are boxes (height in size z), markers upright cylinders (size[1]), both grounded on flat ground
+        for geoms, height, axis in ((self.index.rocks[:len(layout.obstacles)], self.rock_height, 2),
+                                    (self.index.targets[:len(layout.targets)], self.marker_height, 1)):
+            for g in geoms:
+                spans = terrain.span(xy[g] - half[g], xy[g] + half[g])
+                self._stand(world, g, *standing_span(0.0, height, *spans), geom_xpos, size, aabb, rbound, axis=axis)
 
     @staticmethod
     def _stand(world: int, geom: int, bottom: float, top: float, geom_xpos: np.ndarray, size: np.ndarray,
