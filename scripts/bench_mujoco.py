@@ -176,10 +176,10 @@ def recording(records: list[GuidanceRecord]) -> Iterator[None]:
         records.append(current[id(self)])
         return aim(self, setpoints)
 
-    def recorded_chunk(worlds: list[World], handles: np.ndarray, nstep: int) -> Any:
+    def recorded_chunk(worlds: list[World], handles: np.ndarray, nstep: int, sharing: Any = None) -> Any:
         for world in worlds:  # the controls are held for the chunk
             current[id(world)].controls.append(np.repeat(world.data.ctrl[None], nstep, axis=0))
-        return run_chunk(worlds, handles, nstep)
+        return run_chunk(worlds, handles, nstep, sharing)
 
     World.aim, guidance.run_chunk = recorded_aim, recorded_chunk
     try:

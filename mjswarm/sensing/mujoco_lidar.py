@@ -25,6 +25,7 @@ import numpy as np  # noqa: E402
 from mjswarm.sensing.lidar import beam_directions  # noqa: E402
 from mjswarm.sensing.native_rays import any_in_range, cast_worlds  # noqa: E402
 from mjswarm.sensing.scene_index import GROUND, ROCK, ROVER, TARGET, WALL  # noqa: E402
+from mjswarm.work_sharing import WorkSharing  # noqa: E402
 
 
 def _groups(*groups: int) -> np.ndarray:
@@ -83,9 +84,10 @@ class RayLidar:
         return self.scan_worlds([channels], positions[None], None if ground is None else ground[None])[0]
 
     def scan_worlds(self, channels: Sequence[Sequence[RayChannel]], positions: np.ndarray,
-                    ground: np.ndarray | None = None) -> np.ndarray:
+                    ground: np.ndarray | None = None, sharing: WorkSharing | None = None) -> np.ndarray:
         """[W, N, 3, B]: ``scan`` of W worlds (``channels[w]``, ``positions`` [W, N, 2], ``ground`` [W, N]) in one
-        native call that holds no GIL (``native_rays.cast_worlds``).
+        native call that holds no GIL (``native_rays.cast_worlds``; with ``sharing``, one per world shared out
+        among the threads that scan).
 
         Thread-safe for distinct data: the buffers are per call."""
         w, n = positions.shape[:2]
@@ -106,5 +108,10 @@ class RayLidar:
         dist = np.empty((w, n, c, self.num_beams))
         geomid = np.empty((w, n, c, self.num_beams), dtype=np.int32)
         # flg_static=1: rocks, walls and markers live on the world body
-        cast_worlds(models, datas, self._groups, excludes, skip, origins, self._vec, self.max_range, geomid, dist)
+        if sharing is None:
+            cast_worlds(models, datas, self._groups, excludes, skip, origins, self._vec, self.max_range, geomid, dist)
+        else:
+            sharing.run(lambda k: cast_worlds(models[k:k + 1], datas[k:k + 1], self._groups, excludes[k:k + 1],
+                                              skip[k:k + 1], origins[k:k + 1], self._vec, self.max_range,
+                                              geomid[k:k + 1], dist[k:k + 1]), w)
         return np.where(geomid >= 0, dist, np.inf)

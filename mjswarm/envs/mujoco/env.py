@@ -26,6 +26,7 @@ from mjswarm.envs.mujoco.world import World
 from mjswarm.layout import Layout
 from mjswarm.sensing.mujoco_lidar import RayLidar
 from mjswarm.sensing.mujoco_occupancy import OccupancyRenderer
+from mjswarm.work_sharing import WorkSharing
 
 
 def layout_key(layout: Layout, terrain: bool = False) -> tuple:
@@ -57,6 +58,8 @@ class MujocoSwarmEnv(SwarmEnv):
         self._scenes: dict[tuple, Scene] = {}
         self._renderer: OccupancyRenderer | None = None
         self._pool = ThreadPoolExecutor(self.mj.workers) if self.mj.workers > 1 and self.num_envs > 1 else None
+        self._sharing = WorkSharing() if self._pool is not None else None
+        """The physics threads share out their native calls world by world (``mjswarm.work_sharing``)."""
         self.last_unstable_reasons: list[str] = [""] * self.num_envs
         """Why each environment was last reset for unstable physics ('' if never)."""
 
@@ -127,9 +130,11 @@ class MujocoSwarmEnv(SwarmEnv):
             return self._collect(guide_worlds(self.worlds, setpoints))
         # One whole guidance step per physics thread over a contiguous slice of the worlds: guide_worlds is
         # element-wise per world, so the slices' reports are the batch's, and each thread's Python (screens,
-        # contact pairs, reports) runs while the other's rollouts hold no GIL.
+        # contact pairs, reports) runs while the other's physics steps hold no GIL; the steps themselves are
+        # shared out world by world, so neither thread waits idle for the other's dearer worlds.
         parts = self._slices()
-        reports = self._pool.map(lambda ids: guide_worlds([self.worlds[i] for i in ids], setpoints[ids]), parts)
+        reports = self._pool.map(
+            lambda ids: guide_worlds([self.worlds[i] for i in ids], setpoints[ids], self._sharing), parts)
         return self._collect(GuidanceReports.concat(list(reports)))
 
     def _slices(self) -> list[np.ndarray]:
@@ -160,7 +165,7 @@ class MujocoSwarmEnv(SwarmEnv):
         ids = list(ids)
         views = [self.worlds[i].lidar_view(self.positions[i]) for i in ids]
         ground = None if views[0].ground is None else np.stack([v.ground for v in views])
-        return self.lidar.scan_worlds([v.channels for v in views], self.positions[ids], ground)
+        return self.lidar.scan_worlds([v.channels for v in views], self.positions[ids], ground, self._sharing)
 
     def _observe_grid(self) -> np.ndarray:
         if self.cfg.occupancy_mode == "raster":

@@ -23,6 +23,7 @@ import numba
 import numpy as np
 
 from mjswarm.envs.mujoco.native_steps import NWARNING, STATE, kinematics_worlds, step_worlds
+from mjswarm.work_sharing import WorkSharing
 
 if TYPE_CHECKING:
     from mjswarm.envs.mujoco.world import DataViews, World
@@ -66,9 +67,10 @@ class GuidanceReports:
         return cls(*arrays, [r for p in parts for r in p.reasons])
 
 
-def guide_worlds(worlds: Sequence[World], setpoints: np.ndarray) -> GuidanceReports:
+def guide_worlds(worlds: Sequence[World], setpoints: np.ndarray, sharing: WorkSharing | None = None) -> GuidanceReports:
     """Drive every world's rovers towards its ``setpoints`` [E, N, 2] for one guidance period. The worlds share a
-    rover model, swarm size and settings (one environment's worlds); their layouts may differ."""
+    rover model, swarm size and settings (one environment's worlds); their layouts may differ. With ``sharing``
+    (physics threads, each over its own worlds) the physics steps are shared out world by world."""
     first = worlds[0]
     cfg, index = first.cfg, first.index
     e, n_rovers = len(worlds), len(index.rovers.bodies)
@@ -87,7 +89,7 @@ def guide_worlds(worlds: Sequence[World], setpoints: np.ndarray) -> GuidanceRepo
     while done < cfg.substeps and going.size:
         n = min(first._chunk, cfg.substeps - done)
         active = [worlds[i] for i in going]
-        sensors, states, chunk_warned = run_chunk(active, handles[going], n)
+        sensors, states, chunk_warned = run_chunk(active, handles[going], n, sharing)
         for a in np.flatnonzero(_may_be_faulty(first, states[:, 1:])):
             faults[going[a]] = active[a]._fault(states[a, 1:])
         obstacle[going] |= (sensors[..., index.obstacle_sensors] > 0).any(axis=1)
@@ -115,16 +117,22 @@ def guide_worlds(worlds: Sequence[World], setpoints: np.ndarray) -> GuidanceRepo
                            np.array([bool(r) for r in reasons]), reasons)
 
 
-def run_chunk(worlds: Sequence[World], handles: np.ndarray, nstep: int) -> tuple[np.ndarray, ...]:
+def run_chunk(worlds: Sequence[World], handles: np.ndarray, nstep: int,
+              sharing: WorkSharing | None = None) -> tuple[np.ndarray, ...]:
     """``nstep`` physics steps of ``worlds`` (their ``handles`` [W, 4]) at their current controls, in one native
-    call: (sensors [W, nstep, nsensordata] after each step, states [W, nstep + 1, nstate] with row 0 the chunk's
-    start, warned [W, NWARNING] which MuJoCo warnings fired; a world stops stepping at its first warning)."""
+    call (with ``sharing``: one per world, shared out among the physics threads): (sensors [W, nstep,
+    nsensordata] after each step, states [W, nstep + 1, nstate] with row 0 the chunk's start, warned [W,
+    NWARNING] which MuJoCo warnings fired; a world stops stepping at its first warning)."""
     m = worlds[0].model
     w = len(worlds)
     states = np.empty((w, nstep + 1, mujoco.mj_stateSize(m, STATE)))
     sensors = np.empty((w, nstep, m.nsensordata))
     warned = np.empty((w, NWARNING), dtype=bool)
-    step_worlds(handles, nstep, m.nsensordata, states, sensors, warned)
+    if sharing is None:
+        step_worlds(handles, nstep, m.nsensordata, states, sensors, warned)
+    else:
+        sharing.run(lambda k: step_worlds(handles[k:k + 1], nstep, m.nsensordata, states[k:k + 1],
+                                          sensors[k:k + 1], warned[k:k + 1]), w)
     return sensors, states, warned
 
 
