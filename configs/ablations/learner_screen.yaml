@@ -12,7 +12,8 @@
 # exploration variance (a step must end within 1 m of a target: less noise, more precise landings); gru_nearby
 # gives the best arm so far (the GRU actor) the detector too. After gamma_095's screen (111.0, its training
 # episodes 113.4 over the last tenth and still rising): gamma_090 discounts harder still, gru_gamma_095 gives the
-# GRU actor the 0.95 discount.
+# GRU actor the 0.95 discount. After gamma_090's screen (111.9, training 115.0 over the last tenth, +1.4 on the
+# tenth before): gamma_085 discounts harder again, gamma_090_nearby_cov_r5 joins the three best single changes.
 name: learner_screen
 description: >
   IPPO on the thesis task (7 rovers, 140 targets, rich layouts, mixed reward, 100 steps), default recipe
@@ -20,7 +21,8 @@ description: >
   of 10 (coverage_r5); the same with the target detector, the 4 nearest alive targets within 10 m
   (nearby_cov_r5); discount 0.95 instead of 0.99 (gamma_095); exploration variance 0.25 instead of 0.5
   (action_var_025); the GRU actor with the target detector (gru_nearby); discount 0.90 (gamma_090); the GRU actor
-  with discount 0.95 (gru_gamma_095).
+  with discount 0.95 (gru_gamma_095); discount 0.85 (gamma_085); discount 0.90 with the coverage radius 5 m and
+  the target detector (gamma_090_nearby_cov_r5).
 base: ../ippo.yaml
 overrides:
   train.device: cpu
@@ -38,6 +40,9 @@ axes:
       gamma_095: {algo.gamma: 0.95, train.total_samples: 10000000}
       action_var_025: {algo.action_var: 0.25, train.total_samples: 10000000}
       gamma_090: {algo.gamma: 0.9, train.total_samples: 10000000}
+      gamma_085: {algo.gamma: 0.85, train.total_samples: 10000000}
+      gamma_090_nearby_cov_r5: {algo.gamma: 0.9, env.features.coverage_radius: 5.0, env.features.nearby_targets: 4,
+                                train.total_samples: 10000000}
       gru_nearby: {algo.actor_memory: gru, algo.actor_memory_size: 64, algo.bptt_steps: 16,
                    env.features.nearby_targets: 4, train.total_samples: 10000000}
       gru_gamma_095: {algo.actor_memory: gru, algo.actor_memory_size: 64, algo.bptt_steps: 16, algo.gamma: 0.95,
