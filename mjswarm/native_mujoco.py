@@ -3,7 +3,8 @@
 Compiled loops call these on the addresses of MjModel / MjData (``_address``) and of their arrays
 (``ndarray.ctypes.data``), so what they compute is MuJoCo's own, bit for bit, and a loop over many worlds runs
 without the GIL and without the bindings' per-call conversion. Used by the batched LIDAR
-(``sensing/native_rays.py``) and the batched guidance step (``envs/mujoco/native_steps.py``).
+(``sensing/native_rays.py``) and the batched guidance step (``envs/mujoco/native_steps.py``: physics steps and
+the rover pairs that touched).
 """
 
 from __future__ import annotations
@@ -37,6 +38,11 @@ mj_step = types.ExternalFunction("mj_step", types.void(types.intp, types.intp))
 mj_kinematics = types.ExternalFunction("mj_kinematics", types.void(types.intp, types.intp))
 mj_get_state = types.ExternalFunction("mj_getState", types.void(types.intp, types.intp, F64P, types.uint32))
 """(m, d, state, spec): ``mj_getState``."""
+mj_set_state = types.ExternalFunction("mj_setState", types.void(types.intp, types.intp, F64P, types.uint32))
+"""(m, d, state, spec): ``mj_setState``."""
+mj_geom_distance = types.ExternalFunction(
+    "mj_geomDistance", types.float64(types.intp, types.intp, types.int32, types.int32, types.float64, types.intp))
+"""(m, d, geom1, geom2, distmax, fromto (0: NULL)): ``mj_geomDistance``."""
 
 NWARNING = int(mujoco.mjtWarning.mjNWARNING)
 """Entries of ``mjData.warning``: mjWarningStat {int lastinfo; int number} each."""

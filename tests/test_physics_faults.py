@@ -156,7 +156,8 @@ def _screen_reference(world, states: np.ndarray) -> np.ndarray:
 @pytest.mark.parametrize("rover", ["slide", "diffdrive"])
 def test_compiled_fault_screen_flags_what_the_numpy_screen_flags(rover):
     """guidance._may_be_faulty (one compiled pass) flags exactly the worlds the NumPy screen flags: a non-finite
-    value, a runaway rover, one off the map or under the ground, at any physics step."""
+    value, a runaway rover, one off the map or under the ground, at any physics step; the chunk's start state (row
+    0, not a step's) is not looked at."""
     from mjswarm.envs.mujoco.guidance import _may_be_faulty, run_chunk
 
     cfg = EnvConfig(backend="mujoco", num_envs=1, num_agents=3, occupancy="raster")
@@ -186,6 +187,7 @@ def test_compiled_fault_screen_flags_what_the_numpy_screen_flags(rover):
                 batch[a, t, 3 + rovers.qpos[i]] = -rng.uniform(0, 1)
         expected = _screen_reference(world, batch)
         assert not expected[0] and expected.sum() > 10
-        assert np.array_equal(_may_be_faulty(world, batch), expected)
+        start = np.full((len(batch), 1, batch.shape[2]), np.nan)  # row 0: run_chunk's state before the steps
+        assert np.array_equal(_may_be_faulty(world, np.concatenate([start, batch], axis=1)), expected)
     finally:
         env.close()

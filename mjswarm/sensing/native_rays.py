@@ -33,7 +33,7 @@ def cast_worlds(models: np.ndarray, datas: np.ndarray, groups: np.ndarray, exclu
                            excludes[w, c, i], geomid[w, i, c].ctypes, dist[w, i, c].ctypes, 0, nbeam, cutoff)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def any_in_range(positions: np.ndarray, xpos: np.ndarray, rbound: np.ndarray, geom_group: np.ndarray,
                  bodyid: np.ndarray, groups: np.ndarray, exclude: np.ndarray, max_range: float) -> np.ndarray:
     """[N] bool: some geom of ``groups`` not on rover i's excluded body has its centre within planar distance

@@ -22,7 +22,7 @@ import mujoco
 import numba
 import numpy as np
 
-from mjswarm.envs.mujoco.native_steps import NWARNING, STATE, kinematics_worlds, step_worlds
+from mjswarm.envs.mujoco.native_steps import NWARNING, STATE, add_touching_pairs, kinematics_worlds, step_worlds
 from mjswarm.work_sharing import WorkSharing
 
 if TYPE_CHECKING:
@@ -80,7 +80,7 @@ def guide_worlds(worlds: Sequence[World], setpoints: np.ndarray, sharing: WorkSh
     if updates:
         update_controllers(worlds)
     obstacle = np.zeros((e, n_rovers), dtype=bool)
-    touched: list[set[tuple[int, int]]] = [set() for _ in range(e)]
+    pairs = np.zeros((e, n_rovers, n_rovers), dtype=bool)  # [i, j], i < j: rovers i and j touched
     warned = np.zeros((e, NWARNING), dtype=bool)
     faults = [""] * e
     handles = np.stack([w.handles for w in worlds])
@@ -90,12 +90,17 @@ def guide_worlds(worlds: Sequence[World], setpoints: np.ndarray, sharing: WorkSh
         n = min(first._chunk, cfg.substeps - done)
         active = [worlds[i] for i in going]
         sensors, states, chunk_warned = run_chunk(active, handles[going], n, sharing)
-        for a in np.flatnonzero(_may_be_faulty(first, states[:, 1:])):
+        for a in np.flatnonzero(_may_be_faulty(first, states)):
             faults[going[a]] = active[a]._fault(states[a, 1:])
         obstacle[going] |= (sensors[..., index.obstacle_sensors] > 0).any(axis=1)
+        # a shell's contacts minus its obstacle contacts are contacts with other shells
         rover = sensors[..., index.shell_sensors] > sensors[..., index.obstacle_sensors]  # [A, n, N]
-        for a in np.flatnonzero(rover.any(axis=(1, 2))):
-            active[a]._add_rover_pairs(touched[going[a]], sensors[a], states[a, :n])
+        touch = np.flatnonzero(rover.any(axis=(1, 2)))
+        if touch.size:
+            found = pairs[going[touch]]
+            add_touching_pairs(np.stack([active[a].pair_handles for a in touch]), states[touch, :n], rover[touch],
+                               index.rovers.shells, found)
+            pairs[going[touch]] = found
         warned[going] |= chunk_warned  # counted from zero at each chunk's start
         done += n
         if updates:
@@ -105,15 +110,13 @@ def guide_worlds(worlds: Sequence[World], setpoints: np.ndarray, sharing: WorkSh
     kinematics_worlds(handles)  # rays and positions read the end state
     views = [w.views for w in worlds]
     unhealthy = warned.any(axis=1) | _may_be_unhealthy(first, views)
-    agent_contact = np.zeros((e, n_rovers), dtype=bool)
     reasons = faults
     for i in np.flatnonzero(unhealthy):
         if not faults[i]:
             reasons[i] = worlds[i]._health(warned[i])[1]
-    for i in np.flatnonzero([bool(t) for t in touched]):
-        agent_contact[i, [r for pair in touched[i] for r in pair]] = True
     positions = np.stack([v.xpos for v in views])[:, index.rovers.bodies, :2]  # RoverJoints.positions
-    return GuidanceReports(positions, obstacle, agent_contact, np.array([len(t) for t in touched], dtype=np.int64),
+    agent_contact = pairs.any(axis=2) | pairs.any(axis=1)
+    return GuidanceReports(positions, obstacle, agent_contact, pairs.sum(axis=(1, 2)),
                            np.array([bool(r) for r in reasons]), reasons)
 
 
@@ -137,7 +140,8 @@ def run_chunk(worlds: Sequence[World], handles: np.ndarray, nstep: int,
 
 
 def _may_be_faulty(world: World, states: np.ndarray) -> np.ndarray:
-    """[A] bool: which worlds' states [A, T, nstate] ``World._fault`` must look at. A superset of the faulty ones:
+    """[A] bool: which worlds' states after each physics step (``run_chunk``'s states [A, T + 1, nstate] from row
+    1) ``World._fault`` must look at. A superset of the faulty ones:
     a non-finite value, a rover over the runaway speed, off the map or under z = 0; on terrain every world
     (the depth under each world's own heightfield is checked there)."""
     if world.terrain is not None:
@@ -145,18 +149,18 @@ def _may_be_faulty(world: World, states: np.ndarray) -> np.ndarray:
     rovers = world.index.rovers
     z_from = 1 if rovers.free else 2 if rovers.vertical else 0
     w, h = world.map_size if world.map_size is not None else (np.inf, np.inf)
-    return _screen(np.ascontiguousarray(states), rovers.qpos, rovers.dof, world.model.nq, rovers.free, rovers.home,
+    return _screen(states, rovers.qpos, rovers.dof, world.model.nq, rovers.free, rovers.home,
                    z_from, world.cfg.runaway_speed, world.map_size is not None, float(w), float(h))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _screen(states: np.ndarray, qpos: np.ndarray, dof: np.ndarray, nq: int, free: bool, home: np.ndarray,
             z_from: int, runaway: float, on_map: bool, w: float, h: float) -> np.ndarray:
-    """``_may_be_faulty`` in one pass over the states (``RoverJoints.poses_in``'s poses): z_from 0: no height,
-    1: a free joint's z, 2: a vertical slide joint's z above its home."""
+    """``_may_be_faulty`` in one pass over the states from row 1 (``RoverJoints.poses_in``'s poses): z_from 0:
+    no height, 1: a free joint's z, 2: a vertical slide joint's z above its home."""
     out = np.zeros(states.shape[0], dtype=np.bool_)
     for a in range(states.shape[0]):
-        for t in range(states.shape[1]):
+        for t in range(1, states.shape[1]):
             row = states[a, t]
             for k in range(row.shape[0]):
                 if not np.isfinite(row[k]):

@@ -15,7 +15,16 @@ import mujoco
 import numba
 import numpy as np
 
-from mjswarm.native_mujoco import NWARNING, f64_at, i32_at, mj_get_state, mj_kinematics, mj_step
+from mjswarm.native_mujoco import (
+    NWARNING,
+    f64_at,
+    i32_at,
+    mj_geom_distance,
+    mj_get_state,
+    mj_kinematics,
+    mj_set_state,
+    mj_step,
+)
 
 STATE = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
 """What each step's recorded state holds: time, qpos, qvel, act, plugin state."""
@@ -63,3 +72,45 @@ def kinematics_worlds(worlds: np.ndarray) -> None:
     """``mj_kinematics`` of each world of ``worlds`` [W, HANDLES]."""
     for w in range(worlds.shape[0]):
         mj_kinematics(worlds[w, 0], worlds[w, 1])
+
+
+@numba.njit(cache=True, nogil=True)
+def add_touching_pairs(worlds: np.ndarray, states: np.ndarray, touching: np.ndarray, shells: np.ndarray,
+                       pairs: np.ndarray) -> None:
+    """Add to pairs [W, N, N] (i < j) the rover pairs whose shells touched at any step of each world of
+    ``worlds`` [W, 2] (MjModel address, a scratch MjData's address): touching [W, T, N] which rovers touched
+    another rover at step t, states [W, T, nstate] the states the steps started from (what the sensors saw).
+
+    At a step where exactly two rovers touched another they touched each other; where three or more did, MuJoCo's
+    signed geom distance between their shells (``shells`` [N] geom ids) in that state sorts out which of them
+    touched, for the pairs not found yet (a step whose every pair is found already is not posed)."""
+    n = touching.shape[2]
+    for w in range(worlds.shape[0]):
+        m, d = worlds[w, 0], worlds[w, 1]
+        for t in range(touching.shape[1]):
+            count, first, second, unknown = 0, -1, -1, False
+            for i in range(n):
+                if touching[w, t, i]:
+                    count += 1
+                    if first < 0:
+                        first = i
+                    elif second < 0:
+                        second = i
+            if count == 2:
+                pairs[w, first, second] = True
+                continue
+            if count < 2:
+                continue
+            for i in range(n):
+                for j in range(i + 1, n):
+                    if touching[w, t, i] and touching[w, t, j] and not pairs[w, i, j]:
+                        unknown = True
+            if not unknown:
+                continue
+            mj_set_state(m, d, states[w, t].ctypes, STATE)
+            mj_kinematics(m, d)
+            for i in range(n):
+                for j in range(i + 1, n):
+                    if (touching[w, t, i] and touching[w, t, j] and not pairs[w, i, j]
+                            and mj_geom_distance(m, d, shells[i], shells[j], 0.0, 0) < 0):
+                        pairs[w, i, j] = True

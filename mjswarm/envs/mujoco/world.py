@@ -23,7 +23,7 @@ import numpy as np
 
 from mjswarm.envs.mujoco.controller import make_controller
 from mjswarm.envs.mujoco.guidance import GuidanceReport, guide_worlds
-from mjswarm.envs.mujoco.native_steps import STATE, handles
+from mjswarm.envs.mujoco.native_steps import handles
 from mjswarm.envs.mujoco.ray_scene import RayData
 from mjswarm.envs.mujoco.scene import Scene
 from mjswarm.envs.mujoco_config import MujocoConfig
@@ -95,7 +95,9 @@ class World:
         self.handles = handles(m, self.data)
         """The addresses the batched physics steps work on (``native_steps.step_worlds``)."""
         self._scratch = mujoco.MjData(m)
-        """Where the poses of steps with three or more touching rovers are recomputed (never stepped)."""
+        self.pair_handles = np.array([m._address, self._scratch._address], dtype=np.int64)
+        """The model and a scratch MjData (never stepped) where ``native_steps.add_touching_pairs`` poses the
+        steps with three or more touching rovers."""
         d = self.data
         self.views = DataViews(d.qpos, d.qvel, d.xpos, d.xmat)
         """Views into ``data`` that the guidance step reads every step (each binding access makes a new one)."""
@@ -162,36 +164,6 @@ class World:
             self.controller.aim(setpoints)
         else:
             self.controller.set_goal(self.data, setpoints)
-
-    def _add_rover_pairs(self, touched: set[tuple[int, int]], sensors: np.ndarray, states: np.ndarray) -> None:
-        """Add the rover pairs whose shells touched at any of these steps.
-
-        A rover's shell contacts minus its obstacle contacts are contacts with other shells. At a
-        step where exactly two rovers have such contacts they touched each other; where three or
-        more do, MuJoCo's signed geom distance sorts out which of them touched, in the state the
-        step started from (what the sensors saw): exact pairs from two sensors per rover instead
-        of one sensor per pair."""
-        index = self.index
-        rover = sensors[:, index.shell_sensors] > sensors[:, index.obstacle_sensors]  # [nstep, N]
-        if not rover.any():
-            return
-        count = rover.sum(axis=1)
-        for t in np.flatnonzero(count == 2):
-            i, j = np.flatnonzero(rover[t]).tolist()
-            touched.add((i, j))
-        for t in np.flatnonzero(count > 2):
-            self._add_touching(touched, states[t], np.flatnonzero(rover[t]).tolist())
-
-    def _add_touching(self, touched: set[tuple[int, int]], state: np.ndarray, rovers: list[int]) -> None:
-        """Add the pairs among ``rovers`` whose shells penetrate in ``state``."""
-        m, d = self.model, self._scratch
-        mujoco.mj_setState(m, d, state, STATE)
-        mujoco.mj_kinematics(m, d)
-        shells = self.index.rovers.shells
-        for a, i in enumerate(rovers):
-            for j in rovers[a + 1:]:
-                if (i, j) not in touched and mujoco.mj_geomDistance(m, d, shells[i], shells[j], 0.0, None) < 0:
-                    touched.add((i, j))
 
     def _fault(self, states: np.ndarray) -> str:
         """Why the states after each physics step [T, nstate] are diverged physics ('' if they are not)."""
