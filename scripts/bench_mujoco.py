@@ -11,7 +11,8 @@ in turn with the pool: what the cores give to perfectly parallel work at that mo
 can slow each other down), so workers_ceiling_ratio is the most a pool could scale and
 workers_efficiency the pool's share of it;
 workers_diffdrive: the same for the diffdrive rover; threads: the same envs in one process, stepped by
-1, 2, ... physics threads (env.mujoco.workers).
+1, 2, ... physics threads (env.mujoco.workers), and threads_independent their ceiling, timed in turn with them
+as workers_independent is with the pool.
 guidance_steps_per_cpu_s: the same per second of this process's CPU time, the fairer number
 when the machine is shared (see load_average_at_start). Each number is the median of --repeats runs;
 cpu_steal_percent is the time the hypervisor took for other guests meanwhile, and
@@ -26,8 +27,10 @@ step) and replayed, one ``mujoco.rollout`` call per world and guidance step on t
 occupancy, controller, task logic or health checks; env_steps_per_s_beside_physics_only is the batch's own
 env steps/s, timed in turn with the replay, and physics_fraction their ratio (1.0: the environment costs
 nothing beyond its physics).
-threads_efficiency: the physics-thread pool's 2-thread speed-up (threads) as a share of
-workers_ceiling_ratio, what the cores give perfectly parallel work in the same run.
+threads_efficiency: the physics-thread pool's 2-thread speed-up (threads_ratio) as a share of
+threads_ceiling_ratio, what the cores gave perfectly parallel work while the threads were timed (the machine's
+speed drifts by tens of percent within minutes here: a ceiling taken during the process pool's runs, as
+workers_ceiling_ratio is, can differ from the threads' own).
 
     .venv/bin/python scripts/bench_mujoco.py [--steps 200] [--envs 16] [--workers 1 2] [--scaling-steps 300]
                                              [--cpu 0] [--repeats 3]
@@ -139,7 +142,9 @@ def independent_steps_per_s(cfg: EnvConfig, procs: int, steps: int, seed: int = 
     work right now, the ceiling a pool's scaling is read against (a VM's cores can slow each other down)."""
     ctx = multiprocessing.get_context("spawn")
     barrier, queue = ctx.Barrier(procs), ctx.Queue()
-    parts = [to_dict(dataclasses.replace(cfg, num_envs=count, workers=1)) for _, count in shards(cfg.num_envs, procs)]
+    one = dataclasses.replace(cfg.mujoco, workers=1)  # a process of its own runs one physics thread
+    parts = [to_dict(dataclasses.replace(cfg, num_envs=count, workers=1, mujoco=one))
+             for _, count in shards(cfg.num_envs, procs)]
     children = [ctx.Process(target=_independent_shard, args=(part, steps, seed + k, barrier, queue))
                 for k, part in enumerate(parts)]
     with single_threaded_children():  # as the pool's workers run
@@ -328,15 +333,11 @@ def main() -> None:
             result["physics_fraction"][key] = round(env_rate / physics, 3)
         result["rays_per_s"] = round(rays_per_s())
         result["reference_bare_rovers_steps_per_s"] = round(bare_rovers_per_s(args.repeats), 1)
-    def scaling(rover: str, steps: int, **kw: int) -> dict[str, float]:
-        cfgs = [env_config(rover, "raster", args.envs, **{k: w for k in kw}) for w in args.workers]
-        rates = interleaved_steps_per_s(cfgs, steps, args.repeats)
-        return {str(w): round(wall, 1) for w, (wall, _) in zip(args.workers, rates, strict=True)}
-
-    def pool_scaling(rover: str, steps: int) -> tuple[dict[str, float], dict[str, float]]:
-        """The pool's env steps/s per worker count and, taken in turn with them, the same envs in as many
-        independent processes (the ceiling): medians over the repeats."""
-        cfgs = [env_config(rover, "raster", args.envs, workers=w) for w in args.workers]
+    def pool_scaling(rover: str, steps: int, field: str = "workers") -> tuple[dict[str, float], dict[str, float]]:
+        """The env steps/s per count of worker processes (``field`` workers) or physics threads (threads) and,
+        taken in turn with them, the same envs in as many independent processes (the ceiling): medians over
+        the repeats."""
+        cfgs = [env_config(rover, "raster", args.envs, **{field: w}) for w in args.workers]
         pool: dict[str, list[float]] = {str(w): [] for w in args.workers}
         ceiling: dict[str, list[float]] = {str(w): [] for w in args.workers if w > 1}
         envs = [make_env(cfg) for cfg in cfgs]
@@ -356,7 +357,7 @@ def main() -> None:
     result["workers"], result["workers_independent"] = pool_scaling("slide", args.scaling_steps)
     result["workers_diffdrive"], result["workers_diffdrive_independent"] = pool_scaling(
         "diffdrive", max(10, args.scaling_steps // 10))
-    result["threads"] = scaling("slide", args.scaling_steps, threads=1)
+    result["threads"], result["threads_independent"] = pool_scaling("slide", args.scaling_steps, "threads")
     one, most = str(args.workers[0]), str(args.workers[-1])
     result["workers_ratio"] = round(result["workers"][most] / result["workers"][one], 2)
     if most in result["workers_independent"]:
@@ -364,7 +365,8 @@ def main() -> None:
         result["workers_efficiency"] = round(result["workers"][most] / result["workers_independent"][most], 2)
         threads_ratio = result["threads"][most] / result["threads"][one]
         result["threads_ratio"] = round(threads_ratio, 2)
-        result["threads_efficiency"] = round(threads_ratio / result["workers_ceiling_ratio"], 2)
+        result["threads_ceiling_ratio"] = round(result["threads_independent"][most] / result["threads"][one], 2)
+        result["threads_efficiency"] = round(threads_ratio / result["threads_ceiling_ratio"], 2)
     result["workers_setup"] = (
         f"raster occupancy, {args.envs} envs, total env steps/s on {len(os.sched_getaffinity(0))} cores; workers: "
         "processes (env.workers), threads: physics threads in one process (env.mujoco.workers)"

@@ -1,8 +1,9 @@
-"""scripts/bench_mujoco.py's physics-only reference replays the very physics the environment ran."""
+"""scripts/bench_mujoco.py: the physics-only reference replays the physics the environment ran; every key."""
 
 from __future__ import annotations
 
 import importlib
+import sys
 from pathlib import Path
 
 import mujoco
@@ -54,3 +55,25 @@ def test_the_lidar_breakdown_runs(tmp_path, monkeypatch):
     parts = data["target_cast_us"]
     assert set(parts) == {"whole", "fixed_one_beam_all_filtered", "bounding_angles_in_range", "beams_after_the_first"}
     assert parts["whole"] > parts["fixed_one_beam_all_filtered"] > 0
+
+
+@pytest.mark.slow
+def test_the_mujoco_benchmark_prints_every_key(monkeypatch, capsys):
+    """scripts/bench_mujoco.py on a tiny budget: every speed the docs quote, each ratio read against a ceiling
+    timed in turn with it (the threads' own, not the process pool's)."""
+    import json
+
+    monkeypatch.syspath_prepend(str(ROOT / "scripts"))
+    bench = importlib.import_module("bench_mujoco")
+    monkeypatch.setattr(sys, "argv", ["bench_mujoco.py", "--steps", "2", "--envs", "2", "--scaling-steps", "2",
+                                      "--repeats", "1"])
+    bench.main()
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    keys = ("slide_raster", "diffdrive_raster", "terrain_raster", "diffdrive_terrain_raster")
+    assert set(result["physics_fraction"]) == set(keys) and all(result["physics_fraction"][k] > 0 for k in keys)
+    for field in ("workers", "workers_diffdrive", "threads"):
+        assert set(result[field]) == {"1", "2"} and set(result[f"{field}_independent"]) == {"2"}
+    ceiling = result["threads_independent"]["2"] / result["threads"]["1"]
+    assert result["threads_ceiling_ratio"] == pytest.approx(ceiling, abs=0.01)
+    assert result["threads_efficiency"] == pytest.approx(result["threads_ratio"] / result["threads_ceiling_ratio"],
+                                                         abs=0.02)
