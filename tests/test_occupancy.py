@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from mjswarm.envs.kinematic import KinematicSwarmEnv
 from mjswarm.sensing.occupancy import OccupancyRaster, self_channel
@@ -85,3 +86,27 @@ def test_dense_rasters_on_torch_equal_the_sparse_numpy_ones():
     mask = raster.rects(rects, rects_valid)
     assert mask.any()
     np.testing.assert_array_equal(raster.rects(torch.from_numpy(rects), torch.from_numpy(rects_valid)).numpy(), mask)
+
+
+@pytest.mark.parametrize("map_size, cells", [((100.0, 100.0), (100, 100)), ((100.0, 60.0), (50, 80))])
+def test_compiled_disc_counts_equal_the_sparse_cells(map_size, cells):
+    """add_discs on NumPy (one compiled loop) adds and removes exactly the cells ``disc_cells`` gathers, for discs
+    partly off the map, on cell corners and of every size the tasks use, on uint8 and int32 counts."""
+    raster = OccupancyRaster(map_size, cells)
+    rng = np.random.default_rng(0)
+    for trial in range(60):
+        e, m = int(rng.integers(1, 4)), int(rng.integers(1, 40))
+        centres = rng.uniform(-3, 103, (e, m, 2))
+        if trial % 3 == 0:
+            centres = np.round(centres)
+        valid = rng.random((e, m)) < 0.8
+        radius = float(rng.choice([0.5, 1.0, 1.37, 2.5, 4.0]))
+        ei, di = np.nonzero(valid)
+        k, row, col = raster.disc_cells(centres[ei, di], radius)
+        index = (ei[k] * raster.height + row) * raster.width + col
+        for dtype, sign in ((np.uint8, 1), (np.int32, -1)):
+            got = np.full((e, *raster.shape), 7, dtype)
+            raster.add_discs(got, centres, valid, radius, sign)
+            want = np.full((e, *raster.shape), 7, dtype)
+            (np.add if sign > 0 else np.subtract).at(want.reshape(-1), index, 1)
+            np.testing.assert_array_equal(got, want)

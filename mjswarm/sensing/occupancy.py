@@ -5,15 +5,17 @@ target of radius 1 never vanishes on a 1 m grid. Grids are ``[E, 3, H, W]`` uint
 channels (agents, targets, rocks), row index growing with y and column with x. The
 agent-specific "self" channel is made on demand from positions.
 
-The grids are NumPy arrays or, for a device-resident core, torch tensors (``mjswarm.arrays``): on NumPy the
-discs' cells are gathered sparsely (``disc_cells``), elsewhere every disc's window is rasterised densely and
-scattered at once, with nothing that waits on the device (``tests/test_occupancy.py`` checks they agree).
+The grids are NumPy arrays or, for a device-resident core, torch tensors (``mjswarm.arrays``): on NumPy each
+disc's window of cells is tested and counted in one compiled loop (``_scatter_discs``, the test of
+``disc_cells``), elsewhere every disc's window is rasterised densely and scattered at once, with nothing that
+waits on the device (``tests/test_occupancy.py`` checks they agree).
 """
 
 from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 from mjswarm.arrays import add_at, namespace
@@ -68,16 +70,8 @@ class OccupancyRaster:
         """Add (sign=+1) or remove (-1) the footprints of the valid discs to per-cell counts [E, H, W]."""
         if not isinstance(counts, np.ndarray):
             return self._add_discs_dense(counts, centres, valid, radius, sign)
-        env_idx, disc_idx = np.nonzero(valid)
-        if env_idx.size == 0:
-            return
-        k, row, col = self.disc_cells(centres[env_idx, disc_idx], radius)
-        flat = counts.reshape(-1)
-        index = (env_idx[k] * self.height + row) * self.width + col
-        if sign > 0:
-            np.add.at(flat, index, 1)
-        else:
-            np.subtract.at(flat, index, 1)
+        _scatter_discs(counts, np.ascontiguousarray(centres, dtype=np.float64), np.ascontiguousarray(valid),
+                       float(radius), self.cell[0], self.cell[1], int(sign))
 
     def _add_discs_dense(self, counts, centres, valid, radius: float, sign: int) -> None:
         """``add_discs`` with every disc's window of cells rasterised at once: the same overlap test as
@@ -124,3 +118,27 @@ def self_channel(raster: OccupancyRaster, positions: np.ndarray, radius: float) 
     k, row, col = raster.disc_cells(positions.reshape(-1, 2), radius)
     out[k, row, col] = 1
     return out.reshape(e, n, raster.height, raster.width)
+
+
+@numba.njit(cache=True)
+def _scatter_discs(counts: np.ndarray, centres: np.ndarray, valid: np.ndarray, radius: float, cx: float, cy: float,
+                   sign: int) -> None:
+    """``OccupancyRaster.add_discs`` on NumPy: counts [E, H, W] += sign at every cell a valid disc (centres [E, M,
+    2], valid [E, M]) overlaps, by ``disc_cells``' test (touch) in the same floating-point operations."""
+    height, width = counts.shape[1], counts.shape[2]
+    wx = int(math.ceil(2 * radius / cx)) + 1
+    wy = int(math.ceil(2 * radius / cy)) + 1
+    for e in range(valid.shape[0]):
+        for m in range(valid.shape[1]):
+            if not valid[e, m]:
+                continue
+            px, py = centres[e, m, 0], centres[e, m, 1]
+            x0 = int(math.floor((px - radius) / cx))
+            y0 = int(math.floor((py - radius) / cy))
+            for iy in range(max(y0, 0), min(y0 + wy, height)):
+                qy = min(max(py, iy * cy), (iy + 1) * cy)  # the cell's point nearest to the disc centre
+                for ix in range(max(x0, 0), min(x0 + wx, width)):
+                    qx = min(max(px, ix * cx), (ix + 1) * cx)
+                    dx, dy = qx - px, qy - py
+                    if dx * dx + dy * dy < radius * radius:
+                        counts[e, iy, ix] += sign
