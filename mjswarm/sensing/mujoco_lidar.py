@@ -17,7 +17,7 @@ from mjswarm.gl import select_gl_backend
 
 select_gl_backend(strict=False)  # before mujoco is first imported: it binds its GL backend then
 
-from collections.abc import Sequence  # noqa: E402
+from collections.abc import Callable, Sequence  # noqa: E402
 
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
@@ -61,6 +61,10 @@ class RayChannel:
         self.geom_group, self.geom_bodyid = model.geom_group, model.geom_bodyid
 
 
+PosedWorld = tuple[Sequence[RayChannel], "np.ndarray | None"]
+"""A world's channels, posed, and the ground height under each of its rovers (None: flat)."""
+
+
 class RayLidar:
     """Casts every rover's beams, one ``mj_multiRay`` per rover and channel, all of them from one compiled loop
     (``native_rays``); distances are ``inf`` where nothing is hit."""
@@ -83,11 +87,14 @@ class RayLidar:
         height under each rover)."""
         return self.scan_worlds([channels], positions[None], None if ground is None else ground[None])[0]
 
-    def scan_worlds(self, channels: Sequence[Sequence[RayChannel]], positions: np.ndarray,
-                    ground: np.ndarray | None = None, sharing: WorkSharing | None = None) -> np.ndarray:
+    def scan_worlds(self, channels: Sequence[Sequence[RayChannel]] | Callable[[int], PosedWorld],
+                    positions: np.ndarray, ground: np.ndarray | None = None,
+                    sharing: WorkSharing | None = None) -> np.ndarray:
         """[W, N, 3, B]: ``scan`` of W worlds (``channels[w]``, ``positions`` [W, N, 2], ``ground`` [W, N]) in one
-        native call that holds no GIL (``native_rays.cast_worlds``; with ``sharing``, one per world shared out
-        among the threads that scan).
+        native call that holds no GIL (``native_rays.cast_worlds``). ``channels`` may instead be a function that
+        poses world w's channels and returns them with the ground under its rovers (None: flat): with
+        ``sharing`` each world is then posed in the item that casts it, one world per native call shared out
+        among the threads that scan, so one thread's posing overlaps another's casts.
 
         Thread-safe for distinct data: the buffers are per call."""
         w, n = positions.shape[:2]
@@ -96,22 +103,29 @@ class RayLidar:
         datas = np.empty((w, c), dtype=np.intp)
         excludes = np.empty((w, c, n), dtype=np.int32)
         skip = np.zeros((w, c, n), dtype=bool)
-        for k, world in enumerate(channels):
+        origins = np.empty((w, n, 3))
+        origins[..., :2] = positions
+        dist = np.empty((w, n, c, self.num_beams))
+        geomid = np.empty((w, n, c, self.num_beams), dtype=np.int32)
+
+        def pose(k: int) -> None:
+            world, under = channels(k) if callable(channels) else (channels[k], None if ground is None else ground[k])
             for j, ch in enumerate(world):
                 models[k, j], datas[k, j], excludes[k, j] = ch.model_address, ch.data_address, ch.exclude
                 if ch.cull:
                     skip[k, j] = ~any_in_range(positions[k], ch.geom_xpos, ch.geom_rbound, ch.geom_group,
                                                ch.geom_bodyid, self.channel_groups[j], ch.exclude, self.max_range)
-        origins = np.empty((w, n, 3))
-        origins[..., :2] = positions
-        origins[..., 2] = self.beam_height if ground is None else self.beam_height + ground
-        dist = np.empty((w, n, c, self.num_beams))
-        geomid = np.empty((w, n, c, self.num_beams), dtype=np.int32)
-        # flg_static=1: rocks, walls and markers live on the world body
+            origins[k, :, 2] = self.beam_height if under is None else self.beam_height + under
+
+        def cast(lo: int, hi: int) -> None:
+            # flg_static=1: rocks, walls and markers live on the world body
+            cast_worlds(models[lo:hi], datas[lo:hi], self._groups, excludes[lo:hi], skip[lo:hi], origins[lo:hi],
+                        self._vec, self.max_range, geomid[lo:hi], dist[lo:hi])
+
         if sharing is None:
-            cast_worlds(models, datas, self._groups, excludes, skip, origins, self._vec, self.max_range, geomid, dist)
+            for k in range(w):
+                pose(k)
+            cast(0, w)
         else:
-            sharing.run(lambda k: cast_worlds(models[k:k + 1], datas[k:k + 1], self._groups, excludes[k:k + 1],
-                                              skip[k:k + 1], origins[k:k + 1], self._vec, self.max_range,
-                                              geomid[k:k + 1], dist[k:k + 1]), w)
+            sharing.run(lambda k: (pose(k), cast(k, k + 1)), w)
         return np.where(geomid >= 0, dist, np.inf)

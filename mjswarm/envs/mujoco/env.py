@@ -161,11 +161,15 @@ class MujocoSwarmEnv(SwarmEnv):
         return np.concatenate(list(self._pool.map(self._scan_worlds, self._slices())))
 
     def _scan_worlds(self, ids: Iterable[int]) -> np.ndarray:
-        """[len(ids), N, 3, B] scans of the worlds ``ids``, cast in one native call."""
+        """[len(ids), N, 3, B] scans of the worlds ``ids``: each posed, then all cast in one native call (with
+        physics threads: each world posed and cast in an item of work shared among them)."""
         ids = list(ids)
-        views = [self.worlds[i].lidar_view(self.positions[i]) for i in ids]
-        ground = None if views[0].ground is None else np.stack([v.ground for v in views])
-        return self.lidar.scan_worlds([v.channels for v in views], self.positions[ids], ground, self._sharing)
+
+        def posed(k: int) -> tuple[list, np.ndarray | None]:
+            view = self.worlds[ids[k]].lidar_view(self.positions[ids[k]])
+            return view.channels, view.ground
+
+        return self.lidar.scan_worlds(posed, self.positions[ids], sharing=self._sharing)
 
     def _observe_grid(self) -> np.ndarray:
         if self.cfg.occupancy_mode == "raster":
