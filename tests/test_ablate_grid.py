@@ -265,3 +265,19 @@ def test_fidelity_knobs_grid_evaluates_the_ladders_kinematic_policies() -> None:
     tuned = {c.id: c.digest for c in expand(load_grid(root / "fidelity.yaml"))}
     scratch = {c.id: c.digest for c in expand(load_grid(root / "fidelity_scratch.yaml")) if c.id in tuned}
     assert len(scratch) == len(tuned) and all(tuned[k] == v for k, v in scratch.items())
+
+
+def test_discount_detector_grid_reuses_the_default_and_the_screens_seed() -> None:
+    """results/learner_discount_detector reuses learner_memory's default trainings and the screen's seed 0 of its
+    arm (``--reuse``): their digests must agree."""
+    root = Path(__file__).resolve().parents[1] / "configs" / "ablations"
+
+    def trainings(name: str) -> dict[str, str]:
+        return {c.id: c.digest for c in expand(load_grid(root / name)) if c.kind == "train"}
+
+    study, memory, screen = (trainings(f"{n}.yaml") for n in ("learner_discount_detector", "learner_memory",
+                                                               "learner_screen"))
+    default = [k for k in study if "feedforward_10m" in k]
+    assert len(default) == 3 and all(memory.get(k) == study[k] for k in default)
+    arm = "train.kinematic.actor=gamma_090_nearby_cov_r5.s0"
+    assert screen[arm] == study[arm]
