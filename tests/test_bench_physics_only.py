@@ -77,3 +77,22 @@ def test_the_mujoco_benchmark_prints_every_key(monkeypatch, capsys):
     assert result["threads_ceiling_ratio"] == pytest.approx(ceiling, abs=0.01)
     assert result["threads_efficiency"] == pytest.approx(result["threads_ratio"] / result["threads_ceiling_ratio"],
                                                          abs=0.02)
+
+
+@pytest.mark.slow
+def test_the_thread_sections_breakdown_runs():
+    """scripts/thread_sections.py splits a step on 1 and 2 physics threads into its sections and their native
+    calls: every part measured, none negative, the imbalance of the two threads on 2; the calls it wrapped are
+    put back."""
+    from mjswarm.envs.mujoco import guidance
+
+    step_worlds = guidance.step_worlds
+    sys.path.insert(0, str(ROOT / "scripts"))
+    try:
+        sections = importlib.import_module("thread_sections")
+        result = sections.measure(envs=2, steps=3, threads=2)
+    finally:
+        sys.path.remove(str(ROOT / "scripts"))
+    assert guidance.step_worlds is step_worlds
+    assert result["total_s"] > 0 and result["guidance_native_s"] > 0 and result["lidar_native_s"] > 0
+    assert result["serial_s"] >= 0 and "imbalance" in result
