@@ -122,7 +122,7 @@ def test_eval_table_and_summary_show_physics_resets(tmp_path, capsys):
 def test_training_with_resets_every_episode_stops(tmp_path, capsys):
     cfg = load_config(ROOT / "configs" / "default.yaml", [*TINY_RUN, *RESETTING, "train.total_samples=1200",
                                                           "train.tensorboard=false", "train.progress=false"])
-    with pytest.raises(trainer.PhysicsUnstable, match=r"episodes ended in a physics reset.*max_reset_fraction"):
+    with pytest.raises(trainer.PhysicsUnstable, match=r"finished episodes ended in a physics reset.*reset_fraction"):
         trainer.train(cfg, tmp_path / "run")
     with open(tmp_path / "run" / "metrics.csv", newline="") as f:
         rows = list(csv.DictReader(f))
@@ -191,3 +191,24 @@ def test_compiled_fault_screen_flags_what_the_numpy_screen_flags(rover):
         assert np.array_equal(_may_be_faulty(world, np.concatenate([start, batch], axis=1)), expected)
     finally:
         env.close()
+
+
+def test_one_tipped_rover_in_a_short_iteration_does_not_stop_training(tmp_path):
+    """The physics check judges the last finished episodes together: one reset among them (an iteration of a slow
+    rung may finish a single episode) is under the limit, a window over it stops the run, and before the window
+    is full only episodes that all reset do."""
+    from collections import deque
+
+    cfg = load_config(None, [*TINY_RUN, *MUJOCO])
+    recent: deque[bool] = deque(maxlen=trainer.RESET_WINDOW)
+    ok, reset = {"physics_resets": 0}, {"physics_resets": 1}
+    last = tmp_path / "last.pt"
+    trainer._check_physics(cfg, None, recent, [reset], 1, last)  # 1 of 1, but too few to judge
+    trainer._check_physics(cfg, None, recent, [ok] * 18, 2, last)
+    trainer._check_physics(cfg, None, recent, [reset], 3, last)  # 2 of the last 20
+    with pytest.raises(trainer.PhysicsUnstable, match=r"5 of the last 20 finished episodes"):
+        trainer._check_physics(cfg, None, recent, [reset] * 4, 4, last)  # the window drops 1 reset, 3 fine
+    early: deque[bool] = deque(maxlen=trainer.RESET_WINDOW)
+    trainer._check_physics(cfg, None, early, [reset, reset], 1, last)
+    with pytest.raises(trainer.PhysicsUnstable, match=r"3 of the last 3 finished episodes"):
+        trainer._check_physics(cfg, None, early, [reset], 2, last)

@@ -95,8 +95,8 @@ class MujocoConfig:
     runaway_speed: float = 50.0
     """A rover faster than this (m/s) counts as diverged physics; its environment is reset."""
     max_reset_fraction: float = 0.2
-    """Training stops with an error when more of an iteration's finished episodes than this fraction ended in
-    a physics reset (1.0: never stop)."""
+    """Training stops with an error when more of the last 20 finished episodes than this fraction ended in a
+    physics reset (before 20 have finished: when 3 or more have and every one did; 1.0: never stop)."""
     workers: int = 1
     """Threads that step environments' physics in parallel (each world's rollout calls release the GIL)."""
     world: World = "flat"

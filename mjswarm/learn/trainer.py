@@ -28,6 +28,7 @@ import os
 import random
 import sys
 import time
+from collections import deque
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -93,22 +94,37 @@ def _drop_discarded_best(best: Path, counters: dict[str, Any]) -> None:
 
 
 class PhysicsUnstable(TrainingDiverged):
-    """Too many of an iteration's episodes ended in a physics reset."""
+    """Too many of the last finished episodes ended in a physics reset."""
 
 
-def _check_physics(cfg: Config, env: Any, episodes: list[dict], iteration: int, last: Path) -> None:
+RESET_WINDOW = 20
+"""Finished episodes the physics check judges together: an iteration of a slow rung finishes one or two, and one
+rover that tips over on rough ground would otherwise read as 100% resets."""
+EARLY_EPISODES = 3
+"""Before a window is full, this many finished episodes that all reset stop the run (physics broken from the
+start)."""
+
+
+def _check_physics(cfg: Config, env: Any, recent: deque[bool], episodes: list[dict], iteration: int,
+                   last: Path) -> None:
+    """Add the iteration's finished ``episodes`` to ``recent`` (whether each ended in a physics reset, the last
+    ``RESET_WINDOW``) and stop the run when more of them than ``env.mujoco.max_reset_fraction`` reset: judged once
+    the window is full, or earlier once ``EARLY_EPISODES`` or more are in it and every one reset."""
     if not episodes or cfg.env.backend != "mujoco":
         return
     limit = cfg.env.mujoco.max_reset_fraction
-    resets = sum(e.get("physics_resets", 0) > 0 for e in episodes)
-    if resets / len(episodes) > limit:
-        reason = next((r for r in getattr(env, "last_unstable_reasons", []) if r), "unknown")
-        kept = f"last good checkpoint kept: {last}" if last.exists() else "no checkpoint was written yet"
-        raise PhysicsUnstable(
-            f"iteration {iteration}: {resets} of {len(episodes)} episodes ended in a physics reset (last reason: "
-            f"{reason}), more than env.mujoco.max_reset_fraction={limit}; check env.mujoco (masses, gains, timestep); "
-            f"stopping ({kept})"
-        )
+    recent.extend(e.get("physics_resets", 0) > 0 for e in episodes)
+    resets, seen = sum(recent), len(recent)
+    judged = seen == recent.maxlen or (seen >= EARLY_EPISODES and resets == seen)
+    if not judged or resets / seen <= limit:
+        return
+    reason = next((r for r in getattr(env, "last_unstable_reasons", []) if r), "unknown")
+    kept = f"last good checkpoint kept: {last}" if last.exists() else "no checkpoint was written yet"
+    raise PhysicsUnstable(
+        f"iteration {iteration}: {resets} of the last {seen} finished episodes ended in a physics reset (last "
+        f"reason: {reason}), more than env.mujoco.max_reset_fraction={limit}; check env.mujoco (masses, gains, "
+        f"timestep); stopping ({kept})"
+    )
 
 
 def train(cfg: Config, run_dir: str | Path, resume: bool = False,
@@ -226,6 +242,9 @@ class TrainingRun:
         self.obs = self._restore_env(data)
         self.restarts = WorkerRestarts(cfg.train.max_worker_restarts, cfg.train.seed, self.counters["worker_restarts"])
         self.best_pending: tuple | None = None  # best.pt is written with last.pt: never from a discarded iteration
+        self.recent_resets: deque[bool] = deque(maxlen=RESET_WINDOW)
+        """Whether each of the last finished episodes ended in a physics reset (``_check_physics``; a resumed run
+        starts it empty: it only decides when to stop)."""
         self.log = RunLog(cfg, run_dir, self.counters, resume, kind.update_stats)
 
     # ------------------------------------------------------------------ start
@@ -345,7 +364,7 @@ class TrainingRun:
         """An iteration's row, physics check, best and periodic checkpoints, video and memory release."""
         cfg, counters = self.cfg, self.counters
         row = self.log.iteration(counters, episodes, stats, per_iter, dt, iteration_restarts)
-        _check_physics(cfg, self.env, episodes, counters["iteration"], self.last)
+        _check_physics(cfg, self.env, self.recent_resets, episodes, counters["iteration"], self.last)
         if episodes and row[self.scenario.primary] > counters["best"]:
             counters["best"] = row[self.scenario.primary]
             self.best_pending = (copy.deepcopy(self.learner.state_dict()), dict(counters), self.env_state())
