@@ -22,7 +22,7 @@ from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.mujoco import scene as scene_module
 from mjswarm.envs.mujoco.ground import SINK
 from mjswarm.envs.mujoco.scene import build_scene
-from mjswarm.envs.terrain import Terrain, generate_terrain
+from mjswarm.envs.terrain import Terrain, generate_terrain, surface_height
 from mjswarm.envs.terrain_config import TerrainConfig
 from mjswarm.layout import LayoutConfig, LayoutGenerator
 
@@ -97,6 +97,21 @@ def test_height_at_matches_mujoco_heightfield():
     hits = [20.0 - mujoco.mj_ray(model, data, np.array([x, y, 20.0]), np.array([0, 0, -1.0]), ground, 1, -1, geomid,
                                  None) for x, y in pts]
     np.testing.assert_allclose(hits, scene.terrain.height_at(pts), atol=1e-4)
+
+
+def test_surface_height_over_worlds_is_each_terrains_height_at():
+    """The batched form (one grid per world, NumPy and torch: the warp mast plane's) reads each world's own ground
+    exactly as its ``Terrain.height_at``, points off the map clamped to its edge."""
+    import torch
+
+    terrains = [generate_terrain(layout, terrain_config().mujoco.terrain) for layout in layouts(3)]
+    heights = np.stack([t.heights for t in terrains])
+    xy = np.random.default_rng(1).uniform(-5, 105, (3, 50, 2))
+    expected = np.stack([t.height_at(xy[i]) for i, t in enumerate(terrains)])
+    np.testing.assert_array_equal(surface_height(heights, terrains[0].spacing, xy), expected)
+    on_torch = surface_height(torch.as_tensor(heights), terrains[0].spacing, torch.as_tensor(xy))
+    np.testing.assert_array_equal(on_torch.numpy(), expected)
+    assert len({float(t.heights.std()) for t in terrains}) == 3  # three different grounds
 
 
 @pytest.mark.parametrize("setting, field", [

@@ -10,15 +10,8 @@ import pytest
 from mjswarm.config import load_config
 from mjswarm.envs import make_env
 from mjswarm.envs.mujoco.scene import build_scene
-from mjswarm.typedconfig import ConfigError
 
 SETS = ["env.num_envs=4", "env.occupancy_grid=false", "algo.name=ippo", "env.occupancy=raster"]
-
-
-def test_warp_terrain_takes_the_ground_relative_lidar_only() -> None:
-    with pytest.raises(ConfigError, match=r"env\.mujoco\.terrain\.lidar.*ground_relative"):
-        load_config("configs/mujoco/terrain.yaml", [*SETS, "env.backend=warp", "env.mujoco.terrain.lidar=mast_plane"])
-    load_config("configs/mujoco/diffdrive_terrain.yaml", [*SETS, "env.backend=warp"])
 
 
 @pytest.mark.parametrize("config", ["configs/mujoco/slide.yaml", "configs/mujoco/diffdrive.yaml"])
@@ -111,6 +104,30 @@ def test_warp_on_terrain_follows_the_mujoco_backend(rover: str) -> None:
             assert off.mean() <= 0.005, f"{off.sum()} of {off.size} beams of rovers within 1 cm differ by > 0.01"
         np.testing.assert_array_equal(warp_env.targets_alive, mujoco_env.targets_alive)
     for env in (mujoco_env, warp_env):
+        env.close()
+
+
+@pytest.mark.slow
+def test_the_mast_plane_reads_what_the_mujoco_backends_does() -> None:
+    """``env.mujoco.terrain.lidar=mast_plane`` on warp casts in the physics' worlds, heightfield in the obstacle
+    channel, from ``beam_height`` above each rover's ground: the same scans as the mujoco backend's mast plane at a
+    reset and over 3 guidance steps of the slide rover (within 0.01 per beam), terrain read as obstacle included."""
+    sets = [*SETS, "env.mujoco.terrain.lidar=mast_plane", "env.mujoco.terrain.hill_height=1.5"]
+    mujoco_env, warp_env = _pair("configs/mujoco/terrain.yaml", sets)
+    assert warp_env.mirror is None
+    om, ow = mujoco_env.reset(5), warp_env.reset(5)
+    np.testing.assert_allclose(ow.lidar, om.lidar, atol=0.01)
+    flat = make_env(load_config("configs/mujoco/terrain.yaml", SETS).env)  # the ground-relative scan, same poses
+    hills = np.abs(flat.reset(5).lidar - om.lidar) > 0.01
+    assert hills.any(), "no beam reads the terrain: the test would not see the heightfield missing"
+    rng = np.random.default_rng(1)
+    for _ in range(3):
+        actions = rng.uniform(-1, 1, (4, 7, 2))
+        rm, rw = mujoco_env.step(actions), warp_env.step(actions)
+        assert np.linalg.norm(warp_env.positions - mujoco_env.positions, axis=-1).max() <= 0.05
+        np.testing.assert_allclose(rw.obs.lidar, rm.obs.lidar, atol=0.01)
+        np.testing.assert_array_equal(warp_env.targets_alive, mujoco_env.targets_alive)
+    for env in (mujoco_env, warp_env, flat):
         env.close()
 
 

@@ -160,10 +160,6 @@ class EnvConfig:
                 (self.workers == 1 and self.ray is None, "env.workers", "a device-resident state is one process"),
             ):
                 require(ok, name, what)
-        if self.backend == "warp" and self.mujoco.world == "terrain":
-            require(self.mujoco.terrain.lidar == "ground_relative", "env.mujoco.terrain.lidar",
-                    f"warp casts the LIDAR in a flat mirror of each world (allowed: ['ground_relative']), got "
-                    f"{self.mujoco.terrain.lidar!r}: use env.backend=mujoco for the mast plane")
         if self.backend != "kinematic" and self.mujoco.world == "terrain":
             self.mujoco.terrain.check_map(self.layout.map_size)
         SCENARIOS[self.scenario].check_env(self)

@@ -1,4 +1,4 @@
-"""Procedural Mars-like terrain: a seeded heightfield over a layout's map, in NumPy only.
+"""Procedural Mars-like terrain: a seeded heightfield over a layout's map, drawn in NumPy.
 
 ``generate_terrain(layout, cfg)`` sums three parts on a grid of ``cfg.resolution`` spacing covering
 [0, w] x [0, h] and clears the ground around every rover start:
@@ -26,9 +26,11 @@ from __future__ import annotations
 import hashlib
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from mjswarm.arrays import namespace
 from mjswarm.envs.terrain_config import TerrainConfig
 from mjswarm.layout import Layout
 
@@ -38,6 +40,33 @@ ROUGHNESS_LONGEST = 4.0
 """Longest roughness wavelength (m); longer undulations belong to the hills."""
 APRON_WIDTH = 0.4
 """Width of a crater's ejecta apron outside the rim, in rim radii (the e-folding of its Gaussian)."""
+
+
+def surface_height(heights: Any, spacing: tuple[float, float], xy: Any) -> Any:
+    """Height under points ``xy`` of a grid of ``heights`` sampled ``spacing`` = (dx, dy) apart, on MuJoCo's
+    heightfield triangles (each cell split along its (r, c)-(r + 1, c + 1) diagonal), points clamped to the grid.
+    ``heights`` [rows, cols] with ``xy`` [..., 2], or one grid per world [W, rows, cols] with ``xy`` [W, K, 2]; NumPy
+    or torch (``mjswarm.arrays``), so the warp backend's mast-plane LIDAR reads each world's ground on the device."""
+    xp = namespace(heights, xy)
+    rows, cols = heights.shape[-2:]
+    dx, dy = spacing
+    fx = xp.clip(xy[..., 0] / dx, 0.0, float(cols - 1))
+    fy = xp.clip(xy[..., 1] / dy, 0.0, float(rows - 1))
+    c = xp.astype(xp.clip(fx, 0.0, float(cols - 2)), xp.int64)  # the last cell holds the far edge
+    r = xp.astype(xp.clip(fy, 0.0, float(rows - 2)), xp.int64)
+    u, v = fx - c, fy - r
+    if heights.ndim == 2:
+        def at(rr: Any, cc: Any) -> Any:
+            return heights[rr, cc]
+    else:
+        world = xp.arange(heights.shape[0], device=heights.device)[:, None]
+
+        def at(rr: Any, cc: Any) -> Any:
+            return heights[world, rr, cc]
+    z00, z01, z10, z11 = at(r, c), at(r, c + 1), at(r + 1, c), at(r + 1, c + 1)
+    lower = z00 + u * (z01 - z00) + v * (z11 - z01)  # u >= v: triangle (r,c) (r,c+1) (r+1,c+1)
+    upper = z00 + v * (z10 - z00) + u * (z11 - z10)  # u < v: triangle (r,c) (r+1,c) (r+1,c+1)
+    return xp.where(u >= v, lower, upper)
 
 
 @dataclass(frozen=True)
@@ -64,19 +93,7 @@ class Terrain:
 
     def height_at(self, xy: np.ndarray) -> np.ndarray:
         """Ground height under points ``xy`` [..., 2] (clamped to the map), on MuJoCo's triangles."""
-        xy = np.asarray(xy, dtype=np.float64)
-        h = self.heights
-        rows, cols = h.shape
-        dx, dy = self.spacing
-        fx = np.clip(xy[..., 0] / dx, 0.0, cols - 1)
-        fy = np.clip(xy[..., 1] / dy, 0.0, rows - 1)
-        c = np.minimum(fx.astype(np.int64), cols - 2)
-        r = np.minimum(fy.astype(np.int64), rows - 2)
-        u, v = fx - c, fy - r
-        z00, z01, z10, z11 = h[r, c], h[r, c + 1], h[r + 1, c], h[r + 1, c + 1]
-        lower = z00 + u * (z01 - z00) + v * (z11 - z01)  # u >= v: triangle (r,c) (r,c+1) (r+1,c+1)
-        upper = z00 + v * (z10 - z00) + u * (z11 - z10)  # u < v: triangle (r,c) (r+1,c) (r+1,c+1)
-        return np.where(u >= v, lower, upper)
+        return surface_height(self.heights, self.spacing, np.asarray(xy, dtype=np.float64))
 
     def span(self, lo: np.ndarray, hi: np.ndarray) -> tuple[float, float]:
         """(lowest, highest) ground over the rectangle [lo, hi] (x, y corners): the extremes of the samples

@@ -14,7 +14,8 @@ excluding its own rover). The task rules stay in the core.
 Supported: both rovers (the diffdrive rover's go-to-goal controller computes its commands over every world at
 once before each control period, as ``guidance.update_controllers`` does), on flat ground and on terrain
 (``warp_terrain.py``: each world on its own heightfield, the ground-relative LIDAR cast in a flat mirror of the
-worlds). Not yet: the mast-plane LIDAR, the rendered occupancy (the raster serves). Checkpoints keep every world's
+worlds, or the mast plane in the physics' own worlds from each rover's ground). Not yet: the rendered occupancy
+(the raster serves). Checkpoints keep every world's
 integration state (``PHYSICS``), so a training on it resumes.
 
 With ``env.device`` a torch device, the core's state lives there too and every hook reads and
@@ -39,12 +40,12 @@ from mjswarm.envs.core import GuidanceOutcome, SwarmEnv
 from mjswarm.envs.mujoco.controller import make_controller
 from mjswarm.envs.mujoco.env import flat_config
 from mjswarm.envs.mujoco.scene import build_scene
-from mjswarm.envs.terrain import Terrain
+from mjswarm.envs.terrain import Terrain, surface_height
 from mjswarm.envs.warp_contacts import ContactFlags
 from mjswarm.envs.warp_terrain import FlatMirror, TerrainPool, add_heightfields, zero_terrain
 from mjswarm.layout import Layout
 from mjswarm.sensing.lidar import beam_directions
-from mjswarm.sensing.mujoco_lidar import CHANNEL_GROUPS
+from mjswarm.sensing.mujoco_lidar import CHANNEL_GROUPS, MAST_PLANE_GROUPS
 
 PARK_Z = -50.0
 """Height of parked geoms (unused rock slots, collected markers): below the ground, out of beams and contacts."""
@@ -127,7 +128,13 @@ class WarpSwarmEnv(SwarmEnv):
         """Each world's terrain (None: flat ground)."""
         self.mirror = None
         """The flat worlds the ground-relative LIDAR casts in (None: it casts in the physics' own worlds)."""
-        if on_terrain:
+        self.mast_plane = on_terrain and self.mj.terrain.lidar == "mast_plane"
+        """The LIDAR casts in the physics' worlds, heightfield included, from ``beam_height`` above each rover's own
+        ground (``_ground``), as the mujoco backend's mast plane does."""
+        level = zero_terrain(capacity.map_size, cfg) if on_terrain else None
+        self._ground_grid = None if level is None else (level.heights.shape, level.spacing)
+        """The terrain grid's (rows, cols) and (dx, dy): every world's, as its heightfield's."""
+        if on_terrain and not self.mast_plane:
             flat = build_scene(capacity, flat_config(cfg))
             self.mirror = FlatMirror(wp, mjw, flat.model, flat.index, e)
         self.scratch = mujoco.MjData(mjm)
@@ -215,6 +222,8 @@ class WarpSwarmEnv(SwarmEnv):
                 terrain = self.pool.terrain(layout)
                 first = batches[0]
                 self.pool.write(i, terrain, layout, first.geom_xpos, first.size, first.aabb, first.rbound)
+                if self.mast_plane:
+                    self._ground[i] = self._ground.new_tensor(terrain.heights)
             if each_world is not None:
                 each_world(int(i), terrain)
             if hide_collected:
@@ -370,7 +379,11 @@ class WarpSwarmEnv(SwarmEnv):
         self._act_t = torch.as_tensor(ctl.act, device=device) if getattr(ctl, "ramped", False) else None
         self._marker_views = [wp.to_torch(data.geom_xpos) for data in self._datas]
         """Where collected markers are parked: the physics' static poses and the mirror's."""
-        self._groups = [vec6(*[int(v) for v in g]) for g in CHANNEL_GROUPS]
+        self._groups = [vec6(*[int(v) for v in g]) for g in (MAST_PLANE_GROUPS if self.mast_plane else CHANNEL_GROUPS)]
+        self._ground = None
+        """Each world's terrain heights [E, rows, cols] (float64, where the physics runs), under the mast plane."""
+        if self.mast_plane:
+            self._ground = torch.zeros((self.num_envs, *self._ground_grid[0]), dtype=torch.float64, device=device)
         cast_in = self.index if self.mirror is None else self.mirror.index
         self._exclude = [wp.array(np.repeat(cast_in.rovers.bodies, b).astype(np.int32), dtype=int),
                          wp.array(np.full(n * b, -1, dtype=np.int32), dtype=int)]
@@ -386,6 +399,9 @@ class WarpSwarmEnv(SwarmEnv):
         n, b = self.num_agents, self._beams
         xy = self._views["xpos"][:, self._bodies_t, :2]
         self._pnt_t[..., :2] = xy.repeat_interleave(b, dim=1)
+        if self._ground is not None:  # the mast plane: beam_height above the ground under each rover
+            under = surface_height(self._ground, self._ground_grid[1], xy.double())
+            self._pnt_t[..., 2] = (self.mj.beam_height + under).repeat_interleave(b, dim=1).to(self._pnt_t.dtype)
         model, data = self.model, self.data
         if self.mirror is not None:  # the ground-relative LIDAR: the flat world at the same x, y and headings
             xmat = self._views["xmat"][:, self._bodies_t]
