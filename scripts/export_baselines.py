@@ -11,7 +11,9 @@ to ``OUT/policies/<task>_<algo>_s<seed>.pt`` and writes ``OUT/manifest.json``::
                "curve_flat": {...}}]}
 
 ``command`` is the ``mjswarm-train`` call that trains the same run outside the grid; each eval's
-``command`` the ``mjswarm-eval`` call that reproduces its number. ``curve_flat`` compares the
+``command`` the ``mjswarm-eval`` call that reproduces its number. ``eval.kinematic_unseen`` runs that call itself
+(``--check-seed``, the task's protocol otherwise): layouts of an evaluation seed no study or table had used when the
+policies were exported, a check that the grid's own seed was not where a recipe was chosen. ``curve_flat`` compares the
 training curve's last tenth with the tenth before it, as every grid report's "change over the last
 10%" column does, so a reader sees whether it had flattened. Also writes ``OUT/baselines.md``, the table of
 those numbers.
@@ -22,7 +24,9 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
+import subprocess
 import sys
+import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -85,11 +89,33 @@ def flatness(curve: list[dict[str, Any]]) -> dict[str, float]:
     return {"last_tenth": last, "previous_tenth": before, "change": last - before}
 
 
-def main() -> None:
+def shown(path: Path) -> str:
+    """``path`` as the commands and the manifest name it: from the repository's root where it lies inside it."""
+    return str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else str(path)
+
+
+def unseen_check(policy: Path, seed: int) -> dict[str, Any]:
+    """``policy`` on the thesis_rich task's protocol (100 episodes) with evaluation seed ``seed``, by the
+    ``mjswarm-eval`` command the result records."""
+    command = f"mjswarm-eval {shown(policy)} --task {TASK} --seed {seed}"
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "eval.json"
+        subprocess.run([str(Path(sys.executable).with_name("mjswarm-eval")), *command.split()[1:], "--json", str(out)],
+                       cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
+        data = json.loads(out.read_text())
+    summary = data["summary"]["targets_explored"]
+    return {"targets_explored": round(summary["mean"], 2), "ci95": round(summary["ci95"], 2),
+            "episodes": data["meta"]["episodes"], "command": command}
+
+
+def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--grid", default="configs/ablations/baselines.yaml")
     p.add_argument("--out", default="results/baselines", help="the grid's output directory (mjswarm-ablate --out)")
-    args = p.parse_args()
+    p.add_argument("--check-seed", type=int, default=None,
+                   help="also evaluate every policy on the task's protocol with this evaluation seed (layouts never "
+                        "used before: eval.kinematic_unseen)")
+    args = p.parse_args(argv)
     grid = load_grid(ROOT / args.grid)
     out = ROOT / args.out
     store = CellStore(out)
@@ -119,53 +145,65 @@ def main() -> None:
             env = ev.config["env"]
             evals[backend] = {
                 "targets_explored": round(mean, 2), "ci95": round(ci, 2), "episodes": len(values),
-                "command": (f"mjswarm-eval {target.relative_to(ROOT)} --episodes {ev.episodes} --seed {ev.eval_seed} "
+                "command": (f"mjswarm-eval {shown(target)} --episodes {ev.episodes} --seed {ev.eval_seed} "
                             f"--agents {env['num_agents']} --targets {env['layout']['num_targets']} "
                             f"--steps {env['max_steps']} --layout {env['layout']['mode']} --backend {backend}"),
             }
+        if args.check_seed is not None:
+            evals["kinematic_unseen"] = unseen_check(target, args.check_seed)
         runs.append({
-            "task": TASK, "algo": algo, "seed": seed, "checkpoint": str(target.relative_to(ROOT)),
+            "task": TASK, "algo": algo, "seed": seed, "checkpoint": shown(target),
             "agent_samples": int(rec["result"]["samples"]), "wall_s": round(float(rec["result"]["train_wall_s"]), 1),
             "command": train_command(algo, cell.config), "eval": evals,
             "curve_flat": {k: round(v, 4) for k, v in flatness(rec["result"]["curve"]).items()},
         })
     (out / "manifest.json").write_text(json.dumps({"runs": runs}, indent=1) + "\n")
-    write_table(out / "baselines.md", runs, grid)
+    command = (out / "command.txt").read_text().strip() if (out / "command.txt").exists() else "mjswarm-ablate"
+    write_table(out / "baselines.md", runs, grid, args.grid, command)
     print(f"{len(runs)} policies -> {out / 'manifest.json'}", file=sys.stderr)
 
 
-def write_table(path: Path, runs: list[dict[str, Any]], grid: Any) -> None:
+COLUMNS = {"kinematic": "targets (kinematic)", "kinematic_unseen": "targets (kinematic, unseen layouts)",
+           "mujoco": "targets (mujoco)"}
+"""The table's evaluation columns, by their key in a run's ``eval``; a column none of the runs has is left out."""
+
+
+def write_table(path: Path, runs: list[dict[str, Any]], grid: Any, grid_file: str, command: str) -> None:
+    keys = [k for k in COLUMNS if any(k in r["eval"] for r in runs)]
+    unseen = next((r["eval"]["kinematic_unseen"]["command"] for r in runs if "kinematic_unseen" in r["eval"]), None)
     lines = [
         "# Baselines: default MAPPO and default IPPO on the thesis task",
         "",
-        "Written by `scripts/export_baselines.py` from the grid `configs/ablations/baselines.yaml`"
-        f" (`{(ROOT / 'results' / 'baselines' / 'command.txt').read_text().strip()}`).",
+        f"Written by `scripts/export_baselines.py` from the grid `{grid_file}` (`{command}`).",
         f"Evaluation: {grid.budgets.eval_episodes} deterministic episodes per policy on rich layouts of evaluation "
-        f"seed {grid.budgets.eval_seed}, never used in training. `flat`: mean training targets (stochastic policy) "
-        "over the last tenth of the training minus the tenth before it.",
+        f"seed {grid.budgets.eval_seed}, never used in training"
+        + (f"; unseen layouts: the same protocol on an evaluation seed no study had used (`{unseen}`)" if unseen
+           else "")
+        + ". `flat`: mean training targets (stochastic policy) over the last tenth of the training minus the tenth "
+        "before it.",
         "",
-        "| algo | seed | agent-samples | train wall s | targets (kinematic) | targets (mujoco) | flat |",
-        "| --- | --- | --- | --- | --- | --- | --- |",
+        "| algo | seed | agent-samples | train wall s | " + " | ".join(COLUMNS[k] for k in keys) + " | flat |",
+        "| --- " * (5 + len(keys)) + "|",
     ]
     for r in runs:
         cols = []
-        for backend in ("kinematic", "mujoco"):
-            e = r["eval"].get(backend)
+        for key in keys:
+            e = r["eval"].get(key)
             cols.append(f"{e['targets_explored']:.1f} ± {e['ci95']:.1f}" if e else "n/a")
-        lines.append(f"| {r['algo']} | {r['seed']} | {r['agent_samples']:,} | {r['wall_s']:.0f} | {cols[0]} "
-                     f"| {cols[1]} | {r['curve_flat']['change']:+.1f} |")
-    lines += ["", "Mean over seeds (± 95% CI over the 3 seed means, Student t):", "",
-              "| algo | seeds | targets (kinematic) | targets (mujoco) | train wall s |",
-              "| --- | --- | --- | --- | --- |"]
+        lines.append(f"| {r['algo']} | {r['seed']} | {r['agent_samples']:,} | {r['wall_s']:.0f} | "
+                     + " | ".join(cols) + f" | {r['curve_flat']['change']:+.1f} |")
+    lines += ["", "Mean over seeds (± 95% CI over the seed means, Student t):", "",
+              "| algo | seeds | " + " | ".join(COLUMNS[k] for k in keys) + " | train wall s |",
+              "| --- " * (3 + len(keys)) + "|"]
     for algo in dict.fromkeys(r["algo"] for r in runs):
         mine = [r for r in runs if r["algo"] == algo]
         cols = []
-        for backend in ("kinematic", "mujoco"):
-            vals = [r["eval"][backend]["targets_explored"] for r in mine if backend in r["eval"]]
-            m, ci = mean_ci95(vals)
+        for key in keys:
+            vals = [r["eval"][key]["targets_explored"] for r in mine if key in r["eval"]]
+            m, ci = mean_ci95(vals) if vals else (0.0, 0.0)
             cols.append(f"{m:.1f} ± {ci:.1f}" if vals else "n/a")
         wall = np.mean([r["wall_s"] for r in mine])
-        lines.append(f"| {algo} | {len(mine)} | {cols[0]} | {cols[1]} | {wall:.0f} |")
+        lines.append(f"| {algo} | {len(mine)} | " + " | ".join(cols) + f" | {wall:.0f} |")
     lines += ["", "Training curves (mean ± std over seeds, against agent-samples and wall seconds): "
               "[training_curves.png](training_curves.png); the grid's full report: [report.md](report.md).", ""]
     path.write_text("\n".join(lines))

@@ -62,3 +62,42 @@ def test_policy_files_are_actor_only(tmp_path: Path):
     for run in RUNS:
         data = torch.load(ROOT / run["checkpoint"], weights_only=True)
         assert data["format"] == POLICY_FORMAT and "learner" not in data
+
+
+@pytest.mark.slow
+def test_export_writes_policies_manifest_and_an_unseen_check(tmp_path: Path, monkeypatch: pytest.MonkeyPatch):
+    """scripts/export_baselines.py over a tiny grid trained by mjswarm-ablate: the actor-only policy, a manifest
+    whose train command, curve flatness and evaluations are filled in, the unseen-layout check run by the command it
+    records, and the table read back."""
+    import sys
+
+    import yaml
+
+    from mjswarm.cli.ablate import main as ablate_main
+
+    tiny = {"env.num_envs": 2, "env.num_agents": 3, "env.max_steps": 12, "env.occupancy_grid": False,
+            "algo.name": "ippo", "algo.batch_size": 72, "algo.minibatches": 1, "train.device": "cpu",
+            "train.checkpoint_every": 5}
+    grid = {"name": "tiny_baselines", "description": "tiny export test", "base": str(ROOT / "configs/ippo.yaml"),
+            "overrides": tiny, "train_backends": ["kinematic"], "eval_backends": ["kinematic"], "seeds": [0],
+            "axes": [{"name": "algo", "stage": "train", "values": {"ippo": {}}}],
+            "budgets": {"train_samples": 1800, "eval_episodes": 2, "eval_num_envs": 2, "eval_seed": 7}}
+    path, out = tmp_path / "grid.yaml", tmp_path / "out"
+    path.write_text(yaml.safe_dump(grid, sort_keys=False))
+    monkeypatch.setattr(sys, "argv", ["mjswarm-ablate", str(path), "--out", str(out), "--workers", "1"])
+    assert ablate_main() == 0
+    monkeypatch.syspath_prepend(str(ROOT / "scripts"))
+    import export_baselines
+
+    export_baselines.main(["--grid", str(path), "--out", str(out), "--check-seed", "11"])
+    (run,) = json.loads((out / "manifest.json").read_text())["runs"]
+    assert load_policy(out / "policies" / "thesis_rich_ippo_s0.pt").config.train.seed == 0
+    assert run["command"].startswith("mjswarm-train --config configs/ippo.yaml --set ")
+    assert "train.total_samples=1800" in run["command"] and "env.num_agents=3" in run["command"]
+    assert set(run["curve_flat"]) == {"last_tenth", "previous_tenth", "change"}
+    assert run["eval"]["kinematic"]["episodes"] == 2
+    unseen = run["eval"]["kinematic_unseen"]
+    assert unseen["episodes"] == 100 and unseen["command"].endswith("--task thesis_rich --seed 11")
+    assert 0 < unseen["targets_explored"] < 140
+    table = (out / "baselines.md").read_text()
+    assert "targets (kinematic, unseen layouts)" in table and "--seed 11" in table
