@@ -281,3 +281,35 @@ def test_discount_detector_grid_reuses_the_default_and_the_screens_seed() -> Non
     assert len(default) == 3 and all(memory.get(k) == study[k] for k in default)
     arm = "train.kinematic.actor=gamma_090_nearby_cov_r5.s0"
     assert screen[arm] == study[arm]
+
+
+def test_gru_recipe_grid_reuses_the_feed_forward_recipe() -> None:
+    """results/learner_gru_recipe reuses learner_discount_detector's three trainings of the feed-forward recipe."""
+    root = Path(__file__).resolve().parents[1] / "configs" / "ablations"
+    study, earlier = ({c.id: c.digest for c in expand(load_grid(root / f"{n}.yaml")) if c.kind == "train"}
+                      for n in ("learner_gru_recipe", "learner_discount_detector"))
+    reused = [k for k in study if "actor=gamma_090_nearby_cov_r5." in k]
+    assert len(reused) == 3 and all(earlier.get(k) == study[k] for k in reused)
+
+
+def _base_chain(path: Path) -> list[Path]:
+    chain = []
+    while (base := (yaml.safe_load(path.read_text()) or {}).get("base")) is not None:
+        path = (path.parent / base).resolve()
+        chain.append(path)
+    return chain
+
+
+@pytest.mark.parametrize("path", sorted(Path(__file__).parents[1].joinpath("configs", "ablations").glob("*.yaml")),
+                         ids=lambda p: p.stem)
+def test_studies_stand_on_frozen_bases(path: Path) -> None:
+    """A study's cells must not move when the default recipe does (their digests would, and ``--resume`` would train
+    them again): every grid but the baselines builds on a frozen base (feedforward*.yaml, previous.yaml, thesis/),
+    never on configs/default.yaml or configs/ippo.yaml. The baselines follow the default by design."""
+    configs = Path(__file__).resolve().parents[1] / "configs"
+    moving = {configs / "default.yaml", configs / "ippo.yaml", configs / "quick.yaml"}
+    chain = _base_chain(path)
+    if path.stem == "baselines":
+        assert configs / "default.yaml" in chain
+    else:
+        assert not moving & set(chain), f"{path.name} builds on {[str(p.relative_to(configs)) for p in chain]}"

@@ -12,11 +12,11 @@
 # Each axis value sets env.backend itself, so the grid lists one backend and the labels follow the config.
 name: fidelity
 description: >
-  Default IPPO (configs/ippo.yaml: LIDAR + position, last action, time and coverage memory) trained on the
+  Default IPPO (configs/feedforward_ippo.yaml: LIDAR + position, last action, time and coverage memory) trained on the
   kinematic rung (3.0M agent-samples) and fine-tuned from it on each MuJoCo rung - slide rover, diffdrive
   rover, diffdrive rover on terrain - (500k agent-samples), then evaluated on every rung, on 7 rovers, 140
   targets, rich layouts, mixed reward, 100 guidance steps.
-base: ../ippo.yaml
+base: ../feedforward_ippo.yaml
 overrides:
   train.device: cpu
   train.checkpoint_every: 10

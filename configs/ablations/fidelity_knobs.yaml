@@ -14,7 +14,7 @@ description: >
   The fidelity ladder's kinematic IPPO policies (3.0M agent-samples; LIDAR + position, last action, time and
   coverage memory; mixed reward, rich layouts, 7 rovers) evaluated on the kinematic model and on the MuJoCo
   slide rover with one fidelity knob at a time moved away from its defaults.
-base: ../ippo.yaml
+base: ../feedforward_ippo.yaml
 overrides:
   train.device: cpu
   train.checkpoint_every: 10

@@ -9,11 +9,11 @@
 # the grid resumes across sessions (a killed training continues from its last checkpoint).
 name: fidelity_scratch
 description: >
-  Default IPPO (configs/ippo.yaml: LIDAR + position, last action, time and coverage memory) trained from scratch
+  Default IPPO (configs/feedforward_ippo.yaml: LIDAR + position, last action, time and coverage memory) trained from scratch
   on each MuJoCo rung - slide rover, diffdrive rover, diffdrive rover on terrain - for 3.0M agent-samples, beside
   the fidelity ladder's policies trained on the kinematic model (3.0M) and fine-tuned from it on each rung (500k),
   all evaluated on every rung, on 7 rovers, 140 targets, rich layouts, mixed reward, 100 guidance steps.
-base: ../ippo.yaml
+base: ../feedforward_ippo.yaml
 overrides:
   train.device: cpu
   train.checkpoint_every: 10

@@ -11,9 +11,9 @@
 name: learner_detector
 description: >
   IPPO on the thesis task (7 rovers, 140 targets, rich layouts, mixed reward, 100 steps), default recipe
-  (configs/ippo.yaml) for 10.0M agent-samples, against the same with a target detector in the policy input: the
+  (configs/feedforward_ippo.yaml) for 10.0M agent-samples, against the same with a target detector in the policy input: the
   4 nearest alive targets within 10 m of the rover as (dx, dy) / 10 m and a presence flag (nearby_targets_10m).
-base: ../ippo.yaml
+base: ../feedforward_ippo.yaml
 overrides:
   train.device: cpu
   train.checkpoint_every: 20

@@ -11,9 +11,9 @@
 name: learner_discount_detector
 description: >
   IPPO on the thesis task (7 rovers, 140 targets, rich layouts, mixed reward, 100 steps), default recipe
-  (configs/ippo.yaml) for 10.0M agent-samples, against the same with discount 0.90 instead of 0.99, the coverage
+  (configs/feedforward_ippo.yaml) for 10.0M agent-samples, against the same with discount 0.90 instead of 0.99, the coverage
   memory's radius 5 m instead of 10 and the target detector in the policy input (gamma_090_nearby_cov_r5).
-base: ../ippo.yaml
+base: ../feedforward_ippo.yaml
 overrides:
   train.device: cpu
   train.checkpoint_every: 20

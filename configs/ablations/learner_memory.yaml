@@ -9,12 +9,12 @@
 name: learner_memory
 description: >
   IPPO on the thesis task (7 rovers, 140 targets, rich layouts, mixed reward, 100 steps), default recipe
-  (configs/ippo.yaml: LIDAR, own position, last action, time and the swarm's coverage memory), with a
+  (configs/feedforward_ippo.yaml: LIDAR, own position, last action, time and the swarm's coverage memory), with a
   feed-forward actor or with a GRU actor whose memory runs over the episode, with or without the swarm's
   target memory (each rover reads, per egocentric sector and ring, the targets any rover has passed within
   10 m of and nobody has collected yet). Arms: feedforward (5.0M agent-samples), target_memory (5.0M), gru
   (5.0M), gru_target_memory (5.0M), feedforward_10m (10.0M: about the GRU's wall time).
-base: ../ippo.yaml
+base: ../feedforward_ippo.yaml
 overrides:
   train.device: cpu
   train.checkpoint_every: 20

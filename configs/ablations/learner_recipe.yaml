@@ -10,10 +10,10 @@
 name: learner_recipe
 description: >
   IPPO on the thesis task (7 rovers, 140 targets, rich layouts, mixed reward, 100 steps), default recipe
-  (configs/ippo.yaml) for 10.0M agent-samples, against one change each: 256-256 actor and critic (wide_10m),
+  (configs/feedforward_ippo.yaml) for 10.0M agent-samples, against one change each: 256-256 actor and critic (wide_10m),
   exploration variance annealed linearly from 0.5 to 0.1 over the budget (anneal_10m), a GRU actor with 64
   units and 16-step truncated BPTT (gru_10m).
-base: ../ippo.yaml
+base: ../feedforward_ippo.yaml
 overrides:
   train.device: cpu
   train.checkpoint_every: 20

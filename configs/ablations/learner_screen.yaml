@@ -17,13 +17,13 @@
 name: learner_screen
 description: >
   IPPO on the thesis task (7 rovers, 140 targets, rich layouts, mixed reward, 100 steps), default recipe
-  (configs/ippo.yaml) for 10.0M agent-samples with one change each, seed 0: coverage memory radius 5 m instead
+  (configs/feedforward_ippo.yaml) for 10.0M agent-samples with one change each, seed 0: coverage memory radius 5 m instead
   of 10 (coverage_r5); the same with the target detector, the 4 nearest alive targets within 10 m
   (nearby_cov_r5); discount 0.95 instead of 0.99 (gamma_095); exploration variance 0.25 instead of 0.5
   (action_var_025); the GRU actor with the target detector (gru_nearby); discount 0.90 (gamma_090); the GRU actor
   with discount 0.95 (gru_gamma_095); discount 0.85 (gamma_085); discount 0.90 with the coverage radius 5 m and
   the target detector (gamma_090_nearby_cov_r5).
-base: ../ippo.yaml
+base: ../feedforward_ippo.yaml
 overrides:
   train.device: cpu
   train.checkpoint_every: 20

@@ -10,7 +10,7 @@ description: >
   Default MAPPO (shared-grid critic, mixed reward, rich layouts) trained on the kinematic backend (4.0M
   agent-samples), then fine-tuned 500k agent-samples on the MuJoCo slide rover with the critic's occupancy grid
   rasterised or rendered; each policy evaluated on both backends.
-base: ../default.yaml
+base: ../feedforward.yaml
 overrides:
   train.device: cpu
 train_backends: [kinematic]

@@ -9,7 +9,7 @@ description: >
   7-rover policies (IPPO local rich, MAPPO mixed rich, MAPPO global rich; the default learner, trained on
   the kinematic backend, 3 seeds) deployed with 3 to 20 rovers for 70 steps among 100 targets, 10 runs
   per size, on both backends.
-base: ../default.yaml
+base: ../feedforward.yaml
 overrides:
   train.device: cpu
   train.checkpoint_every: 20
@@ -52,7 +52,7 @@ budgets:
 report:
   scalability_axis: rovers
   notes: >
-    Training: the default learner (configs/default.yaml), 5.0M agent-samples for IPPO, 4.0M for MAPPO mixed
+    Training: the default learner (configs/feedforward.yaml), 5.0M agent-samples for IPPO, 4.0M for MAPPO mixed
     and 8.0M for MAPPO global (its curves rose longer), taken from results/thesis (`--reuse`; the trainings'
     configs and digests are identical), and MAPPO global continued to 16M (results/thesis_global_long). Evaluation: deterministic actions on 10 rich layouts per size from
     evaluation seed 20261215 (never used in training), the same layouts for every policy at one size.

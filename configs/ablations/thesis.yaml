@@ -6,10 +6,10 @@
 # Algorithm 1 itself at the budget it affords: configs/ablations/thesis_algorithm1.yaml.
 name: thesis
 description: >
-  The thesis's reward x layout x algorithm grid trained with the default learner (configs/default.yaml:
+  The thesis's reward x layout x algorithm grid trained with the default learner (configs/feedforward.yaml:
   LIDAR plus position, last action, time and coverage memory; GAE, fixed variance 0.5, 16 envs; MAPPO's
   critic on the pooled occupancy grid, IPPO's on the rover's own input), 3 seeds per setting.
-base: ../default.yaml
+base: ../feedforward.yaml
 overrides:
   train.device: cpu
   train.checkpoint_every: 20

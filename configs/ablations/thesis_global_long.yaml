@@ -10,7 +10,7 @@ description: >
   The thesis grid's 7-rover global-reward trainings (default learner; IPPO 10M, MAPPO 8M agent-samples) continued
   for as many again, 3 seeds, rich and fixed training layouts; evaluated deterministically in the fixed map and
   on 100 fresh rich layouts.
-base: ../default.yaml
+base: ../feedforward.yaml
 overrides:
   train.device: cpu
   train.checkpoint_every: 20

@@ -4,7 +4,7 @@
 # rewards-to-go, z-scored advantages, clip 0.2, 5 full-batch epochs, Adam 0.005 for both nets,
 # grad norm 10, gamma 0.99, batch 4,800 (whole episodes: 7 envs x 100 steps x 7 rovers = 4,900,
 # as the thesis code collects), the step limit treated as terminal.
-base: ../default.yaml
+base: ../feedforward.yaml
 env:
   num_envs: 7
   num_agents: 7
