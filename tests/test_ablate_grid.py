@@ -304,12 +304,9 @@ def _base_chain(path: Path) -> list[Path]:
                          ids=lambda p: p.stem)
 def test_studies_stand_on_frozen_bases(path: Path) -> None:
     """A study's cells must not move when the default recipe does (their digests would, and ``--resume`` would train
-    them again): every grid but the baselines builds on a frozen base (feedforward*.yaml, previous.yaml, thesis/),
-    never on configs/default.yaml or configs/ippo.yaml. The baselines follow the default by design."""
+    them again): every grid builds on a frozen base (feedforward*.yaml, previous.yaml, thesis/), never on
+    configs/default.yaml, configs/ippo.yaml or configs/quick.yaml."""
     configs = Path(__file__).resolve().parents[1] / "configs"
     moving = {configs / "default.yaml", configs / "ippo.yaml", configs / "quick.yaml"}
     chain = _base_chain(path)
-    if path.stem == "baselines":
-        assert configs / "default.yaml" in chain
-    else:
-        assert not moving & set(chain), f"{path.name} builds on {[str(p.relative_to(configs)) for p in chain]}"
+    assert not moving & set(chain), f"{path.name} builds on {[str(p.relative_to(configs)) for p in chain]}"
