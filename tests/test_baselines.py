@@ -56,6 +56,20 @@ def test_committed_policy_runs_on_mujoco(tmp_path: Path):
     assert json.loads(out.read_text())["meta"]["backend"] == "mujoco"
 
 
+STUDY_POLICIES = sorted(p for p in ROOT.glob("results/*/policies/*.pt")
+                        if p.parts[-3] not in ("baselines", "benchmarl"))
+"""Policies a study commits beside its results (the baselines' are the manifest's; BenchMARL's have their own
+loader, tests/test_benchmarl.py)."""
+
+
+@pytest.mark.parametrize("path", STUDY_POLICIES, ids=lambda p: f"{p.parts[-3]}/{p.stem}")
+def test_committed_study_policy_loads_and_runs_one_episode(path: Path, tmp_path: Path):
+    assert path.stat().st_size < 1_000_000, "commit actor-only policy files, not training checkpoints"
+    out = tmp_path / "eval.json"
+    assert eval_main([str(path), "--task", "thesis_rich", "--episodes", "1", "--seed", "3", "--json", str(out)]) == 0
+    assert json.loads(out.read_text())["summary"]["targets_explored"]["mean"] > 20
+
+
 def test_policy_files_are_actor_only(tmp_path: Path):
     import torch
 
