@@ -22,9 +22,10 @@ those numbers.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import json
 import shutil
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -39,6 +40,7 @@ from mjswarm.ablate.analyses import last_two_tenths  # noqa: E402
 from mjswarm.ablate.cells import expand  # noqa: E402
 from mjswarm.ablate.grid import load_grid  # noqa: E402
 from mjswarm.ablate.store import CellStore  # noqa: E402
+from mjswarm.cli.eval import main as eval_main  # noqa: E402
 from mjswarm.config import load_config  # noqa: E402
 from mjswarm.stats import mean_ci95  # noqa: E402
 from mjswarm.typedconfig import to_dict  # noqa: E402
@@ -96,12 +98,12 @@ def shown(path: Path) -> str:
 
 def unseen_check(policy: Path, seed: int) -> dict[str, Any]:
     """``policy`` on the thesis_rich task's protocol (100 episodes) with evaluation seed ``seed``, by the
-    ``mjswarm-eval`` command the result records."""
+    ``mjswarm-eval`` command the result records (run in this process)."""
     command = f"mjswarm-eval {shown(policy)} --task {TASK} --seed {seed}"
-    with tempfile.TemporaryDirectory() as tmp:
+    with tempfile.TemporaryDirectory() as tmp, contextlib.redirect_stdout(io.StringIO()):
         out = Path(tmp) / "eval.json"
-        subprocess.run([str(Path(sys.executable).with_name("mjswarm-eval")), *command.split()[1:], "--json", str(out)],
-                       cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
+        if eval_main([str(ROOT / shown(policy)), *command.split()[2:], "--json", str(out)]) != 0:
+            raise RuntimeError(f"{command} failed")
         data = json.loads(out.read_text())
     summary = data["summary"]["targets_explored"]
     return {"targets_explored": round(summary["mean"], 2), "ci95": round(summary["ci95"], 2),
@@ -200,8 +202,7 @@ def write_table(path: Path, runs: list[dict[str, Any]], grid: Any, grid_file: st
         cols = []
         for key in keys:
             vals = [r["eval"][key]["targets_explored"] for r in mine if key in r["eval"]]
-            m, ci = mean_ci95(vals) if vals else (0.0, 0.0)
-            cols.append(f"{m:.1f} ± {ci:.1f}" if vals else "n/a")
+            cols.append("{:.1f} ± {:.1f}".format(*mean_ci95(vals)) if vals else "n/a")
         wall = np.mean([r["wall_s"] for r in mine])
         lines.append(f"| {algo} | {len(mine)} | " + " | ".join(cols) + f" | {wall:.0f} |")
     lines += ["", "Training curves (mean ± std over seeds, against agent-samples and wall seconds): "
