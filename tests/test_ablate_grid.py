@@ -310,3 +310,21 @@ def test_studies_stand_on_frozen_bases(path: Path) -> None:
     moving = {configs / "default.yaml", configs / "ippo.yaml", configs / "quick.yaml"}
     chain = _base_chain(path)
     assert not moving & set(chain), f"{path.name} builds on {[str(p.relative_to(configs)) for p in chain]}"
+
+
+def test_baselines_train_the_default_recipe() -> None:
+    """The committed baselines are the default learner: each training cell of the baselines grid is
+    configs/default.yaml (MAPPO) or configs/ippo.yaml (IPPO) with only the grid's run settings and budget changed."""
+    from mjswarm.config import load_config
+    from mjswarm.typedconfig import to_dict
+
+    configs = Path(__file__).resolve().parents[1] / "configs"
+    run_only = {"device", "checkpoint_every", "torch_threads", "total_samples", "seed", "final_eval_episodes",
+                "progress", "tensorboard", "out_dir", "run_name", "log_every"}
+    for cell in (c for c in expand(load_grid(configs / "ablations" / "baselines.yaml")) if c.kind == "train"):
+        preset = to_dict(load_config(configs / ("ippo.yaml" if cell.labels["algo"] == "ippo" else "default.yaml")))
+        for part in ("env", "algo"):
+            assert cell.config[part] == preset[part], f"{cell.id}: {part} differs from the default recipe"
+        assert {k: v for k, v in cell.config["train"].items() if k not in run_only} == \
+            {k: v for k, v in preset["train"].items() if k not in run_only}
+        assert cell.config["train"]["total_samples"] == preset["train"]["total_samples"] == 10_000_000
