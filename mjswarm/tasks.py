@@ -4,9 +4,12 @@
 config), ``mjswarm-eval CKPT --task NAME`` and ``mjswarm-bench`` evaluate by its protocol. Presets
 (``configs/``) stay what they are: learners and budgets; a task is what a score means.
 
-A task's environment is the ``default`` preset's (``configs/default.yaml``: the thesis's Table 1, mixed reward)
-with the task's dotted keys over it, so ``mjswarm-eval heuristic`` and ``mjswarm-eval heuristic --task
-thesis_rich`` run the same world. The keys a task sets are the task: ``mjswarm-train --task`` refuses a ``--set``
+A task's environment is the ``feedforward`` preset's (``configs/feedforward.yaml``: the thesis's Table 1, mixed
+reward, and the policy features of the default learner before issue #23's recipe) with the task's dotted keys over
+it. That preset is frozen, so a task's observation (what TorchRL, BenchMARL, PettingZoo and Gymnasium see) does not
+move when the house learner's recipe does (``configs/default.yaml`` adds features of its own; a trained policy reads
+its own features anywhere), and ``mjswarm-eval heuristic`` and ``mjswarm-eval heuristic --task thesis_rich`` run
+the same world. The keys a task sets are the task: ``mjswarm-train --task`` refuses a ``--set``
 that changes one of them (train without ``--task`` for another setting).
 
 Held-out evaluation seeds. Training resets its environments from seed ``train.seed + 1,000,003 k``
@@ -50,8 +53,8 @@ EVAL_CHUNK_STRIDE = 7919
 MAX_EVAL_EPISODES = 10_000
 """The held-out guarantee covers evaluations of up to this many episodes (640 batches of 16)."""
 
-BASE_PRESET = "default"
-"""The config every task's environment starts from (its keys override this preset's)."""
+BASE_PRESET = "feedforward"
+"""The config every task's environment starts from (its keys override this preset's); frozen."""
 
 EVAL_SEED = 20261215
 """The evaluation seed of every task here: the one ``results/baselines/manifest.json`` was evaluated with, so the
@@ -87,7 +90,7 @@ class Task:
     protocol: Protocol
     """How policies are scored on it."""
     env: dict[str, Any] = field(default_factory=dict)
-    """Dotted ``env.*`` keys over the ``default`` preset (``env.max_steps`` comes from the protocol)."""
+    """Dotted ``env.*`` keys over the ``feedforward`` preset (``env.max_steps`` comes from the protocol)."""
     scenario: str = "exploration"
     """The scenario (``env.scenario``, ``mjswarm.scenarios``): 'exploration' is the thesis's task."""
     train_config: str = "default"
@@ -141,7 +144,7 @@ class Task:
         return config_from_dict(data, overrides)
 
     def env_config(self) -> EnvConfig:
-        """The task's environment as evaluation sees it: the ``default`` preset with the task's keys."""
+        """The task's environment as evaluation sees it: the ``feedforward`` preset with the task's keys."""
         return self.config(BASE_PRESET).env
 
     def labels(self) -> list[str]:

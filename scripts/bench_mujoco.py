@@ -27,10 +27,12 @@ step) and replayed, one ``mujoco.rollout`` call per world and guidance step on t
 occupancy, controller, task logic or health checks; env_steps_per_s_beside_physics_only is the batch's own
 env steps/s, timed in turn with the replay, and physics_fraction their ratio (1.0: the environment costs
 nothing beyond its physics).
-threads_efficiency: the physics-thread pool's 2-thread speed-up (threads_ratio) as a share of
-threads_ceiling_ratio, what the cores gave perfectly parallel work while the threads were timed (the machine's
-speed drifts by tens of percent within minutes here: a ceiling taken during the process pool's runs, as
-workers_ceiling_ratio is, can differ from the threads' own).
+threads_efficiency: the physics-thread pool's 2-thread env steps/s as a share of the independent processes' timed
+right after it (its ceiling), per repeat, the median over the repeats (threads_efficiency_per_repeat the shares):
+the machine's speed drifts by tens of percent within minutes here, so each share is taken from one pair of runs
+that saw one speed, where a ratio of two medians mixes repeats (a ceiling taken during the process pool's runs,
+as workers_ceiling_ratio is, can differ from the threads' own). workers_efficiency the same for the process
+pool.
 
     .venv/bin/python scripts/bench_mujoco.py [--steps 200] [--envs 16] [--workers 1 2] [--scaling-steps 300]
                                              [--cpu 0] [--repeats 3]
@@ -333,10 +335,12 @@ def main() -> None:
             result["physics_fraction"][key] = round(env_rate / physics, 3)
         result["rays_per_s"] = round(rays_per_s())
         result["reference_bare_rovers_steps_per_s"] = round(bare_rovers_per_s(args.repeats), 1)
-    def pool_scaling(rover: str, steps: int, field: str = "workers") -> tuple[dict[str, float], dict[str, float]]:
+    def pool_scaling(rover: str, steps: int, field: str = "workers") -> tuple[dict[str, float], dict[str, float],
+                                                                             list[float]]:
         """The env steps/s per count of worker processes (``field`` workers) or physics threads (threads) and,
         taken in turn with them, the same envs in as many independent processes (the ceiling): medians over
-        the repeats."""
+        the repeats; and per repeat the largest count's share of the ceiling timed right after it (the pair sees
+        one machine speed; the host drifts by tens of percent between repeats)."""
         cfgs = [env_config(rover, "raster", args.envs, **{field: w}) for w in args.workers]
         pool: dict[str, list[float]] = {str(w): [] for w in args.workers}
         ceiling: dict[str, list[float]] = {str(w): [] for w in args.workers if w > 1}
@@ -352,21 +356,24 @@ def main() -> None:
             for env in envs:
                 env.close()
         median = lambda runs: {k: round(float(np.median(v)), 1) for k, v in runs.items()}  # noqa: E731
-        return median(pool), median(ceiling)
+        most = str(args.workers[-1])
+        shares = [p / c for p, c in zip(pool[most], ceiling.get(most, []), strict=False)]
+        return median(pool), median(ceiling), shares
 
-    result["workers"], result["workers_independent"] = pool_scaling("slide", args.scaling_steps)
-    result["workers_diffdrive"], result["workers_diffdrive_independent"] = pool_scaling(
+    result["workers"], result["workers_independent"], workers_shares = pool_scaling("slide", args.scaling_steps)
+    result["workers_diffdrive"], result["workers_diffdrive_independent"], _ = pool_scaling(
         "diffdrive", max(10, args.scaling_steps // 10))
-    result["threads"], result["threads_independent"] = pool_scaling("slide", args.scaling_steps, "threads")
+    result["threads"], result["threads_independent"], threads_shares = pool_scaling("slide", args.scaling_steps,
+                                                                                    "threads")
     one, most = str(args.workers[0]), str(args.workers[-1])
     result["workers_ratio"] = round(result["workers"][most] / result["workers"][one], 2)
     if most in result["workers_independent"]:
         result["workers_ceiling_ratio"] = round(result["workers_independent"][most] / result["workers"][one], 2)
-        result["workers_efficiency"] = round(result["workers"][most] / result["workers_independent"][most], 2)
-        threads_ratio = result["threads"][most] / result["threads"][one]
-        result["threads_ratio"] = round(threads_ratio, 2)
+        result["workers_efficiency"] = round(float(np.median(workers_shares)), 2)
+        result["threads_ratio"] = round(result["threads"][most] / result["threads"][one], 2)
         result["threads_ceiling_ratio"] = round(result["threads_independent"][most] / result["threads"][one], 2)
-        result["threads_efficiency"] = round(threads_ratio / result["threads_ceiling_ratio"], 2)
+        result["threads_efficiency"] = round(float(np.median(threads_shares)), 2)
+        result["threads_efficiency_per_repeat"] = [round(s, 3) for s in threads_shares]
     result["workers_setup"] = (
         f"raster occupancy, {args.envs} envs, total env steps/s on {len(os.sched_getaffinity(0))} cores; workers: "
         "processes (env.workers), threads: physics threads in one process (env.mujoco.workers)"

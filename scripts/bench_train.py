@@ -3,10 +3,11 @@
     .venv/bin/python scripts/bench_train.py [--iters 2] [--only mappo_default ...]
 
 Each config runs in a fresh subprocess so peak RSS is its own. Prints one JSON object keyed by
-config (ippo_thesis, ippo_previous, mappo_previous, ippo_default, mappo_default; mappo_thesis with
---only) with iter_s (the median of the iterations after the first), first_iter_s (includes one-time
-warm-up), collect_s, samples_per_s and peak_rss_mib, and ``ratios``: each default's samples/s over
-its previous default's, measured in this run.
+config (ippo_thesis, ippo_previous, mappo_previous, ippo_feedforward, mappo_feedforward, ippo_default,
+mappo_default, the defaults on two worker processes; mappo_thesis with --only) with iter_s (the median of the
+iterations after the first), first_iter_s (includes one-time warm-up), collect_s, samples_per_s, training_min
+(the config's train.total_samples at that rate) and peak_rss_mib, and ``ratios``: each default's samples/s over
+its earlier defaults', measured in this run.
 """
 
 from __future__ import annotations
@@ -29,13 +30,16 @@ CONFIGS = {
     "mappo_previous": ("configs/previous.yaml", []),
     "ippo_default": ("configs/ippo.yaml", []),
     "mappo_default": ("configs/default.yaml", []),
+    "ippo_feedforward": ("configs/feedforward_ippo.yaml", []),
+    "mappo_feedforward": ("configs/feedforward.yaml", []),
     "ippo_default_workers2": ("configs/ippo.yaml", ["env.workers=2"]),
     "mappo_default_workers2": ("configs/default.yaml", ["env.workers=2"]),
 }
-"""``*_previous``: the defaults before issue #10's studies, timed in the same run for the ratios; ``*_workers2``:
+"""``*_previous``: the defaults before issue #10's studies, ``*_feedforward`` the defaults before issue #23's GRU
+recipe, each timed in the same run for the ratios; ``*_workers2``:
 the defaults with the environments in two worker processes (env.workers=2, bit-identical results)."""
-DEFAULT_RUN = ["ippo_thesis", "ippo_previous", "mappo_previous", "ippo_default", "mappo_default",
-               "ippo_default_workers2", "mappo_default_workers2"]
+DEFAULT_RUN = ["ippo_thesis", "ippo_previous", "mappo_previous", "ippo_feedforward", "mappo_feedforward",
+               "ippo_default", "mappo_default", "ippo_default_workers2", "mappo_default_workers2"]
 """What a plain run times (mappo_thesis takes minutes per iteration: ask for it with --only)."""
 
 
@@ -65,6 +69,7 @@ def bench_one(name: str, iters: int, threads: int | None = None, extra: list[str
         collect_s.append(t1 - t0)
     env.close()
     rss_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    samples_per_s = samples / float(np.median(times[1:] or times))
     return {
         "config": path,
         "overrides": [*overrides, *(extra or [])],
@@ -73,7 +78,10 @@ def bench_one(name: str, iters: int, threads: int | None = None, extra: list[str
         "iter_s": round(float(np.median(times[1:] or times)), 3),
         "first_iter_s": round(times[0], 3),
         "collect_s": round(float(np.median(collect_s[1:] or collect_s)), 3),
-        "samples_per_s": round(samples / float(np.median(times[1:] or times)), 1),
+        "samples_per_s": round(samples_per_s, 1),
+        "total_samples": cfg.train.total_samples,
+        # the config's whole training at this rate (checkpoints and the final evaluation aside)
+        "training_min": round(cfg.train.total_samples / samples_per_s / 60, 1),
         "peak_rss_mib": round(rss_kib / 1024, 1),
         "torch_threads": cfg.train.torch_threads,
     }
@@ -103,7 +111,7 @@ def main() -> None:
             raise SystemExit(f"{name} failed:\n{child.stderr}")
         out[name] = json.loads(child.stdout.strip().splitlines()[-1])
         print(f"{name}: {out[name]['iter_s']} s/iter", file=sys.stderr)
-    pairs = [(f"{a}_default", f"{a}_previous") for a in ("ippo", "mappo")]
+    pairs = [(f"{a}_default", f"{a}_{b}") for a in ("ippo", "mappo") for b in ("previous", "feedforward")]
     pairs += [(f"{a}_default_workers2", f"{a}_default") for a in ("ippo", "mappo")]
     out["ratios"] = {f"{x}/{y}": round(out[x]["samples_per_s"] / out[y]["samples_per_s"], 2)
                      for x, y in pairs if x in out and y in out}

@@ -76,7 +76,8 @@ def test_the_mujoco_benchmark_prints_every_key(monkeypatch, capsys):
     ceiling = result["threads_independent"]["2"] / result["threads"]["1"]
     assert result["threads_ceiling_ratio"] == pytest.approx(ceiling, abs=0.01)
     assert result["threads_efficiency"] == pytest.approx(result["threads_ratio"] / result["threads_ceiling_ratio"],
-                                                         abs=0.02)
+                                                         abs=0.02)  # one repeat: its pair is the medians
+    assert len(result["threads_efficiency_per_repeat"]) == 1
 
 
 @pytest.mark.slow
