@@ -3,8 +3,12 @@
     from mjswarm.torchrl import make_torchrl_env
     from mjswarm.torchrl_policy import PolicyModule
     module = PolicyModule.load("results/baselines/policies/thesis_rich_ippo_s0.pt")
-    env = module.wrap(make_torchrl_env(task="thesis_rich", num_envs=8))
+    env = module.make_env(task="thesis_rich", num_envs=8)          # the task as the policy sees it, wrapped
     td = env.rollout(300, module)                                  # ("rover", "action") [8, 300, 7, 2]
+
+A policy reads the inputs it was trained with (its ``env.features``): ``make_env`` builds the task's environment
+with them (``make_torchrl_env(..., features=...)``), and ``wrap`` refuses an environment whose observation has
+another width.
 
 A feed-forward actor maps ``("rover", "observation")`` to ``("rover", "action")``. A recurrent one (``algo.
 actor_memory: gru``) also reads ``("rover", "memory")`` [E, N, H] and writes the next memory to ``("next",
@@ -18,6 +22,7 @@ puts zero memory into every reset's output. The actions are the ones ``Policy.ac
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import torch
 from tensordict import TensorDictBase
@@ -26,7 +31,8 @@ from torchrl.data import Composite, Unbounded
 from torchrl.envs import EnvBase, InitTracker, TensorDictPrimer, TransformedEnv
 
 from mjswarm.learn.policy import Policy, load_policy
-from mjswarm.torchrl import GROUP
+from mjswarm.torchrl import GROUP, make_torchrl_env
+from mjswarm.typedconfig import to_dict
 
 __all__ = ["MEMORY", "PolicyModule"]
 
@@ -40,6 +46,7 @@ class PolicyModule(TensorDictModuleBase):
 
     def __init__(self, policy: Policy, deterministic: bool = True) -> None:
         super().__init__()
+        self.policy = policy
         self.actor = policy.actor
         self.recurrent = policy.recurrent
         self.deterministic = deterministic
@@ -67,10 +74,29 @@ class PolicyModule(TensorDictModuleBase):
         tensordict.set((GROUP, "action"), dist.mean if self.deterministic else dist.sample())
         return tensordict
 
+    def make_env(self, task: str | None = None, num_envs: int = 64, device: str | torch.device = "cpu",
+                 **fields: Any) -> TransformedEnv:
+        """``make_torchrl_env(task, num_envs, device, **fields)`` with this policy's ``env.features`` (the inputs it
+        was trained with), wrapped (``wrap``)."""
+        trained = getattr(self.policy.config, "env", None)
+        if trained is not None and "features" not in fields:
+            fields["features"] = to_dict(trained.features)
+        return self.wrap(make_torchrl_env(task, num_envs, device, **fields))
+
     def wrap(self, env: EnvBase) -> TransformedEnv:
         """``env`` (a ``make_torchrl_env`` environment) with what this module needs: for a recurrent policy an
         ``InitTracker`` and the primer of its memory; a feed-forward policy needs nothing (``env`` comes back
-        as a ``TransformedEnv`` all the same)."""
+        as a ``TransformedEnv`` all the same). Raises ValueError when the env's observation is not as wide as
+        the policy's input."""
+        width = env.observation_spec[GROUP, "observation"].shape[-1]
+        trained = getattr(self.policy.config, "env", None)
+        if trained is not None:
+            wanted = trained.policy_dim
+            if width != wanted:
+                raise ValueError(
+                    f"the environment gives {width} inputs per rover, the policy reads {wanted} (its LIDAR and "
+                    f"env.features); build the environment with its features: module.make_env(task=...) or "
+                    f"make_torchrl_env(..., features=...)")
         wrapped = env if isinstance(env, TransformedEnv) else TransformedEnv(env)
         if not self.recurrent:
             return wrapped

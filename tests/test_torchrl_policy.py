@@ -77,7 +77,9 @@ def test_a_recurrent_module_outside_its_wrapper_is_refused() -> None:
 def test_a_committed_policy_loads_as_a_module() -> None:
     path = "results/baselines/policies/thesis_rich_ippo_s0.pt"
     module = PolicyModule.load(path)
-    env = module.wrap(make_torchrl_env(task="thesis_rich", num_envs=2))
+    with pytest.raises(ValueError, match="inputs per rover, the policy reads"):
+        module.wrap(make_torchrl_env(task="thesis_rich", num_envs=2))  # the task's own features are not its
+    env = module.make_env(task="thesis_rich", num_envs=2)
     env.set_seed(3)
     out = env.rollout(3, module)
     expected = _raw_actions(load_policy(path), env.base_env.cfg, 3, 3)
