@@ -2,8 +2,8 @@
 # The speed benchmarks the README quotes, each one's JSON kept with how it ran, so every number there can be
 # traced to a committed file: results/benchmarks/<name>.json = {"command", "commit", "started", "host",
 # "cores", "load_average_at_start", "result": <the script's JSON>}. Run it on an otherwise idle machine.
-#   bash scripts/bench_all.sh [OUT_DIR] [NAME ...]      (names: env train mujoco render torchrl soak; default all but soak,
-#                                                        which trains for an hour)
+#   bash scripts/bench_all.sh [OUT_DIR] [NAME ...]      (names: env train mujoco render torchrl soak main_job;
+#                                                        default all but soak, an hour, and main_job)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 out=${1:-results/benchmarks}
@@ -17,6 +17,7 @@ declare -A commands=(
   [render]=".venv/bin/python scripts/bench_render.py"
   [torchrl]="taskset -c 0 .venv/bin/python scripts/bench_torchrl.py"
   [soak]=".venv/bin/python scripts/soak.py --minutes 60"
+  [main_job]=".venv/bin/python scripts/bench_main_job.py"
 )
 WRITE='
 import json, os, sys
