@@ -62,6 +62,12 @@ def ran(grid: str) -> str:
     return (ROOT / "results" / grid / "command.txt").read_text().strip()
 
 
+def check_seed(runs: list[dict]) -> str:
+    """`` --check-seed S`` when the manifest carries export_baselines' unseen-layout check (its seed S), else ''."""
+    commands = [r["eval"]["kinematic_unseen"]["command"] for r in runs if "kinematic_unseen" in r["eval"]]
+    return f" --check-seed {commands[0].split('--seed ')[1].split()[0]}" if commands else ""
+
+
 def main() -> None:
     manifest = json.loads((ROOT / "results" / "baselines" / "manifest.json").read_text())
     runs = manifest["runs"]
@@ -69,6 +75,8 @@ def main() -> None:
     floor, floor_ci = random_floor(grid.budgets.eval_episodes, grid.budgets.eval_seed)
     budgets = ", ".join(f"{algo.upper()} {samples:,}" for algo, samples in
                         dict.fromkeys((r["algo"], r["agent_samples"]) for r in runs))
+    counts = sorted({r["agent_samples"] for r in runs})
+    samples = f"{counts[0] / 1e6:.0f}" + (f"-{counts[-1] / 1e6:.0f}" if counts[-1] != counts[0] else "") + " x 10^6"
     parts = [
         "# Results",
         "Every number below comes from a committed file written by a command in this repository; "
@@ -79,14 +87,14 @@ def main() -> None:
         f"each; agent-samples per run: {budgets}. Evaluation: deterministic actions on "
         f"{grid.budgets.eval_episodes} rich layouts of evaluation seed {grid.budgets.eval_seed}, never used in "
         f"training. Random actions (one seed) on the same layouts: {floor:.1f} ± {floor_ci:.1f} targets.",
-        f"```\n{ran('baselines')}\n.venv/bin/python scripts/export_baselines.py\n```",
+        f"```\n{ran('baselines')}\n.venv/bin/python scripts/export_baselines.py{check_seed(runs)}\n```",
         "\n".join(line for line in (ROOT / "results" / "baselines" / "baselines.md").read_text().splitlines()[2:]
                   if not line.startswith("Written by")).strip()
         .replace("](training_curves.png)", "](results/baselines/training_curves.png)")
         .replace("](report.md)", "](results/baselines/report.md)"),
         "Each policy's own training and evaluation commands are in `results/baselines/manifest.json`. "
         "For scale: the thesis's best 7-rover policies explored 113-115 of 141 targets of its one fixed map "
-        "after ~10^5 episodes (~10^8 agent-samples) on V100s; these run 2-5 x 10^6 agent-samples on 2 CPU "
+        f"after ~10^5 episodes (~10^8 agent-samples) on V100s; these run {samples} agent-samples on 2 CPU "
         "cores and are evaluated on layouts they never saw. The grid's report also deploys every policy "
         "with 3 to 20 rovers (70 steps, 100 targets; thesis Figs. 17-19): "
         "[results/baselines/report.md](results/baselines/report.md).",
