@@ -54,7 +54,8 @@ def run_eval(policy: Policy, backend: str, rover: dict, episodes: int, seed: int
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", required=True)
-    p.add_argument("--policy", default="results/baselines/policies/thesis_rich_ippo_s0.pt")
+    # the 5M feed-forward IPPO baseline these results were measured with (results/baselines moved on)
+    p.add_argument("--policy", default="results/warp/policies/thesis_rich_ippo_s0.pt")
     p.add_argument("--episodes", type=int, default=20)
     p.add_argument("--seed", type=int, default=20261222, help="evaluation seed (no study trains or scores on it)")
     p.add_argument("--rovers", nargs="+", default=list(ROVERS), choices=list(ROVERS))

@@ -100,7 +100,7 @@ def test_the_backend_comparison_script_runs(tmp_path: Path, monkeypatch) -> None
     scores = {"wall_s": 1.0, **{m: {"mean": 1.0, "ci95_half_width": 0.5} for m in warp_vs_mujoco.METRICS}}
     earlier = {"mujoco": scores, "warp": scores, "targets_warp_minus_mujoco": {"mean": 0.0, "ci95_half_width": 0.5}}
     (tmp_path / "summary.json").write_text(json.dumps({
-        "policy": "results/baselines/policies/thesis_rich_ippo_s0.pt", "episodes": 2, "seed": 20261222,
+        "policy": "results/warp/policies/thesis_rich_ippo_s0.pt", "episodes": 2, "seed": 20261222,
         "command": "an earlier run", "rovers": {"terrain": earlier, "slide": earlier}}))
     assert warp_vs_mujoco.main(["--out", str(tmp_path), "--episodes", "2", "--steps", "3", "--rovers", "slide"]) == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
