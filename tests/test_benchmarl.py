@@ -138,3 +138,22 @@ def test_compare_script_resumes_a_killed_training_and_saves_a_policy_that_reload
     assert benchmarl_compare.latest_checkpoint(folder) is None and policy_file.is_file()
     policy = benchmarl_compare.load_trained_policy("thesis_rich", "ippo", policy_file, tmp_path / "reload")
     assert benchmarl_compare.score(policy, "thesis_rich", 1) == run["episodes"]
+
+
+@pytest.mark.slow
+def test_the_off_policy_algorithm_trains_scores_and_reloads(tmp_path, monkeypatch):
+    """MASAC, the comparison's off-policy algorithm, through the script on one collected batch (200 swarm steps,
+    then BenchMARL's 1,000 optimiser steps): its run JSON, its saved policy reloading to the same episodes."""
+    import json
+    from pathlib import Path
+
+    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[1] / "scripts"))
+    import benchmarl_compare
+
+    args = ["--out", str(tmp_path), "--algorithms", "masac", "--seeds", "0", "--samples", "1400", "--envs", "2",
+            "--episodes", "1"]
+    assert benchmarl_compare.main(args) == 0
+    run = json.loads((tmp_path / "runs" / "masac_s0.json").read_text())
+    assert run["algorithm"] == "masac" and run["agent_samples"] == 1400 and len(run["episodes"]) == 1
+    policy = benchmarl_compare.load_trained_policy("thesis_rich", "masac", Path(run["policy"]), tmp_path / "reload")
+    assert benchmarl_compare.score(policy, "thesis_rich", 1) == run["episodes"]
