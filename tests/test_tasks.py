@@ -59,6 +59,20 @@ def test_the_registry_holds_the_issue_tasks_with_their_settings():
     assert [e.num_agents for _, e in envs] == list(scal.protocol.agent_counts) and envs[0][0] == "n03"
 
 
+def test_a_task_s_observation_stands_on_the_frozen_preset_not_the_house_recipe():
+    """What other libraries train on (a task's environment) keeps the feed-forward preset's policy features when the
+    default learner's recipe adds its own (configs/default.yaml's detector and coverage radius)."""
+    from mjswarm.config import load_config
+
+    frozen = load_config(ROOT / "configs" / "feedforward.yaml").env.features
+    default = load_config(ROOT / "configs" / "default.yaml").env.features
+    assert default != frozen  # the recipe reads more than the task gives: a policy brings its own features
+    for name in task_names():
+        env = get_task(name).env_config()
+        assert env.features == frozen, name
+        assert get_task(name).config().env.features == default, name  # training on a task: the house recipe
+
+
 def test_unknown_and_unavailable_tasks_are_clear_errors():
     with pytest.raises(ConfigError, match=r"unknown task 'thesis_rihc'; did you mean 'thesis_rich'\?.*thesis_fixed"):
         get_task("thesis_rihc")
