@@ -46,7 +46,8 @@ class PolicyModule(TensorDictModuleBase):
 
     def __init__(self, policy: Policy, deterministic: bool = True) -> None:
         super().__init__()
-        self.policy = policy
+        self.trained_env = getattr(policy.config, "env", None)
+        """The environment config the policy was trained in (its inputs); None for a policy without a config."""
         self.actor = policy.actor
         self.recurrent = policy.recurrent
         self.deterministic = deterministic
@@ -78,9 +79,8 @@ class PolicyModule(TensorDictModuleBase):
                  **fields: Any) -> TransformedEnv:
         """``make_torchrl_env(task, num_envs, device, **fields)`` with this policy's ``env.features`` (the inputs it
         was trained with), wrapped (``wrap``)."""
-        trained = getattr(self.policy.config, "env", None)
-        if trained is not None and "features" not in fields:
-            fields["features"] = to_dict(trained.features)
+        if self.trained_env is not None and "features" not in fields:
+            fields["features"] = to_dict(self.trained_env.features)
         return self.wrap(make_torchrl_env(task, num_envs, device, **fields))
 
     def wrap(self, env: EnvBase) -> TransformedEnv:
@@ -89,9 +89,8 @@ class PolicyModule(TensorDictModuleBase):
         as a ``TransformedEnv`` all the same). Raises ValueError when the env's observation is not as wide as
         the policy's input."""
         width = env.observation_spec[GROUP, "observation"].shape[-1]
-        trained = getattr(self.policy.config, "env", None)
-        if trained is not None:
-            wanted = trained.policy_dim
+        if self.trained_env is not None:
+            wanted = self.trained_env.policy_dim
             if width != wanted:
                 raise ValueError(
                     f"the environment gives {width} inputs per rover, the policy reads {wanted} (its LIDAR and "

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import csv
 import io
 import json
 import subprocess
@@ -26,6 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from mjswarm.cli.eval import main as eval_main  # noqa: E402
+from mjswarm.metrics_csv import read_rows  # noqa: E402
 
 TASK = "thesis_rich"
 
@@ -40,8 +40,7 @@ def main() -> None:
         t0 = time.perf_counter()
         subprocess.run(command, cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
         job_wall = time.perf_counter() - t0
-        with open(run / "metrics.csv") as f:
-            last = list(csv.DictReader(f))[-1]
+        last = read_rows(run / "metrics.csv")[-1]
         final = json.loads((run / "eval.json").read_text())["summary"]
         scored = run / "task.json"
         with contextlib.redirect_stdout(io.StringIO()):

@@ -69,13 +69,14 @@ def bench_one(name: str, iters: int, threads: int | None = None, extra: list[str
         collect_s.append(t1 - t0)
     env.close()
     rss_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    samples_per_s = samples / float(np.median(times[1:] or times))
+    iter_s = float(np.median(times[1:] or times))
+    samples_per_s = samples / iter_s
     return {
         "config": path,
         "overrides": [*overrides, *(extra or [])],
         "samples": samples,
         "iters": iters,
-        "iter_s": round(float(np.median(times[1:] or times)), 3),
+        "iter_s": round(iter_s, 3),
         "first_iter_s": round(times[0], 3),
         "collect_s": round(float(np.median(collect_s[1:] or collect_s)), 3),
         "samples_per_s": round(samples_per_s, 1),

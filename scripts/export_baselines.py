@@ -107,7 +107,7 @@ def unseen_check(policy: Path, seed: int) -> dict[str, Any]:
         data = json.loads(out.read_text())
     summary = data["summary"]["targets_explored"]
     return {"targets_explored": round(summary["mean"], 2), "ci95": round(summary["ci95"], 2),
-            "episodes": data["meta"]["episodes"], "command": command}
+            "episodes": data["meta"]["episodes"], "seed": seed, "command": command}
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -64,8 +64,8 @@ def ran(grid: str) -> str:
 
 def check_seed(runs: list[dict]) -> str:
     """`` --check-seed S`` when the manifest carries export_baselines' unseen-layout check (its seed S), else ''."""
-    commands = [r["eval"]["kinematic_unseen"]["command"] for r in runs if "kinematic_unseen" in r["eval"]]
-    return f" --check-seed {commands[0].split('--seed ')[1].split()[0]}" if commands else ""
+    seeds = [r["eval"]["kinematic_unseen"]["seed"] for r in runs if "kinematic_unseen" in r["eval"]]
+    return f" --check-seed {seeds[0]}" if seeds else ""
 
 
 def main() -> None:

@@ -112,6 +112,7 @@ def test_export_writes_policies_manifest_and_an_unseen_check(tmp_path: Path, mon
     assert run["eval"]["kinematic"]["episodes"] == 2
     unseen = run["eval"]["kinematic_unseen"]
     assert unseen["episodes"] == 100 and unseen["command"].endswith("--task thesis_rich --seed 11")
+    assert unseen["seed"] == 11
     assert 0 < unseen["targets_explored"] < 140
     table = (out / "baselines.md").read_text()
     assert "targets (kinematic, unseen layouts)" in table and "--seed 11" in table
