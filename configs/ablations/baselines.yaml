@@ -3,10 +3,10 @@
 # thesis task - 7 rovers, 140 targets, rich layouts, mixed reward, 100 steps - for 10M agent-samples, 3 seeds
 # each, evaluated deterministically on 100 fresh rich layouts on both backends. The IPPO trainings are
 # results/learner_gru_recipe's (the same cells, reused by digest):
-#   mjswarm-ablate configs/ablations/baselines.yaml --resume --workers 2 --threads 1 --reuse results/learner_gru_recipe
+#   mjswarm-ablate configs/ablations/baselines.yaml --resume --workers 1 --threads 1 --reuse results/learner_gru_recipe
 #   .venv/bin/python scripts/export_baselines.py --check-seed 20261224   # policies, manifest.json, curves
-# The recipe is spelled out over the frozen feed-forward base so that the grid's cells stay put until
-# configs/default.yaml takes it (once these baselines are in); a test then holds the two equal.
+# The recipe is spelled out over the frozen feed-forward base, so the grid's cells (and digests) do not depend on
+# configs/default.yaml; a test holds each training cell equal to configs/default.yaml / configs/ippo.yaml.
 name: baselines
 description: >
   MAPPO and IPPO with issue #23's recipe (GRU actor, discount 0.90, coverage memory at 5 m, target detector) for
