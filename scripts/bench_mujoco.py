@@ -65,6 +65,7 @@ from mjswarm.envs.mujoco.rover import load_rover  # noqa: E402
 from mjswarm.envs.mujoco.scene import add_rovers  # noqa: E402
 from mjswarm.envs.mujoco.world import World  # noqa: E402
 from mjswarm.envs.workers import shards, single_threaded_children  # noqa: E402
+from mjswarm.native_team import SERIAL  # noqa: E402
 from mjswarm.typedconfig import from_dict, to_dict  # noqa: E402
 
 
@@ -183,10 +184,10 @@ def recording(records: list[GuidanceRecord]) -> Iterator[None]:
         records.append(current[id(self)])
         return aim(self, setpoints)
 
-    def recorded_chunk(worlds: list[World], handles: np.ndarray, nstep: int, sharing: Any = None) -> Any:
+    def recorded_chunk(worlds: list[World], handles: np.ndarray, nstep: int, team: Any = SERIAL) -> Any:
         for world in worlds:  # the controls are held for the chunk
             current[id(world)].controls.append(np.repeat(world.data.ctrl[None], nstep, axis=0))
-        return run_chunk(worlds, handles, nstep, sharing)
+        return run_chunk(worlds, handles, nstep, team)
 
     World.aim, guidance.run_chunk = recorded_aim, recorded_chunk
     try:

@@ -2,11 +2,13 @@
 
 For --envs slide envs (raster occupancy, bench_mujoco's configuration) stepped --steps times with random actions,
 per thread count: the wall time of the guidance section (``_apply_guidance``), the LIDAR section (``_scan_lidar``)
-and the rest of the step (the serial task rules, features and grid); inside the sections, summed over the threads,
-the time in native calls (physics chunks, end-state kinematics, contact pairs, casts) and the rest of each
-thread's time (its Python and, on 2 threads, its waits for the GIL and for helped items); and, on 2 threads, how
-much longer the slower thread's guidance took than the mean of the two, per step (``imbalance``: what the faster
-one waited). Wrapping the calls costs a little time; read the shares, not the rates.
+and the rest of the step (``serial_s``: the task rules, features and grid); the wall time of the native loops the
+physics threads run together (``team_s``: physics chunks and casts, ``mjswarm.native_team``) and the caller's
+time outside them (``caller_s``: the step's Python and its few single-threaded native calls, which no second
+thread shortens); the time in those loops summed over the threads (``native_thread_s``: on 2 threads, what both
+cores computed) and the end-state kinematics and contact pairs (``serial_native_s``); and on 2 threads how much
+longer the slower thread stayed in a loop than the mean of the two (``imbalance``: what the faster one waited).
+Wrapping the calls costs a little time; read the shares, not the rates.
 
     .venv/bin/python scripts/thread_sections.py [--envs 16] [--steps 600]
 """
@@ -31,14 +33,14 @@ from bench_mujoco import env_config, timed_run, warm_up  # noqa: E402
 
 import mjswarm.envs.mujoco.env as mujoco_env  # noqa: E402
 import mjswarm.envs.mujoco.guidance as guidance  # noqa: E402
+import mjswarm.native_team as native_team  # noqa: E402
 import mjswarm.sensing.mujoco_lidar as mujoco_lidar  # noqa: E402
 from mjswarm.envs import make_env  # noqa: E402
 
-NATIVE = {"physics": (guidance, "step_worlds"), "kinematics": (guidance, "kinematics_worlds"),
-          "contact_pairs": (guidance, "add_touching_pairs"), "casts": (mujoco_lidar, "cast_worlds")}
+LOOPS = {"physics": (guidance, "step_worlds"), "casts": (mujoco_lidar, "cast_worlds")}
+"""The native loops the physics threads run together (each thread's calls timed)."""
+SERIAL_NATIVE = {"kinematics": (guidance, "kinematics_worlds"), "contact_pairs": (guidance, "add_touching_pairs")}
 SECTIONS = {"guidance": "_apply_guidance", "lidar": "_scan_lidar"}
-THREAD_PARTS = {"guidance_threads": (mujoco_env, "guide_worlds"),
-                "lidar_threads": (mujoco_env.MujocoSwarmEnv, "_scan_worlds")}
 
 
 def timed(owner: Any, name: str, key: str, seconds: dict[str, float], calls: list | None = None) -> None:
@@ -61,22 +63,26 @@ def timed(owner: Any, name: str, key: str, seconds: dict[str, float], calls: lis
 def measure(envs: int, steps: int, threads: int) -> dict[str, float]:
     """The breakdown of ``steps`` steps of ``envs`` envs on ``threads`` physics threads (the wrapped calls are put
     back afterwards)."""
-    targets = [*NATIVE.values(), *THREAD_PARTS.values()] + [(mujoco_env.MujocoSwarmEnv, n) for n in SECTIONS.values()]
+    targets = [*LOOPS.values(), *SERIAL_NATIVE.values(), (native_team.NativeTeam, "run")]
+    targets += [(mujoco_env.MujocoSwarmEnv, n) for n in SECTIONS.values()]
     originals = [(owner, name, getattr(owner, name)) for owner, name in targets]
     seconds: dict[str, float] = collections.defaultdict(float)
-    calls: list[tuple[int, float]] = []
-    for key, (owner, name) in NATIVE.items():
+    team_runs: list[tuple[int, float]] = []
+    loop_calls: list[tuple[int, float]] = []
+    for key, (owner, name) in LOOPS.items():
+        timed(owner, name, key, seconds, loop_calls)
+    for key, (owner, name) in SERIAL_NATIVE.items():
         timed(owner, name, key, seconds)
     for key, name in SECTIONS.items():
         timed(mujoco_env.MujocoSwarmEnv, name, key, seconds)
-    for key, (owner, name) in THREAD_PARTS.items():
-        timed(owner, name, key, seconds, calls if key == "guidance_threads" else None)
+    timed(native_team.NativeTeam, "run", "team", seconds, team_runs)
     cfg = env_config("slide", "raster", envs, threads=threads)
     env = make_env(cfg)
     try:
         rng = warm_up(env, cfg, 0)
         seconds.clear()
-        calls.clear()
+        team_runs.clear()
+        loop_calls.clear()
         start = time.perf_counter()
         timed_run(env, cfg, rng, steps)
         total = time.perf_counter() - start
@@ -84,14 +90,14 @@ def measure(envs: int, steps: int, threads: int) -> dict[str, float]:
         env.close()
         for owner, name, inner in originals:
             setattr(owner, name, inner)
-    native_guidance = seconds["physics"] + seconds["kinematics"] + seconds["contact_pairs"]
     out = {"total_s": total, "guidance_s": seconds["guidance"], "lidar_s": seconds["lidar"],
-           "serial_s": total - seconds["guidance"] - seconds["lidar"],
-           "guidance_native_s": native_guidance, "guidance_other_s": seconds["guidance_threads"] - native_guidance,
-           "lidar_native_s": seconds["casts"], "lidar_other_s": seconds["lidar_threads"] - seconds["casts"]}
-    if threads == 2 and calls:
-        per_step = np.array([s for _, s in calls[: len(calls) // 2 * 2]]).reshape(-1, 2)
-        out["imbalance"] = float(per_step.max(axis=1).sum() / per_step.mean(axis=1).sum() - 1)
+           "serial_s": total - seconds["guidance"] - seconds["lidar"], "team_s": seconds["team"],
+           "caller_s": total - seconds["team"], "native_thread_s": seconds["physics"] + seconds["casts"],
+           "serial_native_s": seconds["kinematics"] + seconds["contact_pairs"]}
+    if threads == 2 and loop_calls:
+        # each team run enters its loop once per thread: consecutive pairs of loop calls are one run's
+        per_run = np.array([s for _, s in loop_calls[: len(loop_calls) // 2 * 2]]).reshape(-1, 2)
+        out["imbalance"] = float(per_run.max(axis=1).sum() / per_run.mean(axis=1).sum() - 1)
     return {k: round(v, 3) for k, v in out.items()}
 
 

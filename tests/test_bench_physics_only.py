@@ -82,9 +82,9 @@ def test_the_mujoco_benchmark_prints_every_key(monkeypatch, capsys):
 
 @pytest.mark.slow
 def test_the_thread_sections_breakdown_runs():
-    """scripts/thread_sections.py splits a step on 1 and 2 physics threads into its sections and their native
-    calls: every part measured, none negative, the imbalance of the two threads on 2; the calls it wrapped are
-    put back."""
+    """scripts/thread_sections.py splits a step on 1 and 2 physics threads into its sections, the native loops the
+    threads share and the caller's rest: every part measured, none negative, both threads in the loops, the
+    imbalance of the two on 2; the calls it wrapped are put back."""
     from mjswarm.envs.mujoco import guidance
 
     step_worlds = guidance.step_worlds
@@ -95,5 +95,6 @@ def test_the_thread_sections_breakdown_runs():
     finally:
         sys.path.remove(str(ROOT / "scripts"))
     assert guidance.step_worlds is step_worlds
-    assert result["total_s"] > 0 and result["guidance_native_s"] > 0 and result["lidar_native_s"] > 0
-    assert result["serial_s"] >= 0 and "imbalance" in result
+    assert result["total_s"] > 0 and result["team_s"] > 0 and result["native_thread_s"] > 0
+    assert result["serial_s"] >= 0 and result["caller_s"] > 0 and result["serial_native_s"] >= 0
+    assert result["imbalance"] >= 0

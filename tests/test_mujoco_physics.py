@@ -138,7 +138,7 @@ def test_runaway_velocity_resets_the_environment():
 
 @pytest.mark.parametrize("rover", ["slide", "diffdrive"])
 def test_worker_threads_match_serial_stepping(rover):
-    """Physics threads (each a whole guidance step and the LIDAR over its slice of the worlds) step the batch
+    """Physics threads (the native loops of physics chunks and casts shared out world by world) step the batch
     bit for bit as one thread does: positions, LIDAR, rewards, targets found and collisions."""
     results = []
     for workers in (1, 2):

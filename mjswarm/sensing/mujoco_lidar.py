@@ -22,10 +22,10 @@ from collections.abc import Callable, Sequence  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
+from mjswarm.native_team import SERIAL, NativeTeam  # noqa: E402
 from mjswarm.sensing.lidar import beam_directions  # noqa: E402
 from mjswarm.sensing.native_rays import any_in_range, cast_worlds  # noqa: E402
 from mjswarm.sensing.scene_index import GROUND, ROCK, ROVER, TARGET, WALL  # noqa: E402
-from mjswarm.work_sharing import WorkSharing  # noqa: E402
 
 
 def _groups(*groups: int) -> np.ndarray:
@@ -89,12 +89,11 @@ class RayLidar:
 
     def scan_worlds(self, channels: Sequence[Sequence[RayChannel]] | Callable[[int], PosedWorld],
                     positions: np.ndarray, ground: np.ndarray | None = None,
-                    sharing: WorkSharing | None = None) -> np.ndarray:
+                    team: NativeTeam = SERIAL) -> np.ndarray:
         """[W, N, 3, B]: ``scan`` of W worlds (``channels[w]``, ``positions`` [W, N, 2], ``ground`` [W, N]) in one
-        native call that holds no GIL (``native_rays.cast_worlds``). ``channels`` may instead be a function that
-        poses world w's channels and returns them with the ground under its rovers (None: flat): with
-        ``sharing`` each world is then posed in the item that casts it, one world per native call shared out
-        among the threads that scan, so one thread's posing overlaps another's casts.
+        native loop that holds no GIL (``native_rays.cast_worlds``), its worlds shared out among the ``team``'s
+        threads. ``channels`` may instead be a function that poses world w's channels and returns them with the
+        ground under its rovers (None: flat); every world is posed before the casts start.
 
         Thread-safe for distinct data: the buffers are per call."""
         w, n = positions.shape[:2]
@@ -117,15 +116,9 @@ class RayLidar:
                                                ch.geom_bodyid, self.channel_groups[j], ch.exclude, self.max_range)
             origins[k, :, 2] = self.beam_height if under is None else self.beam_height + under
 
-        def cast(lo: int, hi: int) -> None:
-            # flg_static=1: rocks, walls and markers live on the world body
-            cast_worlds(models[lo:hi], datas[lo:hi], self._groups, excludes[lo:hi], skip[lo:hi], origins[lo:hi],
-                        self._vec, self.max_range, geomid[lo:hi], dist[lo:hi])
-
-        if sharing is None:
-            for k in range(w):
-                pose(k)
-            cast(0, w)
-        else:
-            sharing.run(lambda k: (pose(k), cast(k, k + 1)), w)
+        for k in range(w):
+            pose(k)
+        # flg_static=1: rocks, walls and markers live on the world body
+        team.run(cast_worlds, models, datas, self._groups, excludes, skip, origins, self._vec, self.max_range, geomid,
+                 dist)
         return np.where(geomid >= 0, dist, np.inf)

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Iterable
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -24,9 +23,9 @@ from mjswarm.envs.mujoco.guidance import GuidanceReports, guide_worlds
 from mjswarm.envs.mujoco.scene import Scene, build_scene
 from mjswarm.envs.mujoco.world import World
 from mjswarm.layout import Layout
+from mjswarm.native_team import SERIAL, NativeTeam
 from mjswarm.sensing.mujoco_lidar import RayLidar
 from mjswarm.sensing.mujoco_occupancy import OccupancyRenderer
-from mjswarm.work_sharing import WorkSharing
 
 
 def layout_key(layout: Layout, terrain: bool = False) -> tuple:
@@ -57,9 +56,9 @@ class MujocoSwarmEnv(SwarmEnv):
                               ground_hits=self.on_terrain and not self.mirrored)
         self._scenes: dict[tuple, Scene] = {}
         self._renderer: OccupancyRenderer | None = None
-        self._pool = ThreadPoolExecutor(self.mj.workers) if self.mj.workers > 1 and self.num_envs > 1 else None
-        self._sharing = WorkSharing() if self._pool is not None else None
-        """The physics threads share out their native calls world by world (``mjswarm.work_sharing``)."""
+        self._team = NativeTeam(self.mj.workers) if self.mj.workers > 1 and self.num_envs > 1 else SERIAL
+        """The physics threads: this one and ``workers - 1`` helpers, which share out the native loops (physics
+        chunks, casts) world by world; the step's Python stays on this thread (``mjswarm.native_team``)."""
         self.last_unstable_reasons: list[str] = [""] * self.num_envs
         """Why each environment was last reset for unstable physics ('' if never)."""
 
@@ -125,21 +124,7 @@ class MujocoSwarmEnv(SwarmEnv):
 
     # ----------------------------------------------------------------- motion
     def _apply_guidance(self, actions: np.ndarray) -> GuidanceOutcome:
-        setpoints = self.positions + actions
-        if self._pool is None:
-            return self._collect(guide_worlds(self.worlds, setpoints))
-        # One whole guidance step per physics thread over a contiguous slice of the worlds: guide_worlds is
-        # element-wise per world, so the slices' reports are the batch's, and each thread's Python (screens,
-        # contact pairs, reports) runs while the other's physics steps hold no GIL; the steps themselves are
-        # shared out world by world, so neither thread waits idle for the other's dearer worlds.
-        parts = self._slices()
-        reports = self._pool.map(
-            lambda ids: guide_worlds([self.worlds[i] for i in ids], setpoints[ids], self._sharing), parts)
-        return self._collect(GuidanceReports.concat(list(reports)))
-
-    def _slices(self) -> list[np.ndarray]:
-        """The worlds of each physics thread: contiguous slices, as equal as they come."""
-        return [part for part in np.array_split(np.arange(self.num_envs), self.mj.workers) if part.size]
+        return self._collect(guide_worlds(self.worlds, self.positions + actions, self._team))
 
     def _collect(self, reports: GuidanceReports) -> GuidanceOutcome:
         for i in np.flatnonzero(reports.unstable):
@@ -155,21 +140,18 @@ class MujocoSwarmEnv(SwarmEnv):
 
     # ----------------------------------------------------------------- sensing
     def _scan_lidar(self) -> np.ndarray:
-        if self._pool is None:
-            return self._scan_worlds(range(self.num_envs))
-        # the casts hold no GIL (native_rays): one contiguous slice of the worlds per physics thread
-        return np.concatenate(list(self._pool.map(self._scan_worlds, self._slices())))
+        return self._scan_worlds(range(self.num_envs))
 
     def _scan_worlds(self, ids: Iterable[int]) -> np.ndarray:
-        """[len(ids), N, 3, B] scans of the worlds ``ids``: each posed, then all cast in one native call (with
-        physics threads: each world posed and cast in an item of work shared among them)."""
+        """[len(ids), N, 3, B] scans of the worlds ``ids``: each posed, then all cast in one native loop (on the
+        physics threads)."""
         ids = list(ids)
 
         def posed(k: int) -> tuple[list, np.ndarray | None]:
             view = self.worlds[ids[k]].lidar_view(self.positions[ids[k]])
             return view.channels, view.ground
 
-        return self.lidar.scan_worlds(posed, self.positions[ids], sharing=self._sharing)
+        return self.lidar.scan_worlds(posed, self.positions[ids], team=self._team)
 
     def _observe_grid(self) -> np.ndarray:
         if self.cfg.occupancy_mode == "raster":
@@ -196,6 +178,4 @@ class MujocoSwarmEnv(SwarmEnv):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
-        if self._pool is not None:
-            self._pool.shutdown()
-            self._pool = None
+        self._team.close()

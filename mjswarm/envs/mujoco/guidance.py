@@ -8,8 +8,8 @@ between the calls runs once over those arrays instead of once per world: the hea
 step's state (an exact per-world check only where the screen flags one), the obstacle-contact flags, which
 worlds had touching rovers, and the go-to-goal controller's commands. Every operation is element-wise per
 world, so each world's trajectory, flags and messages are the ones it gets stepped alone (``World.guide`` is this
-function over one world), and physics threads each run it over a slice of the worlds
-(``MujocoSwarmEnv._apply_guidance``).
+function over one world). With physics threads (``env.mujoco.workers``) the Python stays on the calling thread
+and each chunk's native loop runs on all of them (``mjswarm.native_team``).
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import numba
 import numpy as np
 
 from mjswarm.envs.mujoco.native_steps import NWARNING, STATE, add_touching_pairs, kinematics_worlds, step_worlds
-from mjswarm.work_sharing import WorkSharing
+from mjswarm.native_team import SERIAL, NativeTeam
 
 if TYPE_CHECKING:
     from mjswarm.envs.mujoco.world import DataViews, World
@@ -59,18 +59,11 @@ class GuidanceReports:
         return GuidanceReport(self.positions[i], self.obstacle_contact[i], self.agent_contact[i],
                               int(self.agent_pairs[i]), bool(self.unstable[i]), self.reasons[i])
 
-    @classmethod
-    def concat(cls, parts: Sequence[GuidanceReports]) -> GuidanceReports:
-        """The reports of consecutive slices of worlds as one."""
-        arrays = [np.concatenate([getattr(p, f) for p in parts]) for f in
-                  ("positions", "obstacle_contact", "agent_contact", "agent_pairs", "unstable")]
-        return cls(*arrays, [r for p in parts for r in p.reasons])
 
-
-def guide_worlds(worlds: Sequence[World], setpoints: np.ndarray, sharing: WorkSharing | None = None) -> GuidanceReports:
+def guide_worlds(worlds: Sequence[World], setpoints: np.ndarray, team: NativeTeam = SERIAL) -> GuidanceReports:
     """Drive every world's rovers towards its ``setpoints`` [E, N, 2] for one guidance period. The worlds share a
-    rover model, swarm size and settings (one environment's worlds); their layouts may differ. With ``sharing``
-    (physics threads, each over its own worlds) the physics steps are shared out world by world."""
+    rover model, swarm size and settings (one environment's worlds); their layouts may differ. The physics steps
+    of each chunk are shared out world by world among the ``team``'s threads (physics threads)."""
     first = worlds[0]
     cfg, index = first.cfg, first.index
     e, n_rovers = len(worlds), len(index.rovers.bodies)
@@ -89,7 +82,7 @@ def guide_worlds(worlds: Sequence[World], setpoints: np.ndarray, sharing: WorkSh
     while done < cfg.substeps and going.size:
         n = min(first._chunk, cfg.substeps - done)
         active = [worlds[i] for i in going]
-        sensors, states, chunk_warned = run_chunk(active, handles[going], n, sharing)
+        sensors, states, chunk_warned = run_chunk(active, handles[going], n, team)
         for a in np.flatnonzero(_may_be_faulty(first, states)):
             faults[going[a]] = active[a]._fault(states[a, 1:])
         obstacle[going] |= (sensors[..., index.obstacle_sensors] > 0).any(axis=1)
@@ -120,22 +113,18 @@ def guide_worlds(worlds: Sequence[World], setpoints: np.ndarray, sharing: WorkSh
                            np.array([bool(r) for r in reasons]), reasons)
 
 
-def run_chunk(worlds: Sequence[World], handles: np.ndarray, nstep: int,
-              sharing: WorkSharing | None = None) -> tuple[np.ndarray, ...]:
+def run_chunk(worlds: Sequence[World], handles: np.ndarray, nstep: int, team: NativeTeam = SERIAL
+              ) -> tuple[np.ndarray, ...]:
     """``nstep`` physics steps of ``worlds`` (their ``handles`` [W, 4]) at their current controls, in one native
-    call (with ``sharing``: one per world, shared out among the physics threads): (sensors [W, nstep,
-    nsensordata] after each step, states [W, nstep + 1, nstate] with row 0 the chunk's start, warned [W,
-    NWARNING] which MuJoCo warnings fired; a world stops stepping at its first warning)."""
+    loop that the ``team``'s threads run together: (sensors [W, nstep, nsensordata] after each step, states [W,
+    nstep + 1, nstate] with row 0 the chunk's start, warned [W, NWARNING] which MuJoCo warnings fired; a world
+    stops stepping at its first warning)."""
     m = worlds[0].model
     w = len(worlds)
     states = np.empty((w, nstep + 1, mujoco.mj_stateSize(m, STATE)))
     sensors = np.empty((w, nstep, m.nsensordata))
     warned = np.empty((w, NWARNING), dtype=bool)
-    if sharing is None:
-        step_worlds(handles, nstep, m.nsensordata, states, sensors, warned)
-    else:
-        sharing.run(lambda k: step_worlds(handles[k:k + 1], nstep, m.nsensordata, states[k:k + 1],
-                                          sensors[k:k + 1], warned[k:k + 1]), w)
+    team.run(step_worlds, handles, nstep, m.nsensordata, states, sensors, warned)
     return sensors, states, warned
 
 

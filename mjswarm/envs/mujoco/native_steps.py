@@ -1,12 +1,12 @@
-"""A chunk of physics steps of many worlds in one compiled, GIL-free call: ``mujoco.rollout``'s loop, per world.
+"""A chunk of physics steps of many worlds in one compiled, GIL-free loop: ``mujoco.rollout``'s loop, per world.
 
 Each world of a batch made its own ``mujoco.rollout`` call per chunk, and the guidance step stacked what they
 returned; here numba runs the same loop over every world of the batch at once on the worlds' MjModel / MjData
-addresses (``mjswarm/native_mujoco.py``): per world, clear the warning counters; per step, stop stepping once a
-warning fired (the remaining rows repeat the current state, as a rollout's do), else ``mj_step``; record the
-state (``mjSTATE_FULLPHYSICS``) and the sensor data. The controls stay where the controller left them in
-``mjData.ctrl``, which is what a rollout given them would set, so the trajectory is ``mj_step``'s bit for bit
-(``tests/test_mujoco_physics.py``).
+addresses (``mjswarm/native_mujoco.py``), world after world as the threads of a ``NativeTeam`` claim them. Per
+world: clear the warning counters; per step, stop stepping once a warning fired (the remaining rows repeat the
+current state, as a rollout's do), else ``mj_step``; record the state (``mjSTATE_FULLPHYSICS``) and the sensor
+data. The controls stay where the controller left them in ``mjData.ctrl``, which is what a rollout given them
+would set, so the trajectory is ``mj_step``'s bit for bit (``tests/test_mujoco_physics.py``).
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ from mjswarm.native_mujoco import (
     mj_set_state,
     mj_step,
 )
+from mjswarm.native_team import next_item
 
 STATE = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
 """What each step's recorded state holds: time, qpos, qvel, act, plugin state."""
@@ -41,12 +42,15 @@ def handles(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
 
 
 @numba.njit(cache=True, nogil=True)
-def step_worlds(worlds: np.ndarray, nstep: int, nsensordata: int, states: np.ndarray, sensors: np.ndarray,
-                warned: np.ndarray) -> None:
-    """``nstep`` physics steps of each world of ``worlds`` [W, HANDLES] at its current controls: states [W,
-    nstep + 1, nstate] (row 0: the state before the first step), sensors [W, nstep, nsensordata] after each step,
-    warned [W, NWARNING] which warnings fired."""
-    for w in range(worlds.shape[0]):
+def step_worlds(counters: np.ndarray, me: int, worlds: np.ndarray, nstep: int, nsensordata: int, states: np.ndarray,
+                sensors: np.ndarray, warned: np.ndarray) -> None:
+    """``nstep`` physics steps of each world of ``worlds`` [W, HANDLES] at its current controls, the worlds claimed
+    from ``counter`` (``NativeTeam.run``): states [W, nstep + 1, nstate] (row 0: the state before the first step),
+    sensors [W, nstep, nsensordata] after each step, warned [W, NWARNING] which warnings fired."""
+    while True:  # numba compiles no assignment expression
+        w = next_item(counters, me, worlds.shape[0])
+        if w < 0:
+            break
         m, d = worlds[w, 0], worlds[w, 1]
         warning = numba.carray(i32_at(worlds[w, 2]), (2 * NWARNING,))  # mjWarningStat: lastinfo, number
         sensordata = numba.carray(f64_at(worlds[w, 3]), (nsensordata,))

@@ -1,0 +1,82 @@
+"""Physics threads sharing a compiled loop: every item runs once, a slow item gets the others taken, errors reach
+the caller."""
+
+import threading
+
+import numba
+import numpy as np
+import pytest
+
+from mjswarm.native_team import SERIAL, NativeTeam, claim, next_item
+
+
+@numba.njit(nogil=True)
+def _record(counters: np.ndarray, me: int, entries: np.ndarray, runs: np.ndarray, thread_of: np.ndarray,
+            spins: np.ndarray) -> None:
+    """Each thread entering counts itself; item k counts its runs and which thread ran it, and spins spins[k]."""
+    claim(entries.ctypes.data)
+    while True:
+        k = next_item(counters, me, runs.shape[0])
+        if k < 0:
+            break
+        runs[k] += 1
+        thread_of[k] = me
+        x = 0.0
+        for i in range(spins[k]):
+            x += np.sqrt(float(i))
+        runs[k] += 0 if x >= 0 else 1
+
+
+def _run(team: NativeTeam, spins: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    entries = np.zeros(1, dtype=np.int64)
+    runs, thread_of = np.zeros(len(spins), dtype=np.int64), np.full(len(spins), -1, dtype=np.int64)
+    team.run(_record, entries, runs, thread_of, spins)
+    return runs, thread_of, int(entries[0])
+
+
+def test_every_item_runs_once_each_thread_starts_on_its_own_range_and_a_slow_one_gets_help():
+    team = NativeTeam(2)
+    try:
+        _run(team, np.zeros(4, dtype=np.int64))  # compiled, helper thread started
+        even = np.full(64, 200_000, dtype=np.int64)  # ~0.2-1 ms an item: both threads are in the loop throughout
+        runs, thread_of, entered = _run(team, even)
+        assert entered == 2 and (runs == 1).all()
+        # thread 0 owns items 0-31, thread 1 items 32-63; each starts at the front of its own
+        assert thread_of[0] == 0 and thread_of[32] == 1
+        assert (thread_of[:32] == 0).sum() + (thread_of[32:] == 1).sum() >= 48
+        slow = even.copy()
+        slow[0] = 200_000_000  # thread 0 stays on item 0 while thread 1 runs its range and then most of thread 0's
+        runs, thread_of, _ = _run(team, slow)
+        assert (runs == 1).all() and thread_of[0] == 0 and (thread_of[32:] == 1).all()
+        assert (thread_of[1:32] == 1).sum() >= 28
+    finally:
+        team.close()
+
+
+def test_serial_runs_every_item_on_the_caller():
+    runs, thread_of, entered = _run(SERIAL, np.zeros(16, dtype=np.int64))
+    assert entered == 1 and (runs == 1).all() and (thread_of == 0).all()
+
+
+def test_an_error_on_a_helper_reaches_the_caller_after_every_thread_left():
+    team = NativeTeam(3)
+    left = []
+
+    def loop(counters: np.ndarray, me: int) -> None:
+        try:
+            if threading.current_thread() is not threading.main_thread():
+                raise RuntimeError("helper failed")
+        finally:
+            left.append(threading.current_thread().name)
+
+    try:
+        with pytest.raises(RuntimeError, match="helper failed"):
+            team.run(loop)
+        assert len(left) == 3
+    finally:
+        team.close()
+
+
+def test_a_team_needs_a_thread():
+    with pytest.raises(ValueError, match="workers must be >= 1"):
+        NativeTeam(0)
