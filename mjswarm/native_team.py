@@ -75,6 +75,9 @@ class NativeTeam:
         """``loop(counters, me, *args)`` on every thread of the team with fresh counters; returns once every thread
         has left it. An error raised in a helper is raised here, after the others finished."""
         counters = np.zeros(self.workers, dtype=np.int64)
+        if not self._helpers:
+            loop(counters, 0, *args)
+            return
         helping = [helper.submit(loop, counters, t, *args) for t, helper in enumerate(self._helpers, start=1)]
         try:
             loop(counters, 0, *args)

@@ -79,7 +79,7 @@ def main() -> None:
     out["batch_ray_whole_lidar_ms_nthread2"] = timed(batched_lidar) * 1e3
     dist, _ = cast()
     w = worlds[0]
-    channel = w.rays.channels(w.model, w.data, w.index.rovers.bodies)[1]
+    channel = w.rays.view(w.model, w.data, w.index.rovers.bodies)[0][1]
     ref = lidar.scan([channel] * 3, positions[0])[:, 1]
     got = np.where((dist[0] >= 0) & (dist[0] <= lidar.max_range), dist[0], np.inf).reshape(n, beams)
     both = np.isfinite(ref) & np.isfinite(got)

@@ -135,7 +135,7 @@ def test_channel_models_hit_what_the_full_scene_hits(setting):
             env.step(rng.uniform(-2, 2, (1, 7, 2)))
             world, p = env.worlds[0], env.positions[0]
             view = world.lidar_view(p)
-            split = env.lidar.scan(view.channels, p, view.ground)
+            split = env.lidar.scan(view.channels, p, view.ground, view.pose)
             if world.mirror is not None:  # ground_relative: the flat mirror, posed by lidar_view
                 whole = full_scene_scan(env.lidar, world.mirror.model, world._mirror_data,
                                         world.mirror.index.rovers.bodies, p)

@@ -24,7 +24,7 @@ import numpy as np  # noqa: E402
 
 from mjswarm.native_team import SERIAL, NativeTeam  # noqa: E402
 from mjswarm.sensing.lidar import beam_directions  # noqa: E402
-from mjswarm.sensing.native_rays import any_in_range, cast_worlds  # noqa: E402
+from mjswarm.sensing.native_rays import CULL, POSE, cast_worlds  # noqa: E402
 from mjswarm.sensing.scene_index import GROUND, ROCK, ROVER, TARGET, WALL  # noqa: E402
 
 
@@ -43,10 +43,9 @@ MAST_PLANE_GROUPS = (_groups(ROVER), _groups(TARGET), _groups(ROCK, WALL, GROUND
 class RayChannel:
     """Where one channel's beams are cast: a model, its posed data and, per rover, the body its own beams skip
     (-1: none; its shell is not in this model). Built once per world and channel: it keeps the addresses the
-    compiled casts take and the arrays its cull reads (views into the model and data)."""
+    compiled casts take (``native_rays.cast_worlds``), its cull's included."""
 
-    __slots__ = ("model", "data", "exclude", "cull", "model_address", "data_address", "geom_xpos", "geom_rbound",
-                 "geom_group", "geom_bodyid")
+    __slots__ = ("model", "data", "exclude", "cull", "model_address", "data_address", "cull_row")
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, exclude: np.ndarray, cull: bool = False) -> None:
         self.model, self.data = model, data
@@ -57,12 +56,16 @@ class RayChannel:
         eliminates geoms anyway (planar <= 3-D distance), so the beams read nothing either way. Worth it for a few
         geoms that are often far (the other rovers)."""
         self.model_address, self.data_address = model._address, data._address
-        self.geom_xpos, self.geom_rbound = data.geom_xpos, model.geom_rbound
-        self.geom_group, self.geom_bodyid = model.geom_group, model.geom_bodyid
+        arrays = (data.geom_xpos, model.geom_rbound, model.geom_group, model.geom_bodyid)
+        self.cull_row = np.zeros(CULL, dtype=np.int64)
+        """``native_rays.CULL``: the addresses of the arrays the cull reads (MjData and MjModel never move them)."""
+        if cull:
+            self.cull_row[:] = [*(a.ctypes.data for a in arrays), model.ngeom]
 
 
-PosedWorld = tuple[Sequence[RayChannel], "np.ndarray | None"]
-"""A world's channels, posed, and the ground height under each of its rovers (None: flat)."""
+PosedWorld = tuple[Sequence[RayChannel], "np.ndarray | None", "np.ndarray | None"]
+"""A world's channels, the ground height under each of its rovers (None: flat) and the pose row that poses its
+rover channel before the casts (``native_rays.POSE``; None: posed already)."""
 
 
 class RayLidar:
@@ -80,20 +83,19 @@ class RayLidar:
         self._vec = self._vec.ravel()
         self._groups = np.stack(self.channel_groups)
 
-    def scan(self, channels: Sequence[RayChannel], positions: np.ndarray, ground: np.ndarray | None = None
-             ) -> np.ndarray:
-        """[N, 3, B] hit distances from each rover centre, channel c cast in ``channels[c]`` (kinematics up to
-        date) against ``channel_groups[c]``; beams at ``beam_height`` above z = 0, or above ``ground`` [N] (the
-        height under each rover)."""
-        return self.scan_worlds([channels], positions[None], None if ground is None else ground[None])[0]
+    def scan(self, channels: Sequence[RayChannel], positions: np.ndarray, ground: np.ndarray | None = None,
+             pose: np.ndarray | None = None) -> np.ndarray:
+        """[N, 3, B] hit distances from each rover centre, channel c cast in ``channels[c]`` against
+        ``channel_groups[c]``, its rover channel posed first by ``pose`` (``native_rays.POSE``; None: kinematics up
+        to date); beams at ``beam_height`` above z = 0, or above ``ground`` [N] (the height under each rover)."""
+        return self.scan_worlds(lambda k: (channels, ground, pose), positions[None])[0]
 
-    def scan_worlds(self, channels: Sequence[Sequence[RayChannel]] | Callable[[int], PosedWorld],
-                    positions: np.ndarray, ground: np.ndarray | None = None,
+    def scan_worlds(self, posed: Callable[[int], PosedWorld], positions: np.ndarray,
                     team: NativeTeam = SERIAL) -> np.ndarray:
-        """[W, N, 3, B]: ``scan`` of W worlds (``channels[w]``, ``positions`` [W, N, 2], ``ground`` [W, N]) in one
-        native loop that holds no GIL (``native_rays.cast_worlds``), its worlds shared out among the ``team``'s
-        threads. ``channels`` may instead be a function that poses world w's channels and returns them with the
-        ground under its rovers (None: flat); every world is posed before the casts start.
+        """[W, N, 3, B]: ``scan`` of W worlds (``posed(w)``: world w's channels, ground and pose row; ``positions``
+        [W, N, 2]) in one native loop that holds no GIL (``native_rays.cast_worlds``), its worlds shared out among
+        the ``team``'s threads; each world's rover channel is posed and culled in that loop, by the thread that
+        casts it.
 
         Thread-safe for distinct data: the buffers are per call."""
         w, n = positions.shape[:2]
@@ -101,24 +103,23 @@ class RayLidar:
         models = np.empty((w, c), dtype=np.intp)
         datas = np.empty((w, c), dtype=np.intp)
         excludes = np.empty((w, c, n), dtype=np.int32)
-        skip = np.zeros((w, c, n), dtype=bool)
+        culls = np.empty((w, c, CULL), dtype=np.int64)
+        poses = np.zeros((w, POSE), dtype=np.int64)
         origins = np.empty((w, n, 3))
         origins[..., :2] = positions
+        origins[..., 2] = self.beam_height
         dist = np.empty((w, n, c, self.num_beams))
         geomid = np.empty((w, n, c, self.num_beams), dtype=np.int32)
-
-        def pose(k: int) -> None:
-            world, under = channels(k) if callable(channels) else (channels[k], None if ground is None else ground[k])
-            for j, ch in enumerate(world):
-                models[k, j], datas[k, j], excludes[k, j] = ch.model_address, ch.data_address, ch.exclude
-                if ch.cull:
-                    skip[k, j] = ~any_in_range(positions[k], ch.geom_xpos, ch.geom_rbound, ch.geom_group,
-                                               ch.geom_bodyid, self.channel_groups[j], ch.exclude, self.max_range)
-            origins[k, :, 2] = self.beam_height if under is None else self.beam_height + under
-
         for k in range(w):
-            pose(k)
+            channels, under, pose = posed(k)
+            for j, ch in enumerate(channels):
+                models[k, j], datas[k, j], excludes[k, j], culls[k, j] = (ch.model_address, ch.data_address,
+                                                                          ch.exclude, ch.cull_row)
+            if under is not None:
+                origins[k, :, 2] += under
+            if pose is not None:
+                poses[k] = pose
         # flg_static=1: rocks, walls and markers live on the world body
-        team.run(cast_worlds, models, datas, self._groups, excludes, skip, origins, self._vec, self.max_range, geomid,
-                 dist)
+        team.run(cast_worlds, models, datas, self._groups, excludes, culls, poses, origins, self._vec, self.max_range,
+                 geomid, dist)
         return np.where(geomid >= 0, dist, np.inf)

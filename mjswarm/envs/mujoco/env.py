@@ -147,9 +147,9 @@ class MujocoSwarmEnv(SwarmEnv):
         physics threads)."""
         ids = list(ids)
 
-        def posed(k: int) -> tuple[list, np.ndarray | None]:
+        def posed(k: int) -> tuple[list, np.ndarray | None, np.ndarray | None]:
             view = self.worlds[ids[k]].lidar_view(self.positions[ids[k]])
-            return view.channels, view.ground
+            return view.channels, view.ground, view.pose
 
         return self.lidar.scan_worlds(posed, self.positions[ids], team=self._team)
 

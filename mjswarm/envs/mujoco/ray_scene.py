@@ -105,18 +105,20 @@ class RayData:
         self._rovers = RayChannel(rays.rovers, self.rovers, exclude, cull=True)
         self._targets = RayChannel(rays.targets, self.targets, self._none)
         self._obstacles = None if self.obstacles is None else RayChannel(rays.obstacles, self.obstacles, self._none)
-        self._mocap_pos, self._mocap_quat = self.rovers.mocap_pos, self.rovers.mocap_quat
-        self._scene: tuple[mujoco.MjData, list[RayChannel]] | None = None
-        """The channels of the last full scene cast in (``channels``' data and them)."""
+        self._shell_bodies = np.ascontiguousarray(rays.shell_bodies, dtype=np.int32)
+        self._scene: tuple[mujoco.MjData, list[RayChannel], np.ndarray] | None = None
+        """The channels of the last full scene cast in (``view``'s data, the channels, the pose row)."""
 
-    def channels(self, model: mujoco.MjModel, data: mujoco.MjData, scene_bodies: np.ndarray) -> list[RayChannel]:
-        """The three channels, with the rovers posed as they are in ``data`` (kinematics up to date); ``model``,
-        ``data`` and ``scene_bodies`` (each rover's body there) serve a channel that casts in the full scene."""
-        rays = self.rays
-        np.take(data.xpos, rays.shell_bodies, axis=0, out=self._mocap_pos)
-        np.take(data.xquat, rays.shell_bodies, axis=0, out=self._mocap_quat)
-        mujoco.mj_kinematics(rays.rovers, self.rovers)
+    def view(self, model: mujoco.MjModel, data: mujoco.MjData, scene_bodies: np.ndarray
+             ) -> tuple[list[RayChannel], np.ndarray]:
+        """The three channels, and the pose row (``native_rays.POSE``) by which the casts put the rover channel's
+        shells where the rovers are in ``data`` (kinematics up to date) first; ``model``, ``data`` and
+        ``scene_bodies`` (each rover's body there) serve a channel that casts in the full scene."""
         if self._scene is None or self._scene[0] is not data:
             obstacles = RayChannel(model, data, scene_bodies) if self._obstacles is None else self._obstacles
-            self._scene = (data, [self._rovers, self._targets, obstacles])
-        return self._scene[1]
+            rovers = self.rovers
+            pose = np.array([data.xpos.ctypes.data, data.xquat.ctypes.data, model.nbody, self.rays.rovers._address,
+                             rovers._address, rovers.mocap_pos.ctypes.data, rovers.mocap_quat.ctypes.data,
+                             self._shell_bodies.ctypes.data, len(self._shell_bodies)], dtype=np.int64)
+            self._scene = (data, [self._rovers, self._targets, obstacles], pose)
+        return self._scene[1], self._scene[2]

@@ -36,11 +36,13 @@ _RESUME = mujoco.mjtState.mjSTATE_INTEGRATION
 
 @dataclass
 class LidarView:
-    """What one environment's LIDAR casts in: per channel a posed model (``ray_scene.py``), and the ground under
-    each rover that the beams start ``beam_height`` above (None: z = 0)."""
+    """What one environment's LIDAR casts in: per channel a model (``ray_scene.py``), the ground under each rover
+    that the beams start ``beam_height`` above (None: z = 0), and the pose row by which the casts pose the rover
+    channel first (``native_rays.POSE``)."""
 
     channels: list[RayChannel]
     ground: np.ndarray | None = None
+    pose: np.ndarray | None = None
 
 
 def _show_targets(model: mujoco.MjModel, index: SceneIndex) -> None:
@@ -132,9 +134,11 @@ class World:
             mirror, data = self.mirror, self._mirror_data
             mirror.index.rovers.place(data, positions, self.index.rovers.headings(self.data))
             mujoco.mj_kinematics(mirror.model, data)
-            return LidarView(self.rays.channels(mirror.model, data, mirror.index.rovers.bodies))
+            channels, pose = self.rays.view(mirror.model, data, mirror.index.rovers.bodies)
+            return LidarView(channels, pose=pose)
         ground = None if self.terrain is None else self.terrain.height_at(positions)
-        return LidarView(self.rays.channels(self.model, self.data, self.index.rovers.bodies), ground)
+        channels, pose = self.rays.view(self.model, self.data, self.index.rovers.bodies)
+        return LidarView(channels, ground, pose)
 
     def positions(self) -> np.ndarray:
         return self.index.rovers.positions(self.data)
