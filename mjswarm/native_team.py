@@ -7,9 +7,8 @@ all the Python of a step (batched over every world, as on one thread) and only t
 each thread enters the same numba loop and takes item after item (``next_item``) until none is left.
 
 Thread t owns the t-th of ``workers`` equal ranges of the items and takes from its own range first, so a world is
-stepped and cast on the same core step after step and its MjData stays in that core's cache (taking every item
-from one shared counter moved worlds between cores and cost each core ~30% of its speed); a thread done with its
-own range takes the next items of the others', so none waits idle for a dearer range. Taking is an atomic
+stepped and cast by the same thread step after step and its MjData can stay in that core's cache; a thread done
+with its own range takes the next items of the others', so none waits idle for a dearer range. Taking is an atomic
 fetch-and-add (``claim``): no item needs the GIL.
 
 Each item writes only its own rows, so which thread ran it changes nothing: the results are bit for bit those of
