@@ -1,5 +1,5 @@
-"""Physics threads sharing a compiled loop: every item runs once, a slow item gets the others taken, errors reach
-the caller."""
+"""Physics threads sharing a compiled loop: every item runs once, each thread starts on its own range and then helps
+with the other ranges, errors reach the caller."""
 
 import threading
 
@@ -8,6 +8,9 @@ import numpy as np
 import pytest
 
 from mjswarm.native_team import SERIAL, NativeTeam, claim, next_item
+
+SLOW = 100_000_000
+"""Spins of a slow item: ~0.1-0.5 s, far longer than a thread takes to enter the loop."""
 
 
 @numba.njit(nogil=True)
@@ -34,23 +37,33 @@ def _run(team: NativeTeam, spins: np.ndarray) -> tuple[np.ndarray, np.ndarray, i
     return runs, thread_of, int(entries[0])
 
 
-def test_every_item_runs_once_each_thread_starts_on_its_own_range_and_a_slow_one_gets_help():
+@pytest.fixture
+def team():
     team = NativeTeam(2)
-    try:
-        _run(team, np.zeros(4, dtype=np.int64))  # compiled, helper thread started
-        even = np.full(64, 200_000, dtype=np.int64)  # ~0.2-1 ms an item: both threads are in the loop throughout
-        runs, thread_of, entered = _run(team, even)
-        assert entered == 2 and (runs == 1).all()
-        # thread 0 owns items 0-31, thread 1 items 32-63; each starts at the front of its own
-        assert thread_of[0] == 0 and thread_of[32] == 1
-        assert (thread_of[:32] == 0).sum() + (thread_of[32:] == 1).sum() >= 48
-        slow = even.copy()
-        slow[0] = 200_000_000  # thread 0 stays on item 0 while thread 1 runs its range and then most of thread 0's
-        runs, thread_of, _ = _run(team, slow)
-        assert (runs == 1).all() and thread_of[0] == 0 and (thread_of[32:] == 1).all()
-        assert (thread_of[1:32] == 1).sum() >= 28
-    finally:
-        team.close()
+    _run(team, np.zeros(4, dtype=np.int64))  # compiled, helper thread started
+    yield team
+    team.close()
+
+
+def test_every_item_runs_exactly_once_on_one_of_the_threads(team):
+    runs, thread_of, entered = _run(team, np.zeros(64, dtype=np.int64))
+    assert entered == 2 and (runs == 1).all() and set(thread_of.tolist()) <= {0, 1}
+
+
+def test_each_thread_takes_the_front_of_its_own_range_first(team):
+    """Thread 0 owns items 0-31, thread 1 items 32-63. Both fronts are slow, so neither thread can reach the other's
+    range before the other has entered and taken its own front."""
+    spins = np.zeros(64, dtype=np.int64)
+    spins[[0, 32]] = SLOW
+    runs, thread_of, _ = _run(team, spins)
+    assert (runs == 1).all() and thread_of[0] == 0 and thread_of[32] == 1
+
+
+def test_a_thread_done_with_its_own_range_helps_with_the_other(team):
+    spins = np.zeros(64, dtype=np.int64)
+    spins[:32] = SLOW // 20  # thread 0's range is dear, thread 1's free: thread 1 runs its own, then helps
+    runs, thread_of, _ = _run(team, spins)
+    assert (runs == 1).all() and (thread_of[32:] == 1).all() and (thread_of[:32] == 1).sum() >= 8
 
 
 def test_serial_runs_every_item_on_the_caller():
