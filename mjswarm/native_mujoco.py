@@ -3,8 +3,8 @@
 Compiled loops call these on the addresses of MjModel / MjData (``_address``) and of their arrays
 (``ndarray.ctypes.data``), so what they compute is MuJoCo's own, bit for bit, and a loop over many worlds runs
 without the GIL and without the bindings' per-call conversion. Used by the batched LIDAR
-(``sensing/native_rays.py``) and the batched guidance step (``envs/mujoco/native_steps.py``: physics steps and
-the rover pairs that touched).
+(``sensing/native_rays.py``: the casts, and the kinematics that pose each world's rover channel) and the batched
+guidance step (``envs/mujoco/native_steps.py``: physics steps and the rover pairs that touched).
 """
 
 from __future__ import annotations

@@ -41,6 +41,7 @@ LOOPS = {"physics": (guidance, "step_worlds"), "casts": (mujoco_lidar, "cast_wor
 """The native loops the physics threads run together (each thread's calls timed)."""
 SERIAL_NATIVE = {"kinematics": (guidance, "kinematics_worlds"), "contact_pairs": (guidance, "add_touching_pairs")}
 SECTIONS = {"guidance": "_apply_guidance", "lidar": "_scan_lidar"}
+_LOCK = threading.Lock()
 
 
 def timed(owner: Any, name: str, key: str, seconds: dict[str, float], calls: list | None = None) -> None:
@@ -53,9 +54,10 @@ def timed(owner: Any, name: str, key: str, seconds: dict[str, float], calls: lis
             return inner(*args, **kwargs)
         finally:
             spent = time.perf_counter() - start
-            seconds[key] += spent
-            if calls is not None:
-                calls.append((threading.get_ident(), spent))
+            with _LOCK:  # the team's threads finish their loops at once
+                seconds[key] += spent
+                if calls is not None:
+                    calls.append((threading.get_ident(), spent))
 
     setattr(owner, name, wrapper)
 

@@ -136,13 +136,19 @@ def test_runaway_velocity_resets_the_environment():
         env.close()
 
 
-@pytest.mark.parametrize("rover", ["slide", "diffdrive"])
-def test_worker_threads_match_serial_stepping(rover):
+@pytest.mark.parametrize("rover, lidar", [("slide", None), ("diffdrive", None), ("slide", "mast_plane"),
+                                          ("diffdrive", "ground_relative")])
+def test_worker_threads_match_serial_stepping(rover, lidar):
     """Physics threads (the native loops of physics chunks and casts shared out world by world) step the batch
-    bit for bit as one thread does: positions, LIDAR, rewards, targets found and collisions."""
+    bit for bit as one thread does, on flat ground and on terrain with either LIDAR rule (lidar): positions,
+    LIDAR, rewards, targets found and collisions."""
     results = []
     for workers in (1, 2):
-        env = make_env(mujoco_config(rover, num_envs=3, num_agents=3, workers=workers))
+        cfg = mujoco_config(rover, num_envs=3, num_agents=3, workers=workers)
+        if lidar is not None:
+            cfg.mujoco.world = "terrain"
+            cfg.mujoco.terrain.lidar = lidar
+        env = make_env(cfg)
         try:
             env.reset(seed=4)
             rng = np.random.default_rng(0)

@@ -166,7 +166,7 @@ def bindings_scan(lidar, channels, positions: np.ndarray, ground=None) -> np.nda
     return np.where(geomid >= 0, dist, np.inf)
 
 
-@pytest.mark.parametrize("setting", ["slide", "diffdrive", "mast_plane"])
+@pytest.mark.parametrize("setting", ["slide", "diffdrive", "mast_plane", "ground_relative"])
 def test_native_casts_equal_the_bindings(setting):
     """native_rays' compiled casts of a whole batch (culls included) read what MuJoCo's Python bindings read, beam
     for beam, in every world, with rovers driven around and markers collected."""

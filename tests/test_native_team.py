@@ -31,9 +31,17 @@ def _record(counters: np.ndarray, me: int, entries: np.ndarray, runs: np.ndarray
 
 
 def _run(team: NativeTeam, spins: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    """``_record`` on every thread of the team, which all arrive before any takes an item (a slow item then
+    outlasts the others' entry by far more than a loaded host delays a thread)."""
     entries = np.zeros(1, dtype=np.int64)
     runs, thread_of = np.zeros(len(spins), dtype=np.int64), np.full(len(spins), -1, dtype=np.int64)
-    team.run(_record, entries, runs, thread_of, spins)
+    arrived = threading.Barrier(team.workers)
+
+    def loop(counters: np.ndarray, me: int, *args) -> None:
+        arrived.wait(timeout=60)
+        _record(counters, me, *args)
+
+    team.run(loop, entries, runs, thread_of, spins)
     return runs, thread_of, int(entries[0])
 
 

@@ -98,7 +98,8 @@ class MujocoConfig:
     """Training stops with an error when more of the last 20 finished episodes than this fraction ended in a
     physics reset (before 20 have finished: when 3 or more have and every one did; 1.0: never stop)."""
     workers: int = 1
-    """Threads that step environments' physics in parallel (each world's rollout calls release the GIL)."""
+    """Threads that run the batch's native loops together (physics chunks, LIDAR casts; ``mjswarm.native_team``);
+    the step's Python stays on the calling thread."""
     world: World = "flat"
     """flat: a ground plane at z = 0. terrain: a seeded heightfield per layout (hills, craters, roughness;
     ``terrain``) that rocks, markers and rovers stand on; diffdrive rovers tilt and slip on its slopes, slide

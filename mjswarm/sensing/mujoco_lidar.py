@@ -100,10 +100,10 @@ class RayLidar:
         Thread-safe for distinct data: the buffers are per call."""
         w, n = positions.shape[:2]
         c = len(self.channel_groups)
-        models = np.empty((w, c), dtype=np.intp)
-        datas = np.empty((w, c), dtype=np.intp)
-        excludes = np.empty((w, c, n), dtype=np.int32)
-        culls = np.empty((w, c, CULL), dtype=np.int64)
+        models = np.zeros((w, c), dtype=np.intp)
+        datas = np.zeros((w, c), dtype=np.intp)
+        excludes = np.zeros((w, c, n), dtype=np.int32)
+        culls = np.zeros((w, c, CULL), dtype=np.int64)
         poses = np.zeros((w, POSE), dtype=np.int64)
         origins = np.empty((w, n, 3))
         origins[..., :2] = positions
@@ -112,6 +112,8 @@ class RayLidar:
         geomid = np.empty((w, n, c, self.num_beams), dtype=np.int32)
         for k in range(w):
             channels, under, pose = posed(k)
+            if len(channels) != c:
+                raise ValueError(f"a LIDAR scan casts {c} channels, world {k} gave {len(channels)}")
             for j, ch in enumerate(channels):
                 models[k, j], datas[k, j], excludes[k, j], culls[k, j] = (ch.model_address, ch.data_address,
                                                                           ch.exclude, ch.cull_row)

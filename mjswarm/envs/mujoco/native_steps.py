@@ -44,9 +44,10 @@ def handles(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
 @numba.njit(cache=True, nogil=True)
 def step_worlds(counters: np.ndarray, me: int, worlds: np.ndarray, nstep: int, nsensordata: int, states: np.ndarray,
                 sensors: np.ndarray, warned: np.ndarray) -> None:
-    """``nstep`` physics steps of each world of ``worlds`` [W, HANDLES] at its current controls, the worlds claimed
-    from ``counter`` (``NativeTeam.run``): states [W, nstep + 1, nstate] (row 0: the state before the first step),
-    sensors [W, nstep, nsensordata] after each step, warned [W, NWARNING] which warnings fired."""
+    """``nstep`` physics steps of each world of ``worlds`` [W, HANDLES] at its current controls, the worlds taken
+    by the team's threads (``NativeTeam.run``: ``counters``, ``me``): states [W, nstep + 1, nstate] (row 0: the
+    state before the first step), sensors [W, nstep, nsensordata] after each step, warned [W, NWARNING] which
+    warnings fired."""
     while True:  # numba compiles no assignment expression
         w = next_item(counters, me, worlds.shape[0])
         if w < 0:
