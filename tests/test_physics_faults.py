@@ -148,21 +148,25 @@ def _screen_reference(world, states: np.ndarray) -> np.ndarray:
     suspect |= (speed > world.cfg.runaway_speed).any(axis=(1, 2))
     w, h = world.map_size
     suspect |= ((xy[..., 0] < 0) | (xy[..., 0] > w) | (xy[..., 1] < 0) | (xy[..., 1] > h)).any(axis=(1, 2))
-    if z is not None:
+    if z is not None and world.terrain is None:
         suspect |= (z < 0.0).any(axis=(1, 2))
+    if world.terrain is not None:  # World._fault's depth under the surface
+        suspect |= (world.terrain.height_at(xy) - z > 0.0).any(axis=(1, 2))
     return suspect
 
 
-@pytest.mark.parametrize("rover", ["slide", "diffdrive"])
-def test_compiled_fault_screen_flags_what_the_numpy_screen_flags(rover):
+@pytest.mark.parametrize("rover, world", [("slide", "flat"), ("diffdrive", "flat"), ("slide", "terrain"),
+                                          ("diffdrive", "terrain")])
+def test_compiled_fault_screen_flags_what_the_numpy_screen_flags(rover, world):
     """guidance._may_be_faulty (one compiled pass) flags exactly the worlds the NumPy screen flags: a non-finite
-    value, a runaway rover, one off the map or under the ground, at any physics step; the chunk's start state (row
-    0, not a step's) is not looked at."""
+    value, a runaway rover, one off the map or under the ground (on terrain: under its world's surface), at any
+    physics step; the chunk's start state (row 0, not a step's) is not looked at."""
     from mjswarm.envs.mujoco.guidance import _may_be_faulty, run_chunk
 
     cfg = EnvConfig(backend="mujoco", num_envs=1, num_agents=3, occupancy="raster")
     cfg.layout.num_targets = 10
     cfg.mujoco.rover = rover
+    cfg.mujoco.world = world
     env = make_env(cfg)
     try:
         env.reset(seed=0)
@@ -188,7 +192,8 @@ def test_compiled_fault_screen_flags_what_the_numpy_screen_flags(rover):
         expected = _screen_reference(world, batch)
         assert not expected[0] and expected.sum() > 10
         start = np.full((len(batch), 1, batch.shape[2]), np.nan)  # row 0: run_chunk's state before the steps
-        assert np.array_equal(_may_be_faulty(world, np.concatenate([start, batch], axis=1)), expected)
+        screened = _may_be_faulty([world] * len(batch), np.concatenate([start, batch], axis=1))
+        assert np.array_equal(screened, expected)
     finally:
         env.close()
 

@@ -23,6 +23,7 @@ import numba
 import numpy as np
 
 from mjswarm.envs.mujoco.native_steps import NWARNING, STATE, add_touching_pairs, kinematics_worlds, step_worlds
+from mjswarm.native_mujoco import f64_at
 from mjswarm.native_team import SERIAL, NativeTeam
 
 if TYPE_CHECKING:
@@ -83,7 +84,7 @@ def guide_worlds(worlds: Sequence[World], setpoints: np.ndarray, team: NativeTea
         n = min(first._chunk, cfg.substeps - done)
         active = [worlds[i] for i in going]
         sensors, states, chunk_warned = run_chunk(active, handles[going], n, team)
-        for a in np.flatnonzero(_may_be_faulty(first, states)):
+        for a in np.flatnonzero(_may_be_faulty(active, states)):
             faults[going[a]] = active[a]._fault(states[a, 1:])
         obstacle[going] |= (sensors[..., index.obstacle_sensors] > 0).any(axis=1)
         # a shell's contacts minus its obstacle contacts are contacts with other shells
@@ -128,32 +129,48 @@ def run_chunk(worlds: Sequence[World], handles: np.ndarray, nstep: int, team: Na
     return sensors, states, warned
 
 
-def _may_be_faulty(world: World, states: np.ndarray) -> np.ndarray:
-    """[A] bool: which worlds' states after each physics step (``run_chunk``'s states [A, T + 1, nstate] from row
-    1) ``World._fault`` must look at. A superset of the faulty ones:
-    a non-finite value, a rover over the runaway speed, off the map or under z = 0; on terrain every world
-    (the depth under each world's own heightfield is checked there)."""
-    if world.terrain is not None:
-        return np.ones(len(states), dtype=bool)
+def _may_be_faulty(worlds: Sequence[World], states: np.ndarray) -> np.ndarray:
+    """[A] bool: which of ``worlds`` ``World._fault`` must look at, from their states after each physics step
+    (``run_chunk``'s states [A, T + 1, nstate] from row 1). A superset of the faulty ones: a non-finite value, a
+    rover over the runaway speed, off the map, under z = 0 or, on terrain, within ``SURFACE_MARGIN`` of its own
+    world's surface or under it."""
+    world = worlds[0]
     rovers = world.index.rovers
     z_from = 1 if rovers.free else 2 if rovers.vertical else 0
     w, h = world.map_size if world.map_size is not None else (np.inf, np.inf)
-    return _screen(states, rovers.qpos, rovers.dof, world.model.nq, rovers.free, rovers.home,
-                   z_from, world.cfg.runaway_speed, world.map_size is not None, float(w), float(h))
+    if world.terrain is None:
+        grids, rows, cols, dx, dy = np.zeros(0, dtype=np.int64), 0, 0, 1.0, 1.0
+    else:
+        # each world stands on its own heightfield (same shape and spacing: one map size)
+        grids = np.array([wd.terrain.heights.ctypes.data for wd in worlds], dtype=np.int64)
+        (rows, cols), (dx, dy) = world.terrain.heights.shape, world.terrain.spacing
+    return _screen(states, rovers.qpos, rovers.dof, world.model.nq, rovers.free, rovers.home, z_from,
+                   world.cfg.runaway_speed, world.map_size is not None, float(w), float(h), grids, rows, cols,
+                   float(dx), float(dy))
+
+
+SURFACE_MARGIN = 1e-6
+"""Metres above its surface within which the screen hands a rover on terrain to the exact check (``World._fault``,
+NumPy's ``surface_height``), whatever rounding the compiled interpolation differs by."""
 
 
 @numba.njit(cache=True, nogil=True)
 def _screen(states: np.ndarray, qpos: np.ndarray, dof: np.ndarray, nq: int, free: bool, home: np.ndarray,
-            z_from: int, runaway: float, on_map: bool, w: float, h: float) -> np.ndarray:
+            z_from: int, runaway: float, on_map: bool, w: float, h: float, grids: np.ndarray, rows: int, cols: int,
+            dx: float, dy: float) -> np.ndarray:
     """``_may_be_faulty`` in one pass over the states from row 1 (``RoverJoints.poses_in``'s poses): z_from 0:
-    no height, 1: a free joint's z, 2: a vertical slide joint's z above its home."""
+    no height, 1: a free joint's z, 2: a vertical slide joint's z above its home; ``grids`` [A]: the address of
+    each world's heights [rows, cols] (float64), samples dx, dy apart, or none on flat ground (z compared with 0)."""
     out = np.zeros(states.shape[0], dtype=np.bool_)
     for a in range(states.shape[0]):
+        heights = numba.carray(f64_at(grids[a]), (rows, cols)) if grids.shape[0] else np.zeros((0, 0))
         for t in range(1, states.shape[1]):
             row = states[a, t]
             for k in range(row.shape[0]):
                 if not np.isfinite(row[k]):
                     out[a] = True
+            if out[a]:
+                break
             for i in range(qpos.shape[0]):
                 q, v = 1 + qpos[i], 1 + nq + dof[i]
                 x, y = row[q], row[q + 1]
@@ -163,11 +180,28 @@ def _screen(states: np.ndarray, qpos: np.ndarray, dof: np.ndarray, nq: int, free
                     out[a] = True
                 if on_map and (x < 0 or x > w or y < 0 or y > h):
                     out[a] = True
-                if z_from == 1 and row[q + 2] < 0.0:
-                    out[a] = True
-                if z_from == 2 and row[q + 2] + home[i, 2] < 0.0:
+                if z_from == 0:
+                    continue
+                z = row[q + 2] if z_from == 1 else row[q + 2] + home[i, 2]
+                ground = 0.0 if grids.shape[0] == 0 else _surface(heights, dx, dy, x, y)
+                if z - ground < (0.0 if grids.shape[0] == 0 else SURFACE_MARGIN):
                     out[a] = True
     return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _surface(heights: np.ndarray, dx: float, dy: float, x: float, y: float) -> float:
+    """``terrain.surface_height`` at one point (x, y finite)."""
+    rows, cols = heights.shape
+    fx = min(max(x / dx, 0.0), float(cols - 1))
+    fy = min(max(y / dy, 0.0), float(rows - 1))
+    c = int(min(max(fx, 0.0), float(cols - 2)))
+    r = int(min(max(fy, 0.0), float(rows - 2)))
+    u, v = fx - c, fy - r
+    z00, z01, z10, z11 = heights[r, c], heights[r, c + 1], heights[r + 1, c], heights[r + 1, c + 1]
+    if u >= v:
+        return z00 + u * (z01 - z00) + v * (z11 - z01)
+    return z00 + v * (z10 - z00) + u * (z11 - z10)
 
 
 def _may_be_unhealthy(world: World, views: Sequence[DataViews]) -> np.ndarray:
