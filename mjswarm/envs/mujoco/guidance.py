@@ -162,8 +162,9 @@ def _screen(states: np.ndarray, qpos: np.ndarray, dof: np.ndarray, nq: int, free
     no height, 1: a free joint's z, 2: a vertical slide joint's z above its home; ``grids`` [A]: the address of
     each world's heights [rows, cols] (float64), samples dx, dy apart, or none on flat ground (z compared with 0)."""
     out = np.zeros(states.shape[0], dtype=np.bool_)
+    flat = np.zeros((0, 0))  # flat ground: no grid, allocated once
     for a in range(states.shape[0]):
-        heights = numba.carray(f64_at(grids[a]), (rows, cols)) if grids.shape[0] else np.zeros((0, 0))
+        heights = numba.carray(f64_at(grids[a]), (rows, cols)) if grids.shape[0] else flat
         for t in range(1, states.shape[1]):
             row = states[a, t]
             for k in range(row.shape[0]):
