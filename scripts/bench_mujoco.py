@@ -60,7 +60,8 @@ from mujoco import rollout  # noqa: E402
 
 from mjswarm.envs import SwarmEnv, make_env  # noqa: E402
 from mjswarm.envs.config import EnvConfig  # noqa: E402
-from mjswarm.envs.mujoco import guidance  # noqa: E402
+from mjswarm.envs.mujoco import guidance, native_steps  # noqa: E402
+from mjswarm.envs.mujoco.env import MujocoSwarmEnv  # noqa: E402
 from mjswarm.envs.mujoco.rover import load_rover  # noqa: E402
 from mjswarm.envs.mujoco.scene import add_rovers  # noqa: E402
 from mjswarm.envs.mujoco.world import World  # noqa: E402
@@ -172,28 +173,36 @@ class GuidanceRecord:
 @contextlib.contextmanager
 def recording(records: list[GuidanceRecord]) -> Iterator[None]:
     """Record every world's guidance step of the block into ``records`` (its start state and per-step
-    controls): ``World.aim`` starts one, each ``guidance.run_chunk`` adds the controls of its chunk per world."""
-    aim, run_chunk = World.aim, guidance.run_chunk
+    controls): ``MujocoSwarmEnv._apply_guidance`` starts one per world, each ``guidance.run_chunk`` adds the
+    controls of its chunk per world (those it writes, over the rest of the world's ``ctrl``)."""
+    apply, run_chunk = MujocoSwarmEnv._apply_guidance, guidance.run_chunk
     state_kind = mujoco.mjtState.mjSTATE_FULLPHYSICS
-    current: dict[int, GuidanceRecord] = {}
+    current: dict[int, tuple[World, GuidanceRecord]] = {}  # by MjData address
 
-    def recorded_aim(self: World, setpoints: np.ndarray) -> Any:
-        state = np.empty(mujoco.mj_stateSize(self.model, state_kind))
-        mujoco.mj_getState(self.model, self.data, state, state_kind)
-        current[id(self)] = GuidanceRecord(self.model, state, self.data.qacc_warmstart.copy(), [])
-        records.append(current[id(self)])
-        return aim(self, setpoints)
+    def recorded_apply(self: MujocoSwarmEnv, actions: np.ndarray) -> Any:
+        for world in self.worlds:
+            state = np.empty(mujoco.mj_stateSize(world.model, state_kind))
+            mujoco.mj_getState(world.model, world.data, state, state_kind)
+            record = GuidanceRecord(world.model, state, world.data.qacc_warmstart.copy(), [])
+            current[world.data._address] = world, record
+            records.append(record)
+        return apply(self, actions)
 
-    def recorded_chunk(worlds: list[World], handles: np.ndarray, nstep: int, team: Any = SERIAL) -> Any:
-        for world in worlds:  # the controls are held for the chunk
-            current[id(world)].controls.append(np.repeat(world.data.ctrl[None], nstep, axis=0))
-        return run_chunk(worlds, handles, nstep, team)
+    def recorded_chunk(world: World, handles: np.ndarray, nstep: int, team: Any = SERIAL,
+                       controls: np.ndarray | None = None, finish: bool = False) -> Any:
+        for k, row in enumerate(handles):  # the controls are held for the chunk
+            stepped, record = current[int(row[native_steps.DATA])]
+            ctrl = stepped.data.ctrl.copy()
+            if controls is not None:
+                ctrl[world.controller.actuators.ravel()] = controls[k]
+            record.controls.append(np.repeat(ctrl[None], nstep, axis=0))
+        return run_chunk(world, handles, nstep, team, controls, finish)
 
-    World.aim, guidance.run_chunk = recorded_aim, recorded_chunk
+    MujocoSwarmEnv._apply_guidance, guidance.run_chunk = recorded_apply, recorded_chunk
     try:
         yield
     finally:
-        World.aim, guidance.run_chunk = aim, run_chunk
+        MujocoSwarmEnv._apply_guidance, guidance.run_chunk = apply, run_chunk
 
 
 def physics_only_steps_per_s(cfg: EnvConfig, steps: int, repeats: int = 1, seed: int = 0) -> tuple[float, float]:

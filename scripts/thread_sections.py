@@ -6,8 +6,9 @@ and the rest of the step (``serial_s``: the task rules, features and grid); the 
 physics threads run together (``team_s``: physics chunks and casts, ``mjswarm.native_team``) and the caller's
 time outside them (``caller_s``: the step's Python and its few single-threaded native calls, which no second
 thread shortens); the time in those loops summed over the threads (``native_thread_s``: on 2 threads, what both
-cores computed) and the end-state kinematics and contact pairs (``serial_native_s``); and on 2 threads how much
-longer the slower thread stayed in a loop than the mean of the two (``imbalance``: what the faster one waited).
+cores computed) and the caller's own native calls (``serial_native_s``: the end of worlds stopped early, contact
+pairs); and on 2 threads how much longer the slower thread stayed in a loop than the mean of the two
+(``imbalance``: what the faster one waited).
 Wrapping the calls costs a little time; read the shares, not the rates.
 
     .venv/bin/python scripts/thread_sections.py [--envs 16] [--steps 600]
@@ -39,7 +40,7 @@ from mjswarm.envs import make_env  # noqa: E402
 
 LOOPS = {"physics": (guidance, "step_worlds"), "casts": (mujoco_lidar, "cast_worlds")}
 """The native loops the physics threads run together (each thread's calls timed)."""
-SERIAL_NATIVE = {"kinematics": (guidance, "kinematics_worlds"), "contact_pairs": (guidance, "add_touching_pairs")}
+SERIAL_NATIVE = {"finish": (guidance, "finish_worlds"), "contact_pairs": (guidance, "add_touching_pairs")}
 SECTIONS = {"guidance": "_apply_guidance", "lidar": "_scan_lidar"}
 _LOCK = threading.Lock()
 
@@ -95,7 +96,7 @@ def measure(envs: int, steps: int, threads: int) -> dict[str, float]:
     out = {"total_s": total, "guidance_s": seconds["guidance"], "lidar_s": seconds["lidar"],
            "serial_s": total - seconds["guidance"] - seconds["lidar"], "team_s": seconds["team"],
            "caller_s": total - seconds["team"], "native_thread_s": seconds["physics"] + seconds["casts"],
-           "serial_native_s": seconds["kinematics"] + seconds["contact_pairs"]}
+           "serial_native_s": seconds["finish"] + seconds["contact_pairs"]}
     if threads == 2 and loop_calls:
         # each team run enters its loop once per thread: consecutive pairs of loop calls are one run's
         per_run = np.array([s for _, s in loop_calls[: len(loop_calls) // 2 * 2]]).reshape(-1, 2)

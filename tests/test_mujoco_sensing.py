@@ -177,7 +177,7 @@ def test_native_casts_equal_the_bindings(setting):
         culled = 0
         for _ in range(8):
             env.step(rng.uniform(-2, 2, (3, 7, 2)))
-            batch = env._scan_worlds(range(3))
+            batch = env._scan_lidar()
             for i, world in enumerate(env.worlds):
                 view = world.lidar_view(env.positions[i])
                 expected = bindings_scan(env.lidar, view.channels, env.positions[i], view.ground)

@@ -158,10 +158,11 @@ def _screen_reference(world, states: np.ndarray) -> np.ndarray:
 @pytest.mark.parametrize("rover, world", [("slide", "flat"), ("diffdrive", "flat"), ("slide", "terrain"),
                                           ("diffdrive", "terrain")])
 def test_compiled_fault_screen_flags_what_the_numpy_screen_flags(rover, world):
-    """guidance._may_be_faulty (one compiled pass) flags exactly the worlds the NumPy screen flags: a non-finite
-    value, a runaway rover, one off the map or under the ground (on terrain: under its world's surface), at any
-    physics step; the chunk's start state (row 0, not a step's) is not looked at."""
-    from mjswarm.envs.mujoco.guidance import _may_be_faulty, run_chunk
+    """native_steps.screen_faults (what each world's physics loop runs on its states) flags exactly the worlds the
+    NumPy screen flags: a non-finite value, a runaway rover, one off the map or under the ground (on terrain: under
+    its world's surface), at any physics step; the chunk's start state (row 0, not a step's) is not looked at."""
+    from mjswarm.envs.mujoco.guidance import run_chunk
+    from mjswarm.envs.mujoco.native_steps import HEIGHTS, screen_faults
 
     cfg = EnvConfig(backend="mujoco", num_envs=1, num_agents=3, occupancy="raster")
     cfg.layout.num_targets = 10
@@ -172,7 +173,7 @@ def test_compiled_fault_screen_flags_what_the_numpy_screen_flags(rover, world):
         env.reset(seed=0)
         env.step(np.full((1, 3, 2), 1.0))
         world = env.worlds[0]
-        base = run_chunk([world], world.handles[None], world._chunk)[1][0, 1:]  # [T, nstate] of real physics steps
+        base = run_chunk(world, world.handles[None], world._chunk).states[0, 1:]  # [T, nstate] of real physics steps
         rovers, nq = world.index.rovers, world.model.nq
         rng = np.random.default_rng(0)
         batch = np.repeat(base[None], 40, axis=0)
@@ -192,7 +193,8 @@ def test_compiled_fault_screen_flags_what_the_numpy_screen_flags(rover, world):
         expected = _screen_reference(world, batch)
         assert not expected[0] and expected.sum() > 10
         start = np.full((len(batch), 1, batch.shape[2]), np.nan)  # row 0: run_chunk's state before the steps
-        screened = _may_be_faulty([world] * len(batch), np.concatenate([start, batch], axis=1))
+        heights = np.full(len(batch), world.handles[HEIGHTS])
+        screened = screen_faults(np.concatenate([start, batch], axis=1), world.screen, heights)
         assert np.array_equal(screened, expected)
     finally:
         env.close()

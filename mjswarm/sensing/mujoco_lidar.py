@@ -17,7 +17,8 @@ from mjswarm.gl import select_gl_backend
 
 select_gl_backend(strict=False)  # before mujoco is first imported: it binds its GL backend then
 
-from collections.abc import Callable, Sequence  # noqa: E402
+from collections.abc import Sequence  # noqa: E402
+from dataclasses import dataclass  # noqa: E402
 
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
@@ -63,9 +64,22 @@ class RayChannel:
             self.cull_row[:] = [*(a.ctypes.data for a in arrays), model.ngeom]
 
 
-PosedWorld = tuple[Sequence[RayChannel], "np.ndarray | None", "np.ndarray | None"]
-"""A world's channels, the ground height under each of its rovers (None: flat) and the pose row that poses its
-rover channel before the casts (``native_rays.POSE``; None: posed already)."""
+@dataclass
+class CastRows:
+    """Where each of W worlds casts, as the compiled casts take it (``RayLidar.rows``): per world and channel the
+    model and data addresses, the body each rover's beams skip and the cull's addresses; per world the pose row of
+    its rover channel (``native_rays.POSE``; zeros: posed already)."""
+
+    models: np.ndarray
+    """[W, C] intp."""
+    datas: np.ndarray
+    """[W, C] intp."""
+    excludes: np.ndarray
+    """[W, C, N] int32."""
+    culls: np.ndarray
+    """[W, C, CULL] int64."""
+    poses: np.ndarray
+    """[W, POSE] int64."""
 
 
 class RayLidar:
@@ -88,40 +102,43 @@ class RayLidar:
         """[N, 3, B] hit distances from each rover centre, channel c cast in ``channels[c]`` against
         ``channel_groups[c]``, its rover channel posed first by ``pose`` (``native_rays.POSE``; None: kinematics up
         to date); beams at ``beam_height`` above z = 0, or above ``ground`` [N] (the height under each rover)."""
-        return self.scan_worlds(lambda k: (channels, ground, pose), positions[None])[0]
+        rows = self.rows([(channels, pose)], len(positions))
+        return self.cast(rows, positions[None], None if ground is None else ground[None])[0]
 
-    def scan_worlds(self, posed: Callable[[int], PosedWorld], positions: np.ndarray,
-                    team: NativeTeam = SERIAL) -> np.ndarray:
-        """[W, N, 3, B]: ``scan`` of W worlds (``posed(w)``: world w's channels, ground and pose row; ``positions``
-        [W, N, 2]) in one native loop that holds no GIL (``native_rays.cast_worlds``), its worlds shared out among
-        the ``team``'s threads; each world's rover channel is posed and culled in that loop, by the thread that
-        casts it.
-
-        Thread-safe for distinct data: the buffers are per call."""
-        w, n = positions.shape[:2]
-        c = len(self.channel_groups)
-        models = np.zeros((w, c), dtype=np.intp)
-        datas = np.zeros((w, c), dtype=np.intp)
-        excludes = np.zeros((w, c, n), dtype=np.int32)
-        culls = np.zeros((w, c, CULL), dtype=np.int64)
-        poses = np.zeros((w, POSE), dtype=np.int64)
-        origins = np.empty((w, n, 3))
-        origins[..., :2] = positions
-        origins[..., 2] = self.beam_height
-        dist = np.empty((w, n, c, self.num_beams))
-        geomid = np.empty((w, n, c, self.num_beams), dtype=np.int32)
-        for k in range(w):
-            channels, under, pose = posed(k)
+    def rows(self, worlds: Sequence[tuple[Sequence[RayChannel], np.ndarray | None]], num_rovers: int) -> CastRows:
+        """The ``CastRows`` of W worlds of ``num_rovers`` rovers, each given as (its channels, its pose row or None):
+        they hold for as long as the worlds' models and data live, so a caller may keep them from scan to scan."""
+        w, c = len(worlds), len(self.channel_groups)
+        rows = CastRows(np.zeros((w, c), dtype=np.intp), np.zeros((w, c), dtype=np.intp),
+                        np.zeros((w, c, num_rovers), dtype=np.int32), np.zeros((w, c, CULL), dtype=np.int64),
+                        np.zeros((w, POSE), dtype=np.int64))
+        for k, (channels, pose) in enumerate(worlds):
             if len(channels) != c:
                 raise ValueError(f"a LIDAR scan casts {c} channels, world {k} gave {len(channels)}")
             for j, ch in enumerate(channels):
-                models[k, j], datas[k, j], excludes[k, j], culls[k, j] = (ch.model_address, ch.data_address,
-                                                                          ch.exclude, ch.cull_row)
-            if under is not None:
-                origins[k, :, 2] += under
+                rows.models[k, j], rows.datas[k, j] = ch.model_address, ch.data_address
+                rows.excludes[k, j], rows.culls[k, j] = ch.exclude, ch.cull_row
             if pose is not None:
-                poses[k] = pose
+                rows.poses[k] = pose
+        return rows
+
+    def cast(self, rows: CastRows, positions: np.ndarray, ground: np.ndarray | None = None,
+             team: NativeTeam = SERIAL) -> np.ndarray:
+        """[W, N, 3, B]: ``scan`` of the W worlds of ``rows`` with rovers at ``positions`` [W, N, 2] (``ground``
+        [W, N] or None), in one native loop that holds no GIL (``native_rays.cast_worlds``), its worlds shared out
+        among the ``team``'s threads; each world's rover channel is posed and culled in that loop, by the thread
+        that casts it.
+
+        Thread-safe for distinct data: the buffers are per call."""
+        w, n = positions.shape[:2]
+        origins = np.empty((w, n, 3))
+        origins[..., :2] = positions
+        origins[..., 2] = self.beam_height
+        if ground is not None:
+            origins[..., 2] += ground
+        dist = np.empty((w, n, len(self.channel_groups), self.num_beams))
+        geomid = np.empty(dist.shape, dtype=np.int32)
         # flg_static=1: rocks, walls and markers live on the world body
-        team.run(cast_worlds, models, datas, self._groups, excludes, culls, poses, origins, self._vec, self.max_range,
-                 geomid, dist)
+        team.run(cast_worlds, rows.models, rows.datas, self._groups, rows.excludes, rows.culls, rows.poses, origins,
+                 self._vec, self.max_range, geomid, dist)
         return np.where(geomid >= 0, dist, np.inf)

@@ -25,7 +25,11 @@ class SlideController:
         self.actuators = rovers.actuators.ravel()
 
     def set_goal(self, data: mujoco.MjData, setpoints: np.ndarray) -> None:
-        data.ctrl[self.actuators] = (setpoints - self.rovers.home[:, :2]).ravel()
+        data.ctrl[self.actuators] = self.controls(setpoints)
+
+    def controls(self, setpoints: np.ndarray) -> np.ndarray:
+        """The commands [..., 2N] (for ``actuators``) of setpoints [..., N, 2]: one call for many worlds."""
+        return (setpoints - self.rovers.home[:, :2]).reshape(*setpoints.shape[:-2], -1)
 
     def update(self, data: mujoco.MjData) -> None:
         """Nothing to do between guidance steps: the servos hold the setpoint."""
@@ -61,6 +65,7 @@ class GoToGoalController:
             self.act = model.actuator_actadr[self.actuators]  # [N, 2] where each setpoint lives in data.act
         elif (dyn == mujoco.mjtDyn.mjDYN_NONE).all():
             self.ramped = False
+            self.act = np.zeros((len(rovers.bodies), 0), dtype=np.int64)
         else:
             raise ValueError("the go_to_goal controller drives wheel actuators with integrator dynamics (ramped "
                              "speed setpoints) or none (plain velocity servos), not a mix or other dynamics")
@@ -87,7 +92,7 @@ class GoToGoalController:
 
     def update(self, data: mujoco.MjData) -> None:
         """Commands from the current poses: ramp rates (ramped servos) or wheel speeds (plain servos)."""
-        act = data.act[self.act] if self.ramped else None
+        act = data.act[self.act] if self.ramped else None  # [N, 2]; plain servos have no activations ([N, 0])
         data.ctrl[self.actuators] = self.commands(data.xpos[self.rovers.bodies, :2], self.rovers.headings(data),
                                                   self.goal, act)
 

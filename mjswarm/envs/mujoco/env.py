@@ -13,7 +13,6 @@ the model) and, for the ground-relative LIDAR, the flat scene of the same layout
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Iterable
 
 import numpy as np
 
@@ -24,7 +23,7 @@ from mjswarm.envs.mujoco.scene import Scene, build_scene
 from mjswarm.envs.mujoco.world import World
 from mjswarm.layout import Layout
 from mjswarm.native_team import SERIAL, NativeTeam
-from mjswarm.sensing.mujoco_lidar import RayLidar
+from mjswarm.sensing.mujoco_lidar import CastRows, RayLidar
 from mjswarm.sensing.mujoco_occupancy import OccupancyRenderer
 
 
@@ -55,6 +54,8 @@ class MujocoSwarmEnv(SwarmEnv):
         self.lidar = RayLidar(cfg.lidar_beams, cfg.lidar_range, self.mj.beam_height,
                               ground_hits=self.on_terrain and not self.mirrored)
         self._scenes: dict[tuple, Scene] = {}
+        self._cast_rows: CastRows | None = None
+        """Where each world's LIDAR casts (``RayLidar.rows``), kept while no world is replaced."""
         self._renderer: OccupancyRenderer | None = None
         self._team = NativeTeam(self.mj.workers) if self.mj.workers > 1 and self.num_envs > 1 else SERIAL
         """The physics threads: this one and ``workers - 1`` helpers, which share out the native loops (physics
@@ -83,6 +84,7 @@ class MujocoSwarmEnv(SwarmEnv):
             # Each world hides its own collected markers: it needs its own copy of the model.
             world = World(scene.private_copy(), self.mj, key, map_size=self.map_size)
             self.worlds[i] = world
+            self._cast_rows = None
         return world
 
     def _initialize_episodes(self, env_ids: np.ndarray) -> None:
@@ -140,18 +142,15 @@ class MujocoSwarmEnv(SwarmEnv):
 
     # ----------------------------------------------------------------- sensing
     def _scan_lidar(self) -> np.ndarray:
-        return self._scan_worlds(range(self.num_envs))
-
-    def _scan_worlds(self, ids: Iterable[int]) -> np.ndarray:
-        """[len(ids), N, 3, B] scans of the worlds ``ids``: each posed, then all cast in one native loop (on the
-        physics threads)."""
-        ids = list(ids)
-
-        def posed(k: int) -> tuple[list, np.ndarray | None, np.ndarray | None]:
-            view = self.worlds[ids[k]].lidar_view(self.positions[ids[k]])
-            return view.channels, view.ground, view.pose
-
-        return self.lidar.scan_worlds(posed, self.positions[ids], team=self._team)
+        """[E, N, 3, B]: every world posed (on terrain: the mirror at its rovers, or the ground under them), then
+        all cast in one native loop on the physics threads."""
+        ground = None
+        if self.on_terrain:
+            views = [w.lidar_view(p) for w, p in zip(self.worlds, self.positions, strict=True)]
+            ground = None if self.mirrored else np.stack([v.ground for v in views])
+        if self._cast_rows is None:  # where each world casts: the same until a world is replaced
+            self._cast_rows = self.lidar.rows([w.lidar_channels() for w in self.worlds], self.num_agents)
+        return self.lidar.cast(self._cast_rows, self.positions, ground, self._team)
 
     def _observe_grid(self) -> np.ndarray:
         if self.cfg.occupancy_mode == "raster":

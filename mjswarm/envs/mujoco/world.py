@@ -23,10 +23,12 @@ import numpy as np
 
 from mjswarm.envs.mujoco.controller import make_controller
 from mjswarm.envs.mujoco.guidance import GuidanceReport, guide_worlds
-from mjswarm.envs.mujoco.native_steps import handles
+from mjswarm.envs.mujoco.native_steps import Screen, handles
 from mjswarm.envs.mujoco.ray_scene import RayData
+from mjswarm.envs.mujoco.rover import RoverJoints
 from mjswarm.envs.mujoco.scene import Scene
 from mjswarm.envs.mujoco_config import MujocoConfig
+from mjswarm.envs.terrain import Terrain
 from mjswarm.sensing.mujoco_lidar import RayChannel
 from mjswarm.sensing.scene_index import HIDDEN, TARGET, SceneIndex
 
@@ -41,8 +43,8 @@ class LidarView:
     channel first (``native_rays.POSE``)."""
 
     channels: list[RayChannel]
-    ground: np.ndarray | None = None
     pose: np.ndarray | None = None
+    ground: np.ndarray | None = None
 
 
 def _show_targets(model: mujoco.MjModel, index: SceneIndex) -> None:
@@ -56,14 +58,16 @@ def _hide_targets(model: mujoco.MjModel, index: SceneIndex, which: np.ndarray) -
     model.geom_rgba[geoms, 3] = 0.0
 
 
-@dataclass(frozen=True)
-class DataViews:
-    """NumPy views into a world's MjData: they follow the data as it steps."""
-
-    qpos: np.ndarray
-    qvel: np.ndarray
-    xpos: np.ndarray
-    xmat: np.ndarray
+def _screen(model: mujoco.MjModel, rovers: RoverJoints, cfg: MujocoConfig, map_size: tuple[float, float] | None,
+            terrain: Terrain | None) -> Screen:
+    """The health screens' view of ``World._fault`` and ``World._health`` for these rovers and this world."""
+    w, h = map_size if map_size is not None else (np.inf, np.inf)
+    (rows, cols), (dx, dy) = ((0, 0), (1.0, 1.0)) if terrain is None else (terrain.heights.shape, terrain.spacing)
+    return Screen(qpos=rovers.qpos.astype(np.int64), dof=rovers.dof.astype(np.int64),
+                  bodies=rovers.bodies.astype(np.int64), home=rovers.home.astype(np.float64), nq=int(model.nq),
+                  nv=int(model.nv), free=bool(rovers.free), z_from=1 if rovers.free else 2 if rovers.vertical else 0,
+                  runaway=float(cfg.runaway_speed), on_map=map_size is not None, width=float(w), height=float(h),
+                  rows=int(rows), cols=int(cols), dx=float(dx), dy=float(dy))
 
 
 class World:
@@ -94,15 +98,16 @@ class World:
         # The slide servos hold their setpoint: a whole guidance period is one open-loop chunk of steps.
         # The go-to-goal controller closes the loop every control period.
         self._chunk = cfg.control_substeps if self.controller.needs_updates else cfg.substeps
-        self.handles = handles(m, self.data)
+        heights = None if self.terrain is None else np.ascontiguousarray(self.terrain.heights, dtype=np.float64)
+        self._heights = heights  # the handles point into it
+        self.handles = handles(m, self.data, heights)
         """The addresses the batched physics steps work on (``native_steps.step_worlds``)."""
+        self.screen = _screen(m, self.index.rovers, cfg, map_size, self.terrain)
+        """What the health screens of the batched physics steps check (``native_steps.Screen``)."""
         self._scratch = mujoco.MjData(m)
         self.pair_handles = np.array([m._address, self._scratch._address], dtype=np.int64)
         """The model and a scratch MjData (never stepped) where ``native_steps.add_touching_pairs`` poses the
         steps with three or more touching rovers."""
-        d = self.data
-        self.views = DataViews(d.qpos, d.qvel, d.xpos, d.xmat)
-        """Views into ``data`` that the guidance step reads every step (each binding access makes a new one)."""
 
     def reset(self, positions: np.ndarray, yaw: np.ndarray) -> None:
         """Rest state with rovers at ``positions`` and every target marker visible."""
@@ -131,14 +136,17 @@ class World:
         heading, so the heightfield is absent and every rover, marker and rock reads as it would on flat ground.
         Terrain, mast_plane: this scene's, beams from ``beam_height`` above each rover's ground."""
         if self.mirror is not None:
-            mirror, data = self.mirror, self._mirror_data
-            mirror.index.rovers.place(data, positions, self.index.rovers.headings(self.data))
-            mujoco.mj_kinematics(mirror.model, data)
-            channels, pose = self.rays.view(mirror.model, data, mirror.index.rovers.bodies)
-            return LidarView(channels, pose=pose)
-        ground = None if self.terrain is None else self.terrain.height_at(positions)
-        channels, pose = self.rays.view(self.model, self.data, self.index.rovers.bodies)
-        return LidarView(channels, ground, pose)
+            self.mirror.index.rovers.place(self._mirror_data, positions, self.index.rovers.headings(self.data))
+            mujoco.mj_kinematics(self.mirror.model, self._mirror_data)
+        ground = None if self.terrain is None or self.mirror is not None else self.terrain.height_at(positions)
+        return LidarView(*self.lidar_channels(), ground=ground)
+
+    def lidar_channels(self) -> tuple[list[RayChannel], np.ndarray]:
+        """The channels the LIDAR casts in and the pose row of the rover channel (``RayData.view``): the same from
+        step to step for as long as this world lives (``lidar_view`` poses the mirror's rovers)."""
+        if self.mirror is not None:
+            return self.rays.view(self.mirror.model, self._mirror_data, self.mirror.index.rovers.bodies)
+        return self.rays.view(self.model, self.data, self.index.rovers.bodies)
 
     def positions(self) -> np.ndarray:
         return self.index.rovers.positions(self.data)
@@ -160,14 +168,6 @@ class World:
     def guide(self, setpoints: np.ndarray) -> GuidanceReport:
         """Drive towards ``setpoints`` [N, 2] for one guidance period (``guide_worlds`` of this world)."""
         return guide_worlds([self], setpoints[None])[0]
-
-    def aim(self, setpoints: np.ndarray) -> None:
-        """Start a guidance step towards ``setpoints`` [N, 2]: the slide servos take them at once; a go-to-goal
-        controller keeps them as its goal, and ``guidance.update_controllers`` computes its commands."""
-        if self.controller.needs_updates:
-            self.controller.aim(setpoints)
-        else:
-            self.controller.set_goal(self.data, setpoints)
 
     def _fault(self, states: np.ndarray) -> str:
         """Why the states after each physics step [T, nstate] are diverged physics ('' if they are not)."""
