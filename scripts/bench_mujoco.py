@@ -28,14 +28,15 @@ occupancy, controller, task logic or health checks; env_steps_per_s_beside_physi
 env steps/s, timed in turn with the replay, and physics_fraction their ratio (1.0: the environment costs
 nothing beyond its physics).
 threads_efficiency: the physics-thread pool's 2-thread env steps/s as a share of the independent processes' timed
-right after it (its ceiling), per repeat, the median over the repeats (threads_efficiency_per_repeat the shares):
-the machine's speed drifts by tens of percent within minutes here, so each share is taken from one pair of runs
-that saw one speed, where a ratio of two medians mixes repeats (a ceiling taken during the process pool's runs,
-as workers_ceiling_ratio is, can differ from the threads' own). workers_efficiency the same for the process
-pool.
+right after it (its ceiling), per pair, the median over the --repeats x --pairs pairs (threads_efficiency_shares the
+shares): the machine's speed drifts by tens of percent within minutes here, so each share is taken from one pair of
+runs that saw one speed, where a ratio of two medians mixes runs (a ceiling taken during the process pool's runs,
+as workers_ceiling_ratio is, can differ from the threads' own). The independent processes start and warm up once
+per measurement and wait between their timed runs, so every pair is two back-to-back runs. workers_efficiency the
+same for the process pool. Ceilings are timed for the largest count of --workers.
 
     .venv/bin/python scripts/bench_mujoco.py [--steps 200] [--envs 16] [--workers 1 2] [--scaling-steps 300]
-                                             [--cpu 0] [--repeats 3]
+                                             [--cpu 0] [--repeats 3] [--pairs 3]
 """
 
 from __future__ import annotations
@@ -124,40 +125,68 @@ def timed_run(env: SwarmEnv, cfg: EnvConfig, rng: np.random.Generator, steps: in
     return n / (time.perf_counter() - start), n / (time.process_time() - cpu_start)
 
 
-def _independent_shard(cfg_data: dict, steps: int, seed: int, barrier: Any, queue: Any) -> None:
-    """One process of ``independent_steps_per_s``: its envs stepped ``steps`` times after the barrier."""
+def _independent_shard(cfg_data: dict, steps: int, seed: int, barrier: Any, conn: Any) -> None:
+    """One process of ``IndependentShards``: its envs, warmed up once, stepped ``steps`` times after the barrier
+    each time the parent says "run" (the span it took sent back), until it says "stop"."""
     cfg = from_dict(EnvConfig, cfg_data, "env")
     env = make_env(cfg)
     try:
         rng = warm_up(env, cfg, seed)
-        actions = rng.uniform(-2, 2, (steps, cfg.num_envs, cfg.num_agents, 2))
-        barrier.wait()
-        start = time.perf_counter()  # CLOCK_MONOTONIC: one clock for every process of the machine
-        for a in actions:
-            env.step(a)
-        queue.put((start, time.perf_counter()))
+        while conn.recv() == "run":
+            actions = rng.uniform(-2, 2, (steps, cfg.num_envs, cfg.num_agents, 2))
+            barrier.wait()
+            start = time.perf_counter()  # CLOCK_MONOTONIC: one clock for every process of the machine
+            for a in actions:
+                env.step(a)
+            conn.send((start, time.perf_counter()))
     finally:
         env.close()
 
 
-def independent_steps_per_s(cfg: EnvConfig, procs: int, steps: int, seed: int = 0) -> float:
-    """Env steps/s of ``cfg``'s envs split as a pool of ``procs`` workers splits them, but each part in a
-    process of its own that never talks to the others: what the machine's cores give to perfectly parallel
-    work right now, the ceiling a pool's scaling is read against (a VM's cores can slow each other down)."""
-    ctx = multiprocessing.get_context("spawn")
-    barrier, queue = ctx.Barrier(procs), ctx.Queue()
-    one = dataclasses.replace(cfg.mujoco, workers=1)  # a process of its own runs one physics thread
-    parts = [to_dict(dataclasses.replace(cfg, num_envs=count, workers=1, mujoco=one))
-             for _, count in shards(cfg.num_envs, procs)]
-    children = [ctx.Process(target=_independent_shard, args=(part, steps, seed + k, barrier, queue))
-                for k, part in enumerate(parts)]
-    with single_threaded_children():  # as the pool's workers run
-        for child in children:
-            child.start()
-    spans = [queue.get(timeout=600) for _ in children]
-    for child in children:
-        child.join()
-    return cfg.num_envs * steps / (max(end for _, end in spans) - min(start for start, _ in spans))
+class IndependentShards:
+    """``cfg``'s envs split as a pool of ``procs`` workers splits them, but each part in a process of its own that
+    never talks to the others, kept alive between timed runs: what the machine's cores give to perfectly
+    parallel work right now, the ceiling a pool's scaling is read against (a VM's cores can slow each other
+    down). The processes start (and warm up) once, so a ceiling can be timed right beside each run it is read
+    against, as often as needed."""
+
+    def __init__(self, cfg: EnvConfig, procs: int, steps: int, seed: int = 0) -> None:
+        ctx = multiprocessing.get_context("spawn")
+        self._barrier = barrier = ctx.Barrier(procs)  # kept: the children unpickle it after this returns
+        one = dataclasses.replace(cfg.mujoco, workers=1)  # a process of its own runs one physics thread
+        parts = [to_dict(dataclasses.replace(cfg, num_envs=count, workers=1, mujoco=one))
+                 for _, count in shards(cfg.num_envs, procs)]
+        self.env_steps = cfg.num_envs * steps
+        self._conns, self._children = [], []
+        with single_threaded_children():  # as the pool's workers run
+            for k, part in enumerate(parts):
+                ours, theirs = ctx.Pipe()
+                child = ctx.Process(target=_independent_shard, args=(part, steps, seed + k, barrier, theirs))
+                child.start()
+                self._conns.append(ours)
+                self._children.append(child)
+
+    def steps_per_s(self) -> float:
+        """Env steps/s of one timed run of every process at once (from the first start to the last end)."""
+        for conn in self._conns:
+            conn.send("run")
+        spans = [conn.recv() for conn in self._conns]
+        return self.env_steps / (max(end for _, end in spans) - min(start for start, _ in spans))
+
+    def close(self) -> None:
+        for conn in self._conns:
+            with contextlib.suppress(OSError):
+                conn.send("stop")
+        for child in self._children:
+            child.join(timeout=60)
+            if child.is_alive():
+                child.kill()
+
+    def __enter__(self) -> IndependentShards:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
 
 
 @dataclasses.dataclass
@@ -316,6 +345,8 @@ def main() -> None:
                         "100-step episodes, so the shards' layouts average out")
     p.add_argument("--cpu", type=int, default=0, help="the core the one-env measurements run on")
     p.add_argument("--repeats", type=int, default=3, help="timed runs per measurement; the median is printed")
+    p.add_argument("--pairs", type=int, default=3,
+                   help="timed pairs (pool or threads run, then its ceiling) per repeat of the scaling runs")
     args = p.parse_args()
     load, jiffies = os.getloadavg()[0], cpu_times()
     result: dict = {"guidance_steps_per_s": {}, "guidance_steps_per_cpu_s": {}}
@@ -349,26 +380,29 @@ def main() -> None:
                                                                              list[float]]:
         """The env steps/s per count of worker processes (``field`` workers) or physics threads (threads) and,
         taken in turn with them, the same envs in as many independent processes (the ceiling): medians over
-        the repeats; and per repeat the largest count's share of the ceiling timed right after it (the pair sees
-        one machine speed; the host drifts by tens of percent between repeats)."""
+        the repeats' pairs; and per pair the largest count's share of the ceiling timed right after it (the pair
+        sees one machine speed; the host drifts by tens of percent between runs)."""
         cfgs = [env_config(rover, "raster", args.envs, **{field: w}) for w in args.workers]
         pool: dict[str, list[float]] = {str(w): [] for w in args.workers}
-        ceiling: dict[str, list[float]] = {str(w): [] for w in args.workers if w > 1}
+        most = str(args.workers[-1])
+        ceiling: list[float] = []
         envs = [make_env(cfg) for cfg in cfgs]
         try:
             rngs = [warm_up(env, cfg, 0) for env, cfg in zip(envs, cfgs, strict=True)]
-            for repeat in range(args.repeats):
-                for w, env, cfg, rng in zip(args.workers, envs, cfgs, rngs, strict=True):
-                    pool[str(w)].append(timed_run(env, cfg, rng, steps)[0])
-                    if w > 1:
-                        ceiling[str(w)].append(independent_steps_per_s(cfg, w, steps, seed=100 * repeat))
+            with contextlib.ExitStack() as stack:
+                independent = (stack.enter_context(IndependentShards(cfgs[-1], int(most), steps))
+                               if int(most) > 1 else None)
+                for _ in range(args.repeats * args.pairs):
+                    for w, env, cfg, rng in zip(args.workers, envs, cfgs, rngs, strict=True):
+                        pool[str(w)].append(timed_run(env, cfg, rng, steps)[0])
+                    if independent is not None:
+                        ceiling.append(independent.steps_per_s())
         finally:
             for env in envs:
                 env.close()
         median = lambda runs: {k: round(float(np.median(v)), 1) for k, v in runs.items()}  # noqa: E731
-        most = str(args.workers[-1])
-        shares = [p / c for p, c in zip(pool[most], ceiling.get(most, []), strict=False)]
-        return median(pool), median(ceiling), shares
+        shares = [p / c for p, c in zip(pool[most], ceiling, strict=False)]
+        return median(pool), median({most: ceiling} if ceiling else {}), shares
 
     result["workers"], result["workers_independent"], workers_shares = pool_scaling("slide", args.scaling_steps)
     result["workers_diffdrive"], result["workers_diffdrive_independent"], _ = pool_scaling(
@@ -383,7 +417,7 @@ def main() -> None:
         result["threads_ratio"] = round(result["threads"][most] / result["threads"][one], 2)
         result["threads_ceiling_ratio"] = round(result["threads_independent"][most] / result["threads"][one], 2)
         result["threads_efficiency"] = round(float(np.median(threads_shares)), 2)
-        result["threads_efficiency_per_repeat"] = [round(s, 3) for s in threads_shares]
+        result["threads_efficiency_shares"] = [round(s, 3) for s in threads_shares]
     result["workers_setup"] = (
         f"raster occupancy, {args.envs} envs, total env steps/s on {len(os.sched_getaffinity(0))} cores; workers: "
         "processes (env.workers), threads: physics threads in one process (env.mujoco.workers)"

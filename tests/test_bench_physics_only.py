@@ -66,7 +66,7 @@ def test_the_mujoco_benchmark_prints_every_key(monkeypatch, capsys):
     monkeypatch.syspath_prepend(str(ROOT / "scripts"))
     bench = importlib.import_module("bench_mujoco")
     monkeypatch.setattr(sys, "argv", ["bench_mujoco.py", "--steps", "2", "--envs", "2", "--scaling-steps", "2",
-                                      "--repeats", "1"])
+                                      "--repeats", "1", "--pairs", "1"])
     bench.main()
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     keys = ("slide_raster", "diffdrive_raster", "terrain_raster", "diffdrive_terrain_raster")
@@ -76,8 +76,8 @@ def test_the_mujoco_benchmark_prints_every_key(monkeypatch, capsys):
     ceiling = result["threads_independent"]["2"] / result["threads"]["1"]
     assert result["threads_ceiling_ratio"] == pytest.approx(ceiling, abs=0.01)
     assert result["threads_efficiency"] == pytest.approx(result["threads_ratio"] / result["threads_ceiling_ratio"],
-                                                         abs=0.02)  # one repeat: its pair is the medians
-    assert len(result["threads_efficiency_per_repeat"]) == 1
+                                                         abs=0.02)  # one pair: it is the medians
+    assert len(result["threads_efficiency_shares"]) == 1
 
 
 @pytest.mark.slow

@@ -214,13 +214,17 @@ def test_resume_with_other_workers_names_the_shards(tmp_path: Path, monkeypatch:
 
 def test_bench_ceiling_runs_independent_processes(monkeypatch):
     """scripts/bench_mujoco.py reads a pool's scaling against the same envs in processes that never talk:
-    its helper really steps each part in a process of its own, times the whole span, and leaves this
-    process's thread settings as they were."""
+    its helper really steps each part in a process of its own, times the whole span as often as asked, leaves
+    this process's thread settings as they were, and ends its processes."""
     import importlib
 
     monkeypatch.syspath_prepend(str(ROOT / "scripts"))  # spawned children import the helper from there
     bench = importlib.import_module("bench_mujoco")
     before = {k: os.environ.get(k) for k in THREAD_VARS}
-    rate = bench.independent_steps_per_s(config(num_envs=3, workers=2), procs=2, steps=4)
-    assert np.isfinite(rate) and rate > 0
+    with bench.IndependentShards(config(num_envs=3, workers=2), procs=2, steps=4) as shards:
+        rates = [shards.steps_per_s() for _ in range(2)]
+        children = shards._children
+        assert all(child.is_alive() for child in children)  # waiting between timed runs
+    assert all(np.isfinite(rate) and rate > 0 for rate in rates)
+    assert not any(child.is_alive() for child in children)
     assert {k: os.environ.get(k) for k in THREAD_VARS} == before
