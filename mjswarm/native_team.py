@@ -14,12 +14,15 @@ fetch-and-add (``claim``): no item needs the GIL.
 Each item writes only its own rows, so which thread ran it changes nothing: the results are bit for bit those of
 one thread (``tests/test_mujoco_physics.py``). Items must not share mutable native state (e.g. one MjData, whose
 stack ``mj_multiRay`` uses), which is why an item is a whole world.
+
+numba's on-disk cache of a loop does not notice a change to ``next_item`` in this file: a change here must touch
+the files of the loops that call it (``envs/mujoco/native_steps.py``, ``sensing/native_rays.py``).
 """
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor, wait
 from typing import Any
 
 import numba
@@ -40,16 +43,21 @@ def claim(typingctx, address):
     return types.int64(address), codegen
 
 
+LINE = 8
+"""int64 counters per cache line: each thread's counter has a line of its own, so the threads' claims never contend
+for one (false sharing)."""
+
+
 @numba.njit(nogil=True, cache=True)
 def next_item(counters: np.ndarray, me: int, n: int) -> int:
-    """The next item in 0..n-1 for thread ``me`` of a team with one counter per thread (``counters`` [T]): from its
-    own range (the me-th of T equal ranges) while it lasts, then from the next threads' ranges; -1 when none is
-    left."""
-    t = counters.shape[0]
+    """The next item in 0..n-1 for thread ``me`` of a team with one counter per thread (``counters`` [T * LINE],
+    thread r's at r * LINE): from its own range (the me-th of T equal ranges) while it lasts, then from the next
+    threads' ranges; -1 when none is left."""
+    t = counters.shape[0] // LINE
     for j in range(t):
         r = (me + j) % t
         lo, hi = r * n // t, (r + 1) * n // t
-        i = lo + claim(counters.ctypes.data + 8 * r)
+        i = lo + claim(counters.ctypes.data + 8 * LINE * r)
         if i < hi:
             return i
     return -1
@@ -62,33 +70,73 @@ Loop = Callable[..., None]
 
 class NativeTeam:
     """``workers`` threads running a compiled loop together: the caller (thread 0) and ``workers - 1`` helpers,
-    each a thread of its own for the team's life, so that thread t's range is always run on the same thread."""
+    each a thread of its own for the team's life, so that thread t's range is always run on the same thread.
+
+    A run hands each helper its task through two locks of its own (``go`` released by the caller, ``done`` by the
+    helper): a handoff of ~15-25 us where a thread pool's futures took ~50-70 us (on this 2-core VM, idle), paid
+    twice per env step. One caller at a time."""
 
     def __init__(self, workers: int) -> None:
         if workers < 1:
             raise ValueError(f"workers must be >= 1, got {workers}")
         self.workers = workers
-        self._helpers = [ThreadPoolExecutor(1, thread_name_prefix=f"mjswarm-native-{t}") for t in range(1, workers)]
+        self._task: tuple[Loop, np.ndarray, tuple] | None = None
+        self._errors: list[BaseException | None] = [None] * (workers - 1)
+        self._go = [threading.Lock() for _ in range(workers - 1)]
+        self._done = [threading.Lock() for _ in range(workers - 1)]
+        for lock in (*self._go, *self._done):
+            lock.acquire()  # held: a helper waits on its go, the caller on its done
+        self._helpers = [threading.Thread(target=self._serve, args=(t,), name=f"mjswarm-native-{t}", daemon=True)
+                         for t in range(1, workers)]
+        for helper in self._helpers:
+            helper.start()
+
+    def _serve(self, t: int) -> None:
+        """Helper t: run each task handed over until the task is None (``close``)."""
+        go, done = self._go[t - 1], self._done[t - 1]
+        while True:
+            go.acquire()
+            task = self._task
+            if task is None:
+                done.release()
+                return
+            loop, counters, args = task
+            try:
+                loop(counters, t, *args)
+            except BaseException as error:  # raised on the caller's thread
+                self._errors[t - 1] = error
+            done.release()
 
     def run(self, loop: Loop, *args: Any) -> None:
         """``loop(counters, me, *args)`` on every thread of the team with fresh counters; returns once every thread
         has left it. An error raised in a helper is raised here, after the others finished."""
-        counters = np.zeros(self.workers, dtype=np.int64)
+        counters = np.zeros(self.workers * LINE, dtype=np.int64)
         if not self._helpers:
             loop(counters, 0, *args)
             return
-        helping = [helper.submit(loop, counters, t, *args) for t, helper in enumerate(self._helpers, start=1)]
+        self._task = (loop, counters, args)
+        for go in self._go:
+            go.release()
         try:
             loop(counters, 0, *args)
         finally:
-            wait(helping)  # every thread out of the loop before anything returns or raises
-        for future in helping:
-            future.result()
+            for done in self._done:  # every thread out of the loop before anything returns or raises
+                done.acquire()
+            self._task = None
+            errors, self._errors = self._errors, [None] * len(self._helpers)
+        for error in errors:
+            if error is not None:
+                raise error
 
     def close(self) -> None:
+        """Stop the helpers (the team then runs loops on the caller alone)."""
+        self._task = None
+        for go, done in zip(self._go, self._done, strict=True):
+            go.release()
+            done.acquire()
         for helper in self._helpers:
-            helper.shutdown()
-        self._helpers = []
+            helper.join()
+        self._helpers, self._go, self._done = [], [], []
 
 
 SERIAL = NativeTeam(1)

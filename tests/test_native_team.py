@@ -98,6 +98,23 @@ def test_an_error_on_a_helper_reaches_the_caller_after_every_thread_left():
         team.close()
 
 
+def test_a_failed_run_leaves_nothing_behind_for_the_next():
+    """Errors on the caller and a helper in one run: the caller's is raised, and the next run starts clean."""
+    team = NativeTeam(2)
+
+    def failing(counters: np.ndarray, me: int) -> None:
+        raise RuntimeError(f"thread {me} failed")
+
+    try:
+        with pytest.raises(RuntimeError, match="thread 0 failed"):
+            team.run(failing)
+        runs, _, entered = _run(team, np.zeros(8, dtype=np.int64))
+        assert entered == 2 and (runs == 1).all()
+    finally:
+        team.close()
+    assert not any(helper.is_alive() for helper in team._helpers)
+
+
 def test_a_team_needs_a_thread():
     with pytest.raises(ValueError, match="workers must be >= 1"):
         NativeTeam(0)

@@ -2,11 +2,11 @@
 
 Called from Python, each of a step's 3 x N casts per world paid the binding's argument conversion and the
 interpreter around it (~10 us, a third of a cast); here numba calls MuJoCo's own ``mj_multiRay`` (the C symbol of
-the ``libmujoco`` the ``mujoco`` package loaded) on the addresses of the channels' models and data, so the
-distances are MuJoCo's, hit for hit, and a batch's LIDAR is one native loop that the physics threads run together
-(``nogil``, ``mjswarm.native_team``). What each world's casts need first runs in the same loop, on the thread
-that casts it: posing the rover channel's mocap shells from the scene (``POSE``) and the rover-channel cull
-(``RayChannel.cull``, ``CULL``).
+the ``libmujoco`` the ``mujoco`` package loaded) on the addresses of the channels' models and data, so the distances
+are MuJoCo's, hit for hit, and a batch's LIDAR is one native loop that the physics threads run together (``nogil``,
+``mjswarm.native_team``: the worlds claimed by ``next_item``). What each world's casts need first runs in the same
+loop, on the thread that casts it: posing the rover channel's mocap shells from the scene (``POSE``) and the rover-
+channel cull (``RayChannel.cull``, ``CULL``).
 """
 
 from __future__ import annotations

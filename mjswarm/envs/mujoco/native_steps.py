@@ -3,11 +3,11 @@ with what the guidance step needs around it.
 
 Each world of a batch made its own ``mujoco.rollout`` call per chunk, and the guidance step stacked what they
 returned; here numba runs the same loop over every world of the batch at once on the worlds' MjModel / MjData
-addresses (``mjswarm/native_mujoco.py``), world after world as the threads of a ``NativeTeam`` claim them. Per
-world: clear the warning counters; per step, stop stepping once a warning fired (the remaining rows repeat the
-current state, as a rollout's do), else ``mj_step``; record the state (``mjSTATE_FULLPHYSICS``) and the sensor
-data. The controls are written into ``mjData.ctrl`` first, and stay there for the chunk, which is what a rollout
-given them would set, so the trajectory is ``mj_step``'s bit for bit (``tests/test_mujoco_physics.py``).
+addresses (``mjswarm/native_mujoco.py``), world after world as the threads of a ``NativeTeam`` claim them
+(``next_item``). Per world: clear the warning counters; per step, stop stepping once a warning fired (the remaining
+rows repeat the current state, as a rollout's do), else ``mj_step``; record the state (``mjSTATE_FULLPHYSICS``) and
+the sensor data. The controls are written into ``mjData.ctrl`` first, and stay there for the chunk, which is what a
+rollout given them would set, so the trajectory is ``mj_step``'s bit for bit (``tests/test_mujoco_physics.py``).
 
 The same thread also screens the world's states for faults and, after the guidance step's last chunk, computes
 its end-state kinematics and screens that: per-world work that used to run on the caller's thread between the
