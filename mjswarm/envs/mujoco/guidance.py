@@ -19,12 +19,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-import mujoco
 import numpy as np
 
 from mjswarm.envs.mujoco.native_steps import (
     NWARNING,
-    STATE,
     add_touching_pairs,
     finish_worlds,
     rover_poses,
@@ -153,7 +151,7 @@ def run_chunk(world: World, handles: np.ndarray, nstep: int, team: NativeTeam = 
     (its kinematics, positions and end-state screen)."""
     m, ctl = world.model, world.controller
     w, n = len(handles), len(world.index.rovers.bodies)
-    states = np.empty((w, nstep + 1, mujoco.mj_stateSize(m, STATE)))
+    states = np.empty((w, nstep + 1, world.nstate))
     sensors = np.empty((w, nstep, m.nsensordata))
     chunk = Chunk(sensors, states, np.empty((w, NWARNING), dtype=bool), np.empty(w, dtype=bool),
                   np.empty((w, n, 2)), np.zeros(w, dtype=bool))

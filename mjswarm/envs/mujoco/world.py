@@ -23,7 +23,7 @@ import numpy as np
 
 from mjswarm.envs.mujoco.controller import make_controller
 from mjswarm.envs.mujoco.guidance import GuidanceReport, guide_worlds
-from mjswarm.envs.mujoco.native_steps import Screen, handles
+from mjswarm.envs.mujoco.native_steps import STATE, Screen, handles
 from mjswarm.envs.mujoco.ray_scene import RayData
 from mjswarm.envs.mujoco.rover import RoverJoints
 from mjswarm.envs.mujoco.scene import Scene
@@ -102,6 +102,8 @@ class World:
         self._heights = heights  # the handles point into it
         self.handles = handles(m, self.data, heights)
         """The addresses the batched physics steps work on (``native_steps.step_worlds``)."""
+        self.nstate = mujoco.mj_stateSize(m, STATE)
+        """The size of a recorded physics state (``native_steps.STATE``; the binding call costs ~30 us)."""
         self.screen = _screen(m, self.index.rovers, cfg, map_size, self.terrain)
         """What the health screens of the batched physics steps check (``native_steps.Screen``)."""
         self._scratch = mujoco.MjData(m)
