@@ -81,6 +81,9 @@ class NativeTeam:
             raise ValueError(f"workers must be >= 1, got {workers}")
         self.workers = workers
         self._task: tuple[Loop, np.ndarray, tuple] | None = None
+        """What the helpers run next (None: stop)."""
+        self._started: tuple[Loop, np.ndarray, tuple] | None = None
+        """The run ``start`` began and ``join`` has not finished."""
         self._errors: list[BaseException | None] = [None] * (workers - 1)
         self._go = [threading.Lock() for _ in range(workers - 1)]
         self._done = [threading.Lock() for _ in range(workers - 1)]
@@ -110,13 +113,29 @@ class NativeTeam:
     def run(self, loop: Loop, *args: Any) -> None:
         """``loop(counters, me, *args)`` on every thread of the team with fresh counters; returns once every thread
         has left it. An error raised in a helper is raised here, after the others finished."""
+        self.start(loop, *args)
+        self.join()
+
+    def start(self, loop: Loop, *args: Any) -> None:
+        """Start ``run`` on the helpers only and return: the caller's Python goes on while they take items (its own
+        range's too, once theirs are done), and ``join`` enters the loop on the caller for what is left and waits.
+        A run still started is joined first (so is one before ``run`` or ``close``). Without helpers the loop runs
+        here at once (the team keeps no state: ``SERIAL`` is shared)."""
+        self.join()
         counters = np.zeros(self.workers * LINE, dtype=np.int64)
         if not self._helpers:
             loop(counters, 0, *args)
             return
-        self._task = (loop, counters, args)
+        self._started = self._task = (loop, counters, args)
         for go in self._go:
             go.release()
+
+    def join(self) -> None:
+        """Finish the started run (nothing if none is): the caller takes the items left, then waits for every
+        helper to leave the loop; a helper's error is raised here."""
+        if self._started is None:
+            return
+        (loop, counters, args), self._started = self._started, None
         try:
             loop(counters, 0, *args)
         finally:
@@ -130,13 +149,16 @@ class NativeTeam:
 
     def close(self) -> None:
         """Stop the helpers (the team then runs loops on the caller alone)."""
-        self._task = None
-        for go, done in zip(self._go, self._done, strict=True):
-            go.release()
-            done.acquire()
-        for helper in self._helpers:
-            helper.join()
-        self._helpers, self._go, self._done = [], [], []
+        try:
+            self.join()
+        finally:
+            self._task = None
+            for go, done in zip(self._go, self._done, strict=True):
+                go.release()
+                done.acquire()
+            for helper in self._helpers:
+                helper.join()
+            self._helpers, self._go, self._done = [], [], []
 
 
 SERIAL = NativeTeam(1)

@@ -165,6 +165,28 @@ def test_worker_threads_match_serial_stepping(rover, lidar):
             np.testing.assert_array_equal(a, b)
 
 
+def test_a_scan_begun_after_guidance_is_cast_again_if_the_rovers_moved():
+    """With physics threads the guidance step begins the rover and obstacle channels' casts for the core's
+    positions; the scan finishes them, unless the positions changed in between: then it casts everything anew."""
+    env = make_env(mujoco_config("slide", num_envs=3, num_agents=3, workers=2))
+    try:
+        env.reset(seed=4)
+        env.step(np.full((3, 3, 2), 1.0))
+        outcome = env._apply_guidance(np.full((3, 3, 2), 1.0))
+        assert env._early_scan is not None
+        env.positions = outcome.positions  # the core's step, none unstable
+        begun = env._scan_lidar()
+        assert env._early_scan is None
+        np.testing.assert_array_equal(begun, env._start_scan(env.positions).finish())
+        env._apply_guidance(np.zeros((3, 3, 2)))
+        env.positions = env.positions + 0.5  # moved after the casts began
+        moved = env._scan_lidar()
+        np.testing.assert_array_equal(moved, env._start_scan(env.positions).finish())
+        assert not np.array_equal(moved, begun)
+    finally:
+        env.close()
+
+
 def test_tipped_over_rover_resets_the_environment():
     env = make_env(mujoco_config("diffdrive"))
     try:

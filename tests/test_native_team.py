@@ -2,6 +2,7 @@
 with the other ranges, errors reach the caller."""
 
 import threading
+import time
 
 import numba
 import numpy as np
@@ -113,6 +114,24 @@ def test_a_failed_run_leaves_nothing_behind_for_the_next():
     finally:
         team.close()
     assert not any(helper.is_alive() for helper in team._helpers)
+
+
+def test_a_started_run_goes_on_while_the_caller_works_and_join_finishes_it(team):
+    """start returns at once with the helper taking items, the caller's own range included once the helper's is
+    done; join takes what is left on the caller and waits. A run started and not joined is joined by the next."""
+    spins = np.zeros(64, dtype=np.int64)
+    entries = np.zeros(1, dtype=np.int64)
+    runs, thread_of = np.zeros(64, dtype=np.int64), np.full(64, -1, dtype=np.int64)
+    team.start(_record, entries, runs, thread_of, spins)
+    deadline = time.monotonic() + 60
+    while (runs == 0).any() and time.monotonic() < deadline:  # the caller never enters: the helper takes all
+        time.sleep(0.001)
+    team.join()
+    assert (runs == 1).all() and (thread_of == 1).all() and entries[0] == 2
+    runs[:] = 0
+    team.start(_record, entries, runs, thread_of, spins)
+    team.run(_record, entries, np.zeros(8, dtype=np.int64), np.full(8, -1, dtype=np.int64), np.zeros(8, np.int64))
+    assert (runs == 1).all()  # joined by the run after it
 
 
 def test_a_team_needs_a_thread():

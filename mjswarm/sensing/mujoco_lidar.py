@@ -17,8 +17,8 @@ from mjswarm.gl import select_gl_backend
 
 select_gl_backend(strict=False)  # before mujoco is first imported: it binds its GL backend then
 
-from collections.abc import Sequence  # noqa: E402
-from dataclasses import dataclass  # noqa: E402
+from collections.abc import Callable, Sequence  # noqa: E402
+from dataclasses import dataclass, field  # noqa: E402
 
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
@@ -35,6 +35,7 @@ def _groups(*groups: int) -> np.ndarray:
     return mask
 
 
+ROVERS_CHANNEL, TARGETS_CHANNEL, OBSTACLES_CHANNEL = range(3)
 CHANNEL_GROUPS = (_groups(ROVER), _groups(TARGET), _groups(ROCK, WALL))
 """Geom groups cast against for the agents, targets and obstacles channels."""
 MAST_PLANE_GROUPS = (_groups(ROVER), _groups(TARGET), _groups(ROCK, WALL, GROUND))
@@ -130,6 +131,13 @@ class RayLidar:
         that casts it.
 
         Thread-safe for distinct data: the buffers are per call."""
+        return self.start(rows, positions, ground, team).finish()
+
+    def start(self, rows: CastRows, positions: np.ndarray, ground: np.ndarray | None = None,
+              team: NativeTeam = SERIAL, channels: Sequence[int] | None = None) -> Cast:
+        """``cast`` begun on the team's helpers (``NativeTeam.start``) for ``channels`` only (None: all), the rest
+        cast when ``Cast.finish`` is called: the caller's Python may run meanwhile, provided it changes nothing
+        those channels cast in."""
         w, n = positions.shape[:2]
         origins = np.empty((w, n, 3))
         origins[..., :2] = positions
@@ -137,8 +145,38 @@ class RayLidar:
         if ground is not None:
             origins[..., 2] += ground
         dist = np.empty((w, n, len(self.channel_groups), self.num_beams))
-        geomid = np.empty(dist.shape, dtype=np.int32)
+        every = range(len(self.channel_groups))
+        first = sorted(every if channels is None else channels)
+        cast = Cast(self, rows, origins, np.empty(dist.shape, dtype=np.int32), dist, team,
+                    [c for c in every if c not in first])
+        cast.run(first, team.start)
+        return cast
+
+
+@dataclass
+class Cast:
+    """A batch's casts under way (``RayLidar.start``)."""
+
+    lidar: RayLidar
+    rows: CastRows
+    origins: np.ndarray
+    geomid: np.ndarray
+    dist: np.ndarray
+    team: NativeTeam
+    left: list[int] = field(default_factory=list)
+    """The channels not cast yet."""
+
+    def run(self, channels: Sequence[int], begin: Callable[..., None]) -> None:
+        """Cast ``channels`` through ``begin`` (the team's ``start`` or ``run``)."""
+        lidar, rows = self.lidar, self.rows
         # flg_static=1: rocks, walls and markers live on the world body
-        team.run(cast_worlds, rows.models, rows.datas, self._groups, rows.excludes, rows.culls, rows.poses, origins,
-                 self._vec, self.max_range, geomid, dist)
-        return np.where(geomid >= 0, dist, np.inf)
+        begin(cast_worlds, rows.models, rows.datas, lidar._groups, rows.excludes, rows.culls, rows.poses, self.origins,
+              lidar._vec, lidar.max_range, np.array(channels, dtype=np.int64), self.geomid, self.dist)
+
+    def finish(self) -> np.ndarray:
+        """[W, N, 3, B]: the started casts joined, the channels left cast, distances ``inf`` where nothing is hit."""
+        self.team.join()
+        left, self.left = self.left, []
+        if left:
+            self.run(left, self.team.run)
+        return np.where(self.geomid >= 0, self.dist, np.inf)

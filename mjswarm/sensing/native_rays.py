@@ -29,11 +29,12 @@ CULL = 5
 @numba.njit(cache=True, nogil=True)
 def cast_worlds(counters: np.ndarray, me: int, models: np.ndarray, datas: np.ndarray, groups: np.ndarray,
                 excludes: np.ndarray, culls: np.ndarray, poses: np.ndarray, origins: np.ndarray, vec: np.ndarray,
-                cutoff: float, geomid: np.ndarray, dist: np.ndarray) -> None:
-    """For world w: pose its rover channel (poses[w], ``POSE``), then for rover i and channel c ``mj_multiRay`` on
-    (models[w, c], datas[w, c]) from origins[w, i] along every direction of ``vec`` [B * 3], against geom groups
-    groups[c] [6], static geoms included and body excludes[w, c, i] skipped (-1: none), up to ``cutoff``, into
-    geomid / dist [W, N, C, B]. A channel with a cull row (culls[w, c], ``CULL``) skips the casts of rovers none
+                cutoff: float, channels: np.ndarray, geomid: np.ndarray, dist: np.ndarray) -> None:
+    """For world w and each channel c of ``channels`` (the rover channel, 0, first posed by poses[w], ``POSE``):
+    for rover i ``mj_multiRay`` on (models[w, c], datas[w, c]) from origins[w, i] along every direction of ``vec``
+    [B * 3], against geom groups groups[c] [6], static geoms included and body excludes[w, c, i] skipped (-1:
+    none), up to ``cutoff``, into geomid / dist [W, N, C, B] (the other channels' rows left as they are). A channel
+    with a cull row (culls[w, c], ``CULL``) skips the casts of rovers none
     of whose geoms is in range (geomid -1). The worlds are taken by the team's threads (``NativeTeam.run``:
     ``counters``, ``me``); one world's casts share its MjData's stack, so they stay on one thread."""
     nbeam = vec.shape[0] // 3
@@ -42,9 +43,9 @@ def cast_worlds(counters: np.ndarray, me: int, models: np.ndarray, datas: np.nda
         w = next_item(counters, me, origins.shape[0])
         if w < 0:
             break
-        if poses[w, 8]:
-            _pose_shells(poses[w])
-        for c in range(groups.shape[0]):
+        for c in channels:
+            if c == 0 and poses[w, 8]:
+                _pose_shells(poses[w])
             ng = culls[w, c, 4]
             keep = np.ones(n, dtype=np.bool_)
             if ng:

@@ -23,7 +23,7 @@ from mjswarm.envs.mujoco.scene import Scene, build_scene
 from mjswarm.envs.mujoco.world import World
 from mjswarm.layout import Layout
 from mjswarm.native_team import SERIAL, NativeTeam
-from mjswarm.sensing.mujoco_lidar import CastRows, RayLidar
+from mjswarm.sensing.mujoco_lidar import OBSTACLES_CHANNEL, ROVERS_CHANNEL, Cast, CastRows, RayLidar
 from mjswarm.sensing.mujoco_occupancy import OccupancyRenderer
 
 
@@ -60,6 +60,12 @@ class MujocoSwarmEnv(SwarmEnv):
         self._team = NativeTeam(self.mj.workers) if self.mj.workers > 1 and self.num_envs > 1 else SERIAL
         """The physics threads: this one and ``workers - 1`` helpers, which share out the native loops (physics
         chunks, casts) world by world; the step's Python stays on this thread (``mjswarm.native_team``)."""
+        self._early_scan: tuple[np.ndarray, Cast] | None = None
+        """The scan ``_apply_guidance`` began (from these positions), for ``_scan_lidar`` to finish."""
+        # Hiding collected markers changes the marker channel's model; mast_plane's obstacle channel casts in the
+        # scene, whose markers hide too: only the rover channel is left alone there.
+        full_scene = self.on_terrain and not self.mirrored
+        self._early_channels = (ROVERS_CHANNEL,) if full_scene else (ROVERS_CHANNEL, OBSTACLES_CHANNEL)
         self.last_unstable_reasons: list[str] = [""] * self.num_envs
         """Why each environment was last reset for unstable physics ('' if never)."""
 
@@ -126,7 +132,13 @@ class MujocoSwarmEnv(SwarmEnv):
 
     # ----------------------------------------------------------------- motion
     def _apply_guidance(self, actions: np.ndarray) -> GuidanceOutcome:
-        return self._collect(guide_worlds(self.worlds, self.positions + actions, self._team))
+        outcome = self._collect(guide_worlds(self.worlds, self.positions + actions, self._team))
+        if self._team.workers > 1:
+            # The channels that collecting targets leaves alone are cast on the helpers while this thread runs
+            # the task rules; ``_scan_lidar`` joins them. Where the rovers stand once the core has taken the step:
+            positions = np.where(outcome.unstable[:, None, None], self.positions, outcome.positions)
+            self._early_scan = positions, self._start_scan(positions, self._early_channels)
+        return outcome
 
     def _collect(self, reports: GuidanceReports) -> GuidanceOutcome:
         for i in np.flatnonzero(reports.unstable):
@@ -142,15 +154,26 @@ class MujocoSwarmEnv(SwarmEnv):
 
     # ----------------------------------------------------------------- sensing
     def _scan_lidar(self) -> np.ndarray:
-        """[E, N, 3, B]: every world posed (on terrain: the mirror at its rovers, or the ground under them), then
-        all cast in one native loop on the physics threads."""
+        """[E, N, 3, B]: the scan begun after the guidance step (its channels cast meanwhile) finished, or a new
+        one (also when the rovers moved since)."""
+        early, self._early_scan = self._early_scan, None
+        if early is not None:
+            positions, cast = early
+            scan = cast.finish()
+            if np.array_equal(positions, self.positions):
+                return scan
+        return self._start_scan(self.positions).finish()
+
+    def _start_scan(self, positions: np.ndarray, channels: tuple[int, ...] | None = None) -> Cast:
+        """Every world posed (on terrain: the mirror at its rovers, or the ground under them), then the casts of
+        ``channels`` (None: all) begun in one native loop on the physics threads."""
         ground = None
         if self.on_terrain:
-            views = [w.lidar_view(p) for w, p in zip(self.worlds, self.positions, strict=True)]
+            views = [w.lidar_view(p) for w, p in zip(self.worlds, positions, strict=True)]
             ground = None if self.mirrored else np.stack([v.ground for v in views])
         if self._cast_rows is None:  # where each world casts: the same until a world is replaced
             self._cast_rows = self.lidar.rows([w.lidar_channels() for w in self.worlds], self.num_agents)
-        return self.lidar.cast(self._cast_rows, self.positions, ground, self._team)
+        return self.lidar.start(self._cast_rows, positions, ground, self._team, channels)
 
     def _observe_grid(self) -> np.ndarray:
         if self.cfg.occupancy_mode == "raster":
@@ -174,6 +197,7 @@ class MujocoSwarmEnv(SwarmEnv):
         return self._renderer
 
     def close(self) -> None:
+        self._early_scan = None
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
