@@ -80,15 +80,16 @@ class NativeTeam:
         if workers < 1:
             raise ValueError(f"workers must be >= 1, got {workers}")
         self.workers = workers
-        self._task: tuple[Loop, np.ndarray, tuple] | None = None
-        """What the helpers run next (None: stop)."""
+        self._task: tuple[Loop, np.ndarray, tuple, bool] | None = None
+        """What the helpers run next (None: stop), and whether the caller waits for them to enter it."""
         self._started: tuple[Loop, np.ndarray, tuple] | None = None
         """The run ``start`` began and ``join`` has not finished."""
         self._errors: list[BaseException | None] = [None] * (workers - 1)
         self._go = [threading.Lock() for _ in range(workers - 1)]
         self._done = [threading.Lock() for _ in range(workers - 1)]
-        for lock in (*self._go, *self._done):
-            lock.acquire()  # held: a helper waits on its go, the caller on its done
+        self._entered = [threading.Lock() for _ in range(workers - 1)]
+        for lock in (*self._go, *self._done, *self._entered):
+            lock.acquire()  # held: a helper waits on its go, the caller on its done (and entered)
         self._helpers = [threading.Thread(target=self._serve, args=(t,), name=f"mjswarm-native-{t}", daemon=True)
                          for t in range(1, workers)]
         for helper in self._helpers:
@@ -96,14 +97,16 @@ class NativeTeam:
 
     def _serve(self, t: int) -> None:
         """Helper t: run each task handed over until the task is None (``close``)."""
-        go, done = self._go[t - 1], self._done[t - 1]
+        go, done, entered = self._go[t - 1], self._done[t - 1], self._entered[t - 1]
         while True:
             go.acquire()
             task = self._task
             if task is None:
                 done.release()
                 return
-            loop, counters, args = task
+            loop, counters, args, started = task
+            if started:
+                entered.release()  # the caller goes on once this thread is in the loop: it holds the GIL till then
             try:
                 loop(counters, t, *args)
             except BaseException as error:  # raised on the caller's thread
@@ -113,20 +116,32 @@ class NativeTeam:
     def run(self, loop: Loop, *args: Any) -> None:
         """``loop(counters, me, *args)`` on every thread of the team with fresh counters; returns once every thread
         has left it. An error raised in a helper is raised here, after the others finished."""
-        self.start(loop, *args)
+        if not self._helpers:  # nothing is ever left started on a team without helpers
+            loop(np.zeros(LINE, dtype=np.int64), 0, *args)
+            return
+        self._begin(loop, args, started=False)
         self.join()
 
     def start(self, loop: Loop, *args: Any) -> None:
-        """Start ``run`` on the helpers only and return: the caller's Python goes on while they take items (its own
-        range's too, once theirs are done), and ``join`` enters the loop on the caller for what is left and waits.
-        A run still started is joined first (so is one before ``run`` or ``close``). Without helpers the loop runs
+        """Start ``run`` on the helpers only and return once they are in the loop: the caller's Python goes on while
+        they take items (its own range's too, once theirs are done), and ``join`` enters the loop on the caller for
+        what is left and waits. (Returning before the helpers took the GIL to enter would let the caller's Python
+        hold it up to the interpreter's switch interval, 5 ms, and the helpers start no sooner than ``join``.) A
+        run still started is joined first (so is one before ``run`` or ``close``). Without helpers the loop runs
         here at once (the team keeps no state: ``SERIAL`` is shared)."""
+        if not self._helpers:
+            loop(np.zeros(LINE, dtype=np.int64), 0, *args)
+            return
+        self._begin(loop, args, started=True)
+        for entered in self._entered:
+            entered.acquire()
+
+    def _begin(self, loop: Loop, args: tuple, started: bool) -> None:
+        """Hand ``loop`` to the helpers (``started``: they let the caller know once they are in it)."""
         self.join()
         counters = np.zeros(self.workers * LINE, dtype=np.int64)
-        if not self._helpers:
-            loop(counters, 0, *args)
-            return
-        self._started = self._task = (loop, counters, args)
+        self._started = (loop, counters, args)
+        self._task = (loop, counters, args, started)
         for go in self._go:
             go.release()
 

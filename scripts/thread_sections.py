@@ -1,15 +1,15 @@
 """Where a batch of MuJoCo environments spends a step on 1 and 2 physics threads; prints one JSON object.
 
 For --envs slide envs (raster occupancy, bench_mujoco's configuration) stepped --steps times with random actions,
-per thread count: the wall time of the guidance section (``_apply_guidance``), the LIDAR section (``_scan_lidar``)
-and the rest of the step (``serial_s``: the task rules, features and grid); the wall time of the native loops the
-physics threads run together (``team_s``: physics chunks and casts, ``mjswarm.native_team``) and the caller's
-time outside them (``caller_s``: the step's Python and its few single-threaded native calls, which no second
-thread shortens); the time in those loops summed over the threads (``native_thread_s``: on 2 threads, what both
-cores computed) and the caller's own native calls (``serial_native_s``: the end of worlds stopped early, contact
-pairs); and on 2 threads how much longer the slower thread stayed in a loop than the mean of the two
-(``imbalance``: what the faster one waited).
-Wrapping the calls costs a little time; read the shares, not the rates.
+per thread count: the wall time of the guidance section (``_apply_guidance``; on 2 threads it also starts the rover
+and obstacle channels' casts), the LIDAR section (``_scan_lidar``) and the rest of the step (``serial_s``: the task
+rules, features and grid); the caller's wall time in the native loops the physics threads run together (``team_s``:
+physics chunks and casts, ``mjswarm.native_team``) and its time outside them (``caller_s``: the step's Python and
+its few single-threaded native calls, which no second thread shortens); the time in those loops summed over the
+threads (``native_thread_s``: on 2 threads, what both cores computed) and the caller's own native calls
+(``serial_native_s``: the end of worlds stopped early, contact pairs); and on 2 threads how much longer the slower
+thread stayed in a loop than the mean of the two (``imbalance``: what the faster one waited). Wrapping the calls
+costs a little time; read the shares, not the rates.
 
     .venv/bin/python scripts/thread_sections.py [--envs 16] [--steps 600]
 """
@@ -42,6 +42,9 @@ LOOPS = {"physics": (guidance, "step_worlds"), "casts": (mujoco_lidar, "cast_wor
 """The native loops the physics threads run together (each thread's calls timed)."""
 SERIAL_NATIVE = {"finish": (guidance, "finish_worlds"), "contact_pairs": (guidance, "add_touching_pairs")}
 SECTIONS = {"guidance": "_apply_guidance", "lidar": "_scan_lidar"}
+TEAM = [(native_team.NativeTeam, "start"), (native_team.NativeTeam, "join")]
+"""Where the caller is in the team's loops: ``run`` is ``start`` then ``join``; a team with helpers returns from
+``start`` at once and enters the loop in ``join``, one without runs it in ``start``."""
 _LOCK = threading.Lock()
 
 
@@ -66,7 +69,7 @@ def timed(owner: Any, name: str, key: str, seconds: dict[str, float], calls: lis
 def measure(envs: int, steps: int, threads: int) -> dict[str, float]:
     """The breakdown of ``steps`` steps of ``envs`` envs on ``threads`` physics threads (the wrapped calls are put
     back afterwards)."""
-    targets = [*LOOPS.values(), *SERIAL_NATIVE.values(), (native_team.NativeTeam, "run")]
+    targets = [*LOOPS.values(), *SERIAL_NATIVE.values(), *TEAM]
     targets += [(mujoco_env.MujocoSwarmEnv, n) for n in SECTIONS.values()]
     originals = [(owner, name, getattr(owner, name)) for owner, name in targets]
     seconds: dict[str, float] = collections.defaultdict(float)
@@ -78,7 +81,8 @@ def measure(envs: int, steps: int, threads: int) -> dict[str, float]:
         timed(owner, name, key, seconds)
     for key, name in SECTIONS.items():
         timed(mujoco_env.MujocoSwarmEnv, name, key, seconds)
-    timed(native_team.NativeTeam, "run", "team", seconds, team_runs)
+    for owner, name in TEAM:
+        timed(owner, name, "team", seconds, team_runs)
     cfg = env_config("slide", "raster", envs, threads=threads)
     env = make_env(cfg)
     try:
