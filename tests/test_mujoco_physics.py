@@ -10,6 +10,7 @@ from helpers import make_layout
 from mjswarm.envs import make_env
 from mjswarm.envs.config import EnvConfig
 from mjswarm.envs.mujoco.controller import make_controller
+from mjswarm.envs.mujoco.guidance import guide_worlds
 
 FAR = [[95.0, 5.0]]  # one target out of the way, so an episode does not end for want of targets
 
@@ -163,6 +164,34 @@ def test_worker_threads_match_serial_stepping(rover, lidar):
     for serial, threaded in zip(*results, strict=True):
         for a, b in zip(serial, threaded, strict=True):
             np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("rover", ["slide", "diffdrive"])
+def test_a_batch_of_different_layouts_steps_as_each_world_alone(rover):
+    """One guidance step of worlds with different layouts (each its own model, rover homes and starts) gives each
+    world what ``World.guide`` gives it alone: positions, flags and end state, bit for bit."""
+    cfg = mujoco_config(rover, num_envs=3, num_agents=3)
+    cfg.layout.mode = "rich"
+    env = make_env(cfg)
+    try:
+        env.reset(seed=7)
+        assert len({w.model._address for w in env.worlds}) == 3
+        assert not np.array_equal(env.worlds[0].index.rovers.home, env.worlds[1].index.rovers.home)
+        setpoints = env.positions + np.random.default_rng(1).uniform(-2, 2, env.positions.shape)
+        start = [w.get_state() for w in env.worlds]
+        batch = guide_worlds(env.worlds, setpoints)
+        end = [(w.data.qpos.copy(), w.data.qvel.copy()) for w in env.worlds]
+        for i, world in enumerate(env.worlds):
+            world.set_state(start[i])
+            alone = world.guide(setpoints[i])
+            np.testing.assert_array_equal(alone.positions, batch.positions[i])
+            np.testing.assert_array_equal(alone.obstacle_contact, batch.obstacle_contact[i])
+            np.testing.assert_array_equal(world.data.qpos, end[i][0])
+            np.testing.assert_array_equal(world.data.qvel, end[i][1])
+        before = np.linalg.norm(env.positions - setpoints, axis=-1).mean(axis=1)
+        assert (np.linalg.norm(batch.positions - setpoints, axis=-1).mean(axis=1) < before).all()  # its own goals
+    finally:
+        env.close()
 
 
 def test_a_scan_begun_after_guidance_is_cast_again_if_the_rovers_moved():

@@ -162,7 +162,7 @@ def test_compiled_fault_screen_flags_what_the_numpy_screen_flags(rover, world):
     NumPy screen flags: a non-finite value, a runaway rover, one off the map or under the ground (on terrain: under
     its world's surface), at any physics step; the chunk's start state (row 0, not a step's) is not looked at."""
     from mjswarm.envs.mujoco.guidance import run_chunk
-    from mjswarm.envs.mujoco.native_steps import HEIGHTS, screen_faults
+    from mjswarm.envs.mujoco.native_steps import screen_faults
 
     cfg = EnvConfig(backend="mujoco", num_envs=1, num_agents=3, occupancy="raster")
     cfg.layout.num_targets = 10
@@ -193,8 +193,8 @@ def test_compiled_fault_screen_flags_what_the_numpy_screen_flags(rover, world):
         expected = _screen_reference(world, batch)
         assert not expected[0] and expected.sum() > 10
         start = np.full((len(batch), 1, batch.shape[2]), np.nan)  # row 0: run_chunk's state before the steps
-        heights = np.full(len(batch), world.handles[HEIGHTS])
-        screened = screen_faults(np.concatenate([start, batch], axis=1), world.screen, heights)
+        screened = screen_faults(np.concatenate([start, batch], axis=1), world.screen,
+                                 np.repeat(world.handles[None], len(batch), axis=0))
         assert np.array_equal(screened, expected)
     finally:
         env.close()

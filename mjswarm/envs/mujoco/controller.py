@@ -25,11 +25,12 @@ class SlideController:
         self.actuators = rovers.actuators.ravel()
 
     def set_goal(self, data: mujoco.MjData, setpoints: np.ndarray) -> None:
-        data.ctrl[self.actuators] = self.controls(setpoints)
+        data.ctrl[self.actuators] = self.controls(setpoints, self.rovers.home)
 
-    def controls(self, setpoints: np.ndarray) -> np.ndarray:
-        """The commands [..., 2N] (for ``actuators``) of setpoints [..., N, 2]: one call for many worlds."""
-        return (setpoints - self.rovers.home[:, :2]).reshape(*setpoints.shape[:-2], -1)
+    def controls(self, setpoints: np.ndarray, homes: np.ndarray) -> np.ndarray:
+        """The commands [..., 2N] (for ``actuators``) of setpoints [..., N, 2] for rovers of homes [..., N, 3] (each
+        world's own ``RoverJoints.home``: a slide joint is relative to it): one call for many worlds."""
+        return (setpoints - homes[..., :2]).reshape(*setpoints.shape[:-2], -1)
 
     def update(self, data: mujoco.MjData) -> None:
         """Nothing to do between guidance steps: the servos hold the setpoint."""

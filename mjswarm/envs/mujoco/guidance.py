@@ -74,8 +74,11 @@ def guide_worlds(worlds: Sequence[World], setpoints: np.ndarray, team: NativeTea
     e, n_rovers = len(worlds), len(index.rovers.bodies)
     handles = np.stack([w.handles for w in worlds])
     updates = ctl.needs_updates
-    # the slide servos take the setpoints at once; the go-to-goal controller's commands follow from the poses
-    controls = update_controllers(first, handles, setpoints) if updates else ctl.controls(setpoints)
+    # the slide servos take the setpoints at once; the go-to-goal controller's commands follow from the poses.
+    if updates:
+        controls = update_controllers(first, handles, setpoints)
+    else:  # each world's slide joints are relative to its own rover homes (its layout's starts)
+        controls = ctl.controls(setpoints, np.stack([w.index.rovers.home for w in worlds]))
     obstacle = np.zeros((e, n_rovers), dtype=bool)
     pairs = np.zeros((e, n_rovers, n_rovers), dtype=bool)  # [i, j], i < j: rovers i and j touched
     warned = np.zeros((e, NWARNING), dtype=bool)

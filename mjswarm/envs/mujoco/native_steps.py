@@ -37,17 +37,22 @@ from mjswarm.native_team import next_item
 STATE = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
 """What each step's recorded state holds: time, qpos, qvel, act, plugin state."""
 
-HANDLES = 11
+HANDLES = 12
 """Per world, the addresses the compiled loops work on: MjModel, MjData, and of the data's ``warning``,
-``sensordata``, ``ctrl``, ``qpos``, ``qvel``, ``xpos``, ``xmat`` and ``act`` arrays, and of the world's terrain
+``sensordata``, ``ctrl``, ``qpos``, ``qvel``, ``xpos``, ``xmat`` and ``act`` arrays, of the world's rover homes
+(``RoverJoints.home``, [N, 3] float64: each world's own, its layout's starts on flat ground) and of its terrain
 heights (0: flat ground)."""
-MODEL, DATA, WARNING, SENSORDATA, CTRL, QPOS, QVEL, XPOS, XMAT, ACT, HEIGHTS = range(HANDLES)
+MODEL, DATA, WARNING, SENSORDATA, CTRL, QPOS, QVEL, XPOS, XMAT, ACT, HOME, HEIGHTS = range(HANDLES)
 
 
-def handles(model: mujoco.MjModel, data: mujoco.MjData, heights: np.ndarray | None = None) -> np.ndarray:
+def handles(model: mujoco.MjModel, data: mujoco.MjData, home: np.ndarray, heights: np.ndarray | None = None
+            ) -> np.ndarray:
     """[HANDLES] int64: the addresses ``step_worlds`` works on (valid for the data's lifetime: MjData never moves
-    its buffers; ``heights`` [rows, cols] float64, C-contiguous, must outlive them too)."""
-    arrays = (data.warning.lastinfo, data.sensordata, data.ctrl, data.qpos, data.qvel, data.xpos, data.xmat, data.act)
+    its buffers; ``home`` [N, 3] and ``heights`` [rows, cols], float64 and C-contiguous, must outlive them too)."""
+    if home.dtype != np.float64 or not home.flags.c_contiguous:
+        raise ValueError("the rover homes must be a C-contiguous float64 array")
+    arrays = (data.warning.lastinfo, data.sensordata, data.ctrl, data.qpos, data.qvel, data.xpos, data.xmat, data.act,
+              home)
     return np.array([model._address, data._address, *(a.ctypes.data for a in arrays),
                      0 if heights is None else heights.ctypes.data], dtype=np.int64)
 
@@ -62,8 +67,6 @@ class Screen(NamedTuple):
     """[N] int64: each rover's first dof address."""
     bodies: np.ndarray
     """[N] int64: each rover's body."""
-    home: np.ndarray
-    """[N, 3]: each body frame at qpos = 0 (slide rovers' joints are relative to it)."""
     nq: int
     nv: int
     free: bool
@@ -118,7 +121,7 @@ def step_worlds(counters: np.ndarray, me: int, worlds: np.ndarray, nstep: int, n
             sensors[w, t, :] = sensordata
         for i in range(NWARNING):
             warned[w, i] = warning[2 * i + 1] > 0
-        flagged[w] = _screen_world(states[w], screen, worlds[w, HEIGHTS])
+        flagged[w] = _screen_world(states[w], screen, worlds[w])
         if finish:
             suspect[w] = _finish_world(worlds[w], screen, positions[w])
 
@@ -155,12 +158,12 @@ def _finish_world(world: np.ndarray, screen: Screen, positions: np.ndarray) -> b
 
 
 @numba.njit(cache=True, nogil=True)
-def screen_faults(states: np.ndarray, screen: Screen, heights: np.ndarray) -> np.ndarray:
+def screen_faults(states: np.ndarray, screen: Screen, worlds: np.ndarray) -> np.ndarray:
     """[A] bool: which worlds ``World._fault`` must look at, from their states [A, T + 1, nstate] from row 1 (what
-    ``step_worlds`` runs per world; ``heights`` [A] each world's ``HEIGHTS`` handle)."""
+    ``step_worlds`` runs per world; ``worlds`` [A, HANDLES])."""
     out = np.zeros(states.shape[0], dtype=np.bool_)
     for a in range(states.shape[0]):
-        out[a] = _screen_world(states[a], screen, heights[a])
+        out[a] = _screen_world(states[a], screen, worlds[a])
     return out
 
 
@@ -170,12 +173,14 @@ NumPy's ``surface_height``), whatever rounding the compiled interpolation differ
 
 
 @numba.njit(cache=True, nogil=True)
-def _screen_world(states: np.ndarray, screen: Screen, heights: int) -> bool:
+def _screen_world(states: np.ndarray, screen: Screen, world: np.ndarray) -> bool:
     """A superset of the faulty steps among one world's states [T + 1, nstate] from row 1 (``RoverJoints.poses_in``'s
-    poses): a non-finite value, a rover over the runaway speed, off the map, under z = 0 or, on terrain (the
-    ``heights`` address of its [rows, cols] float64 grid), within ``SURFACE_MARGIN`` of its surface or under it."""
+    poses, by the world's own rover homes; ``world`` its handles): a non-finite value, a rover over the runaway
+    speed, off the map, under z = 0 or, on terrain (its heights, [rows, cols]), within ``SURFACE_MARGIN`` of its
+    surface or under it."""
     terrain = screen.rows > 0
-    grid = numba.carray(f64_at(heights), (screen.rows, screen.cols)) if terrain else np.zeros((0, 0))
+    grid = numba.carray(f64_at(world[HEIGHTS]), (screen.rows, screen.cols)) if terrain else np.zeros((0, 0))
+    home = numba.carray(f64_at(world[HOME]), (screen.qpos.shape[0], 3))
     nq, z_from = screen.nq, screen.z_from
     for t in range(1, states.shape[0]):
         row = states[t]
@@ -186,14 +191,14 @@ def _screen_world(states: np.ndarray, screen: Screen, heights: int) -> bool:
             q, v = 1 + screen.qpos[i], 1 + nq + screen.dof[i]
             x, y = row[q], row[q + 1]
             if not screen.free:
-                x, y = x + screen.home[i, 0], y + screen.home[i, 1]
+                x, y = x + home[i, 0], y + home[i, 1]
             if np.hypot(row[v], row[v + 1]) > screen.runaway:
                 return True
             if screen.on_map and (x < 0 or x > screen.width or y < 0 or y > screen.height):
                 return True
             if z_from == 0:
                 continue
-            z = row[q + 2] if z_from == 1 else row[q + 2] + screen.home[i, 2]
+            z = row[q + 2] if z_from == 1 else row[q + 2] + home[i, 2]
             if terrain:
                 if z - _surface(grid, screen.dx, screen.dy, x, y) < SURFACE_MARGIN:
                     return True

@@ -64,7 +64,7 @@ def _screen(model: mujoco.MjModel, rovers: RoverJoints, cfg: MujocoConfig, map_s
     w, h = map_size if map_size is not None else (np.inf, np.inf)
     (rows, cols), (dx, dy) = ((0, 0), (1.0, 1.0)) if terrain is None else (terrain.heights.shape, terrain.spacing)
     return Screen(qpos=rovers.qpos.astype(np.int64), dof=rovers.dof.astype(np.int64),
-                  bodies=rovers.bodies.astype(np.int64), home=rovers.home.astype(np.float64), nq=int(model.nq),
+                  bodies=rovers.bodies.astype(np.int64), nq=int(model.nq),
                   nv=int(model.nv), free=bool(rovers.free), z_from=1 if rovers.free else 2 if rovers.vertical else 0,
                   runaway=float(cfg.runaway_speed), on_map=map_size is not None, width=float(w), height=float(h),
                   rows=int(rows), cols=int(cols), dx=float(dx), dy=float(dy))
@@ -100,7 +100,7 @@ class World:
         self._chunk = cfg.control_substeps if self.controller.needs_updates else cfg.substeps
         heights = None if self.terrain is None else np.ascontiguousarray(self.terrain.heights, dtype=np.float64)
         self._heights = heights  # the handles point into it
-        self.handles = handles(m, self.data, heights)
+        self.handles = handles(m, self.data, self.index.rovers.home, heights)
         """The addresses the batched physics steps work on (``native_steps.step_worlds``)."""
         self.nstate = mujoco.mj_stateSize(m, STATE)
         """The size of a recorded physics state (``native_steps.STATE``; the binding call costs ~30 us)."""
