@@ -135,9 +135,9 @@ class RayLidar:
 
     def start(self, rows: CastRows, positions: np.ndarray, ground: np.ndarray | None = None,
               team: NativeTeam = SERIAL, channels: Sequence[int] | None = None) -> Cast:
-        """``cast`` begun on the team's helpers (``NativeTeam.start``) for ``channels`` only (None: all), the rest
-        cast when ``Cast.finish`` is called: the caller's Python may run meanwhile, provided it changes nothing
-        those channels cast in."""
+        """``cast`` begun on the team's helpers (``NativeTeam.start``) for ``channels`` only, the rest cast when
+        ``Cast.finish`` is called: the caller's Python may run meanwhile, provided it changes nothing those channels
+        cast in. All channels (None): cast here and now, ``finish`` only returns them."""
         w, n = positions.shape[:2]
         origins = np.empty((w, n, 3))
         origins[..., :2] = positions
@@ -149,7 +149,8 @@ class RayLidar:
         first = sorted(every if channels is None else channels)
         cast = Cast(self, rows, origins, np.empty(dist.shape, dtype=np.int32), dist, team,
                     [c for c in every if c not in first])
-        cast.run(first, team.start)
+        # with nothing left for later there is nothing to overlap: a plain run, no wait for the helpers to enter
+        cast.run(first, team.start if cast.left else team.run)
         return cast
 
 
