@@ -52,6 +52,23 @@ class BenchmarlPolicy:
             return self.module(td).get((GROUP, "action")).numpy().astype(np.float64)
 
 
+class CheckpointedExperiment(Experiment):
+    """BenchMARL's ``Experiment`` whose checkpoint is written whole before the older ones go. BenchMARL's own
+    deletes the previous checkpoint before it writes the next (a kill mid-write lost the run) and forgets the one
+    a resumed run started from (off-policy, each resume left an 8 GB replay buffer on the disk)."""
+
+    def _save_experiment(self) -> None:
+        folder = self.folder_name / "checkpoints"
+        folder.mkdir(parents=False, exist_ok=True)
+        final = folder / f"checkpoint_{self.total_frames}.pt"
+        partial = final.with_suffix(".partial")
+        torch.save(self.state_dict(), partial)
+        partial.replace(final)
+        for older in folder.glob("checkpoint_*.pt"):
+            if older != final:
+                older.unlink()
+
+
 class ReturnCurve(Callback):
     """BenchMARL's mean episode return after every collected batch (what its progress line prints) against the
     frames collected so far, kept in the experiment's checkpoints so that a resumed training's curve is whole."""
@@ -104,7 +121,7 @@ def experiment_config(task: str, algorithm: str, samples: int, envs: int, folder
     config.create_json = False
     config.checkpoint_interval = per_batch * checkpoint_batches
     config.checkpoint_at_end = False
-    config.keep_checkpoints_num = 1
+    config.keep_checkpoints_num = None  # CheckpointedExperiment keeps the newest
     folder.mkdir(parents=True, exist_ok=True)
     config.save_folder = str(folder)
     restore = latest_checkpoint(folder)
@@ -118,7 +135,7 @@ def build_experiment(task: str, algorithm: str, seed: int, config: ExperimentCon
     """BenchMARL's experiment of ``algorithm`` on ``task`` with its yaml configs (MLP actor and critic)."""
     if algorithm not in ALGORITHMS:
         raise ConfigError(f"BenchMARL algorithm {algorithm!r}: expected one of {', '.join(ALGORITHMS)}")
-    return Experiment(
+    return CheckpointedExperiment(
         task=MjswarmTask[task.upper()].get_task({"occupancy_grid": False}),
         algorithm_config=ALGORITHMS[algorithm].get_from_yaml(), model_config=MlpConfig.get_from_yaml(),
         critic_model_config=MlpConfig.get_from_yaml(), seed=seed, config=config, callbacks=callbacks)

@@ -108,30 +108,34 @@ def test_compare_script_trains_scores_and_resumes(tmp_path, monkeypatch):
 
 def test_compare_script_resumes_a_killed_training_and_saves_a_policy_that_reloads(tmp_path, monkeypatch):
     """A training killed right after its second checkpoint (of 4 batches) continues from it when rerun: 2 batches'
-    frames restored, 2 trained, not 4; the saved policy reloads into a fresh experiment and plays the same
-    episode; the finished run's checkpoints are gone."""
+    frames restored, 2 trained, not 4; each checkpoint leaves only itself on the disk, the restored one included;
+    the saved policy reloads into a fresh experiment and plays the same episode; the finished run's checkpoints
+    are gone."""
     from pathlib import Path
 
-    from benchmarl.experiment import Experiment
+    from mjswarm.benchmarl_policy import CheckpointedExperiment
 
     monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[1] / "scripts"))
     import benchmarl_compare
 
     folder, policy_file = tmp_path / "ippo_s0", tmp_path / "policies" / "ippo_s0.pt"
     batch = 2 * 100 * 7  # 2 environments x one 100-step episode x 7 rovers: agent-samples per collected batch
-    save = Experiment._save_experiment
+    save = CheckpointedExperiment._save_experiment
+    on_disk = []
 
     def killed_after_the_second(self):
         save(self)
+        on_disk.append(sorted(p.name for p in folder.glob("*/checkpoints/*")))
         if self.total_frames == 400:  # frames: swarm steps
             raise KeyboardInterrupt
 
-    monkeypatch.setattr(Experiment, "_save_experiment", killed_after_the_second)
+    monkeypatch.setattr(CheckpointedExperiment, "_save_experiment", killed_after_the_second)
     with pytest.raises(KeyboardInterrupt):
         benchmarl_compare.train_and_score("thesis_rich", "ippo", 0, 4 * batch, 2, 1, folder, policy_file, 1)
     assert benchmarl_compare.latest_checkpoint(folder).stem == "checkpoint_400" and not policy_file.exists()
     run = benchmarl_compare.train_and_score("thesis_rich", "ippo", 0, 4 * batch, 2, 1, folder, policy_file, 1)
     assert run["resumed_from_agent_samples"] == 2 * batch and run["agent_samples"] == 4 * batch
+    assert on_disk == [[f"checkpoint_{frames}.pt"] for frames in (200, 400, 600, 800)]
     # the learning curve is whole across the kill: the restored checkpoint carried its first two batches
     assert run["curve"]["agent_samples"] == [batch, 2 * batch, 3 * batch, 4 * batch]
     assert len(run["curve"]["mean_return"]) == 4
