@@ -2,8 +2,10 @@
 default learner's agent-samples per second on it: what ``scripts/gpu_check.sh`` records on a CUDA device.
 
 Per batch size E: the slide scene with 7 rovers on flat ground, LIDAR and the task included, random guidance
-actions, ``--steps`` timed steps after one warm-up step (the first call compiles Warp's kernels, cached
-afterwards); then the same on terrain (``configs/mujoco/terrain.yaml``: each world on its own heightfield) at
+actions, ``--steps`` timed steps after two warm-up steps (the first compiles Warp's kernels, cached afterwards,
+the second records the physics chunks as Warp graphs: ``env.mujoco.graph_capture``); at ``--eager-sizes`` the same
+with every kernel launched one by one (graph capture off), for what the graphs save; then the same on terrain
+(``configs/mujoco/terrain.yaml``: each world on its own heightfield) at
 ``--terrain-sizes``, its build time including every world's terrain drawn on the host (tens of ms a layout).
 ``--env-device`` says where the task's state and rules run (``env.device``): auto puts them beside the worlds on a
 CUDA device and on the host elsewhere. The learner: a short ``mjswarm-train`` run of the default
@@ -45,36 +47,57 @@ def env_device(name: str) -> str:
     return "cuda" if wp.get_device().is_cuda else "host"
 
 
-def guidance_steps_per_s(num_envs: int, steps: int, state: str = "host", world: str = "flat") -> dict:
+ROLLOUT_STEPS = 16
+"""Env steps per learner iteration: the batch is every world's 7 rovers for this many steps (more on a few worlds:
+the batch holds at least one episode of the presets' 100 steps)."""
+
+PRESETS = {"flat": "configs/mujoco/slide.yaml", "terrain": "configs/mujoco/terrain.yaml"}
+
+
+def warp_sets(num_envs: int, state: str = "host", graph_capture: bool = True) -> list[str]:
+    """The config overrides of a run on ``num_envs`` Warp worlds (the batch sized to them, so that any E
+    validates)."""
+    return [f"env.num_envs={num_envs}", "env.backend=warp", "env.occupancy=raster", f"env.device={state}",
+            f"env.mujoco.graph_capture={str(graph_capture).lower()}",
+            f"algo.batch_size={num_envs * 7 * max(ROLLOUT_STEPS, -(-100 // num_envs))}"]
+
+
+def guidance_steps_per_s(num_envs: int, steps: int, state: str = "host", world: str = "flat",
+                         graph_capture: bool = True) -> dict:
     from mjswarm.config import load_config
     from mjswarm.envs import make_env
 
-    preset = "configs/mujoco/slide.yaml" if world == "flat" else "configs/mujoco/terrain.yaml"
-    cfg = load_config(preset, [f"env.num_envs={num_envs}", "env.backend=warp", "env.occupancy=raster",
-                               f"env.device={state}"])
+    cfg = load_config(PRESETS[world], warp_sets(num_envs, state, graph_capture))
     t0 = time.perf_counter()
     env = make_env(cfg.env)
     env.reset(0)
     rng = np.random.default_rng(0)
     shape = (num_envs, cfg.env.num_agents, 2)
-    env.step(rng.uniform(-2, 2, shape))  # warm-up: kernel loads, first launches
+    for _ in range(2):  # warm-up: kernel loads and first launches, then the graphs' recording
+        env.step(rng.uniform(-2, 2, shape))
     build = time.perf_counter() - t0
     t0 = time.perf_counter()
     for _ in range(steps):
         env.step(rng.uniform(-2, 2, shape))
     dt = time.perf_counter() - t0
     env.close()
-    return {"num_envs": num_envs, "world": world, "env_steps": steps, "seconds": dt, "build_and_warmup_s": build,
-            "guidance_steps_per_s": num_envs * steps / dt}
+    return {"num_envs": num_envs, "world": world, "graph_capture": graph_capture, "env_steps": steps, "seconds": dt,
+            "build_and_warmup_s": build, "guidance_steps_per_s": num_envs * steps / dt}
+
+
+LEARNER_CONFIG = "configs/default.yaml"
+
+
+def learner_sets(samples: int, num_envs: int, state: str = "host") -> list[str]:
+    return [*warp_sets(num_envs, state), f"train.total_samples={samples}", "train.progress=false",
+            "train.tensorboard=false", "train.final_eval_episodes=0"]
 
 
 def learner_samples_per_s(samples: int, device: str, num_envs: int, state: str = "host") -> float:
-    """The default MAPPO on ``num_envs`` Warp worlds, 16 env steps an iteration."""
+    """The default MAPPO on ``num_envs`` Warp worlds, ``ROLLOUT_STEPS`` env steps an iteration."""
     with tempfile.TemporaryDirectory() as tmp:
-        cmd = [sys.executable, "-m", "mjswarm.cli.train", "--config", "configs/default.yaml", "--out", f"{tmp}/run",
-               "--device", device, "--set", "env.backend=warp", f"env.num_envs={num_envs}", f"env.device={state}",
-               f"algo.batch_size={num_envs * 7 * 16}", f"train.total_samples={samples}",
-               "train.progress=false", "train.tensorboard=false", "train.final_eval_episodes=0"]
+        cmd = [sys.executable, "-m", "mjswarm.cli.train", "--config", LEARNER_CONFIG, "--out", f"{tmp}/run",
+               "--device", device, "--set", *learner_sets(samples, num_envs, state)]
         subprocess.run(cmd, cwd=ROOT, check=True)
         with open(f"{tmp}/run/metrics.csv", newline="") as f:
             rows = list(csv.DictReader(f))
@@ -90,17 +113,23 @@ def gpu_memory_used_mib() -> float | None:
     return (device.total_memory - device.free_memory) / 2**20 if device.is_cuda else None
 
 
-def main() -> None:
+def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--sizes", type=int, nargs="+", default=[256, 1024, 4096, 8192], help="batch sizes E")
     p.add_argument("--steps", type=int, default=5, help="timed guidance steps per size")
+    p.add_argument("--eager-sizes", type=int, nargs="*", default=[256, 4096],
+                   help="batch sizes on flat ground also measured without graph capture (none: skip)")
     p.add_argument("--terrain-sizes", type=int, nargs="*", default=[1024], help="batch sizes on terrain (none: skip)")
     p.add_argument("--learner-samples", type=int, default=200_000, help="0: skip the learner run")
     p.add_argument("--learner-envs", type=int, default=1024, help="Warp worlds of the learner run")
     p.add_argument("--device", default="auto", help="the learner's train.device")
     p.add_argument("--env-device", default="auto", help="env.device: host, cpu, cuda or auto (see above)")
     p.add_argument("--out", type=Path, default=ROOT / "results" / "benchmarks" / "gpu.json")
-    args = p.parse_args()
+    return p
+
+
+def main() -> None:
+    args = parser().parse_args()
     state = env_device(args.env_device)
     out = {"device": device_name(), "command": " ".join(sys.argv), "env_device": state, "rows": [],
            "peak_gpu_memory_mib": None}
@@ -109,8 +138,8 @@ def main() -> None:
     def save() -> None:  # after every measurement: a run cut short by its time limit keeps what it measured
         args.out.write_text(json.dumps(out, indent=1) + "\n")
 
-    def measure(world: str, e: int) -> None:
-        row = guidance_steps_per_s(e, args.steps, state, world)
+    def measure(world: str, e: int, graph_capture: bool = True) -> None:
+        row = guidance_steps_per_s(e, args.steps, state, world, graph_capture)
         row["gpu_memory_used_mib"] = gpu_memory_used_mib()
         out["rows"].append(row)
         used = [r["gpu_memory_used_mib"] for r in out["rows"] if r["gpu_memory_used_mib"] is not None]
@@ -124,6 +153,8 @@ def main() -> None:
         out["learner_agent_samples_per_s"] = learner_samples_per_s(args.learner_samples, args.device,
                                                                    args.learner_envs, state)
         save()
+    for e in args.eager_sizes:
+        measure("flat", e, graph_capture=False)
     for e in args.terrain_sizes:
         measure("terrain", e)
     print(json.dumps(out, indent=1))

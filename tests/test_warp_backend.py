@@ -49,11 +49,13 @@ def test_warp_reproduces_the_mujoco_backend(rover: str) -> None:
 def test_the_gpu_check_benchmark_runs_on_the_cpu(tmp_path: Path) -> None:
     out = tmp_path / "warp.json"
     root = Path(__file__).resolve().parents[1]
-    subprocess.run([sys.executable, "scripts/bench_warp.py", "--sizes", "2", "--terrain-sizes", "3", "--steps", "1",
-                    "--learner-samples", "0", "--out", str(out)], cwd=root, check=True, timeout=600)
+    subprocess.run([sys.executable, "scripts/bench_warp.py", "--sizes", "2", "--eager-sizes", "2",
+                    "--terrain-sizes", "3", "--steps", "1", "--learner-samples", "0", "--out", str(out)],
+                   cwd=root, check=True, timeout=600)
     data = json.loads(out.read_text())
     assert data["device"].startswith("cpu") and data["peak_gpu_memory_mib"] is None
-    assert [(r["world"], r["num_envs"]) for r in data["rows"]] == [("flat", 2), ("terrain", 3)]
+    assert [(r["world"], r["num_envs"], r["graph_capture"]) for r in data["rows"]] == [
+        ("flat", 2, True), ("flat", 2, False), ("terrain", 3, True)]
     assert all(r["guidance_steps_per_s"] > 0 for r in data["rows"])
 
 
@@ -228,3 +230,25 @@ def test_mujoco_warp_gives_each_world_its_own_heightfield() -> None:
     for _ in range(600):
         mjw.step(model, data)
     np.testing.assert_allclose(data.qpos.numpy()[:, 2], [0.2, 1.2], atol=0.01)
+
+
+def test_every_run_of_the_gpu_check_is_a_valid_config() -> None:
+    """What scripts/gpu_check.sh asks of bench_warp.py validates before a device is spent on it: every batch size
+    of every world, with and without graph capture, and the learner's run (and the CPU test's few worlds)."""
+    import re
+    import shlex
+
+    root = Path(__file__).resolve().parents[1]
+    sys.path.insert(0, str(root / "scripts"))
+    try:
+        import bench_warp
+    finally:
+        sys.path.pop(0)
+    line = re.search(r"bench_warp\.py (.*?)\"\$@\"", (root / "scripts/gpu_check.sh").read_text(), re.S).group(1)
+    args = bench_warp.parser().parse_args(shlex.split(line.replace("\\\n", " ")))
+    assert args.sizes == [256, 1024, 4096, 8192]
+    runs = [("flat", e, True) for e in [1, 2, 3, *args.sizes]] + [("flat", e, False) for e in args.eager_sizes]
+    for world, e, capture in runs + [("terrain", e, True) for e in args.terrain_sizes]:
+        cfg = load_config(bench_warp.PRESETS[world], bench_warp.warp_sets(e, "cuda", capture))
+        assert (cfg.env.num_envs, cfg.env.mujoco.graph_capture) == (e, capture)
+    load_config(bench_warp.LEARNER_CONFIG, bench_warp.learner_sets(args.learner_samples, args.learner_envs, "cuda"))

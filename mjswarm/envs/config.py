@@ -16,8 +16,9 @@ from mjswarm.typedconfig import require
 ScenarioName = Literal[tuple(SCENARIOS)]  # type: ignore[valid-type]
 """The registered scenario names (a bad one fails listing them)."""
 
-SIZE_LIMITS = {"num_envs": 4096, "num_agents": 1000, "max_steps": 1_000_000, "lidar_beams": 3600}
-"""Upper bounds of the size fields: beyond them the arrays exhaust memory long before anything useful runs."""
+SIZE_LIMITS = {"num_envs": 65_536, "num_agents": 1000, "max_steps": 1_000_000, "lidar_beams": 3600}
+"""Upper bounds of the size fields: beyond them the arrays exhaust memory long before anything useful runs (the
+warp backend batches thousands of worlds on a GPU: 8,192 in ``scripts/gpu_check.sh``)."""
 
 MAX_GRID_CELLS = 2000
 """Most occupancy cells per axis (an [E, 3, H, W] uint8 grid per step)."""

@@ -100,6 +100,10 @@ class MujocoConfig:
     workers: int = 1
     """Threads that run the batch's native loops together (physics chunks, LIDAR casts; ``mjswarm.native_team``);
     the step's Python stays on the calling thread."""
+    graph_capture: bool = True
+    """warp backend: record each chunk of physics steps (with its contact flags) once as a Warp graph and replay
+    it, a CUDA graph on a GPU, Warp's C++ replay on a CPU (``warp_graphs``): bit-identical to launching its kernels
+    one by one (false), with one call instead of ~115 launches per physics step. Ignored by the other backends."""
     world: World = "flat"
     """flat: a ground plane at z = 0. terrain: a seeded heightfield per layout (hills, craters, roughness;
     ``terrain``) that rocks, markers and rovers stand on; diffdrive rovers tilt and slip on its slopes, slide

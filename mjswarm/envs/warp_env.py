@@ -42,6 +42,7 @@ from mjswarm.envs.mujoco.env import flat_config
 from mjswarm.envs.mujoco.scene import build_scene
 from mjswarm.envs.terrain import Terrain, surface_height
 from mjswarm.envs.warp_contacts import ContactFlags
+from mjswarm.envs.warp_graphs import RecordedChunks
 from mjswarm.envs.warp_terrain import FlatMirror, TerrainPool, add_heightfields, zero_terrain
 from mjswarm.layout import Layout
 from mjswarm.sensing.lidar import beam_directions
@@ -150,7 +151,8 @@ class WarpSwarmEnv(SwarmEnv):
         rest_rovers.place(at_rest, capacity_layout(cfg, 0, 0).agents, np.zeros(self.num_agents))
         mujoco.mj_forward(rest_model, at_rest)
         rest = at_rest.ncon * (4 if on_terrain else 2)
-        self.data = mjw.make_data(mjm, nworld=e, nconmax=(rest + 32) * e, njmax=4 * rest + 64)
+        # nconmax is per world (MuJoCo Warp pools it: nconmax x E contacts shared by all worlds); njmax bounds each
+        self.data = mjw.make_data(mjm, nworld=e, nconmax=rest + 32, njmax=4 * rest + 64)
         self._datas = [self.data] if self.mirror is None else [self.data, self.mirror.data]
         """The batches whose static poses hold the markers: the physics and the LIDAR's mirror."""
         self.rocks, self.markers = index.rocks, index.targets
@@ -163,6 +165,8 @@ class WarpSwarmEnv(SwarmEnv):
         self.goals = zeros((e, self.num_agents, 2), np.float64, self.device)
         """Each world's guidance setpoints [E, N, 2] (the go-to-goal controller's goals)."""
         self._contacts = ContactFlags(self.wp, self.data, index, mjm)
+        self._chunks = RecordedChunks(wp, self._physics_steps, self.data.qpos.device, self.mj.graph_capture)
+        """Chunks of physics steps, each with its contact fold, replayed from Warp graphs (``warp_graphs``)."""
         self._views = {name: wp.to_torch(getattr(self.data, name))
                        for name in ("ctrl", "act", "xpos", "xmat")}
         """Zero-copy torch views of the batch's arrays the device-resident hooks write and read."""
@@ -326,14 +330,19 @@ class WarpSwarmEnv(SwarmEnv):
         while done < cfg.substeps:
             if ctl.needs_updates:  # the poses the last physics step started from, as after a mujoco rollout
                 self._update_controller(ctrl)
-            for _ in range(min(chunk, cfg.substeps - done)):
-                self.mjw.step(self.model, self.data)
-                contacts.add_step()
+            self._chunks.run(min(chunk, cfg.substeps - done))
             done += chunk
         self.mjw.kinematics(self.model, self.data)  # a step leaves the poses of its last physics step's start
         obstacle, agent, pairs = contacts.read(on_device=self.device is not None)
         return GuidanceOutcome(positions=self._rover_positions(), obstacle_contact=obstacle, agent_contact=agent,
                                agent_pairs=pairs)
+
+    def _physics_steps(self, k: int) -> None:
+        """``k`` physics steps of every world, the contacts folded in after each: Warp launches only, so that
+        ``RecordedChunks`` can record them."""
+        for _ in range(k):
+            self.mjw.step(self.model, self.data)
+            self._contacts.add_step()
 
     def _update_controller(self, ctrl: np.ndarray | None) -> None:
         """The go-to-goal commands of every world from its current poses (``guidance.update_controllers``): on the

@@ -131,7 +131,7 @@ class FlatMirror:
         self.host_model, self.index = host_model, index
         self.model = mjw.put_model(host_model, batch_sizes={"geom_size": num_worlds, "geom_aabb": num_worlds,
                                                             "geom_rbound": num_worlds})
-        self.data = mjw.make_data(host_model, nworld=num_worlds, nconmax=num_worlds, njmax=1)  # never stepped
+        self.data = mjw.make_data(host_model, nworld=num_worlds, nconmax=1, njmax=1)  # never stepped: no contacts
         self._mjw = mjw
         self._qpos = wp.to_torch(self.data.qpos)
         device = self._qpos.device
