@@ -6,7 +6,9 @@ actions, ``--steps`` timed steps after two warm-up steps (the first compiles War
 the second records the physics chunks as Warp graphs: ``env.mujoco.graph_capture``); at ``--eager-sizes`` the same
 with every kernel launched one by one (graph capture off), for what the graphs save; then the same on terrain
 (``configs/mujoco/terrain.yaml``: each world on its own heightfield) at
-``--terrain-sizes``, its build time including every world's terrain drawn on the host (tens of ms a layout).
+``--terrain-sizes``, its build time including every world's terrain drawn on the host (tens of ms a layout). Each
+row also times one reset of every world (``reset_s``: new layouts drawn and written on the host) and the rate over
+an episode of ``env.max_steps`` steps that ends in it (``guidance_steps_per_s_with_resets``), what training sees.
 ``--env-device`` says where the task's state and rules run (``env.device``): auto puts them beside the worlds on a
 CUDA device and on the host elsewhere. The learner: a short ``mjswarm-train`` run of the default
 MAPPO on the same backend and state, its samples_per_s from metrics.csv.
@@ -80,9 +82,14 @@ def guidance_steps_per_s(num_envs: int, steps: int, state: str = "host", world: 
     for _ in range(steps):
         env.step(rng.uniform(-2, 2, shape))
     dt = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    env.reset(1)  # every world's next episode: layouts drawn and written on the host, then the first scan
+    reset = time.perf_counter() - t0
     env.close()
+    episode = cfg.env.max_steps * dt / steps  # one episode of every world, stepped
     return {"num_envs": num_envs, "world": world, "graph_capture": graph_capture, "env_steps": steps, "seconds": dt,
-            "build_and_warmup_s": build, "guidance_steps_per_s": num_envs * steps / dt}
+            "build_and_warmup_s": build, "guidance_steps_per_s": num_envs * steps / dt, "reset_s": reset,
+            "guidance_steps_per_s_with_resets": num_envs * cfg.env.max_steps / (episode + reset)}
 
 
 LEARNER_CONFIG = "configs/default.yaml"

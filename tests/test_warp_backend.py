@@ -56,7 +56,8 @@ def test_the_gpu_check_benchmark_runs_on_the_cpu(tmp_path: Path) -> None:
     assert data["device"].startswith("cpu") and data["peak_gpu_memory_mib"] is None
     assert [(r["world"], r["num_envs"], r["graph_capture"]) for r in data["rows"]] == [
         ("flat", 2, True), ("flat", 2, False), ("terrain", 3, True)]
-    assert all(r["guidance_steps_per_s"] > 0 for r in data["rows"])
+    assert all(r["guidance_steps_per_s"] > r["guidance_steps_per_s_with_resets"] > 0 and r["reset_s"] > 0
+               for r in data["rows"])
 
 
 @pytest.mark.slow
