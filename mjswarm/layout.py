@@ -7,12 +7,14 @@ at every reset (keeping a few rocks near the centre in place) and rotates the ro
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
+import numba
 import numpy as np
 
 from mjswarm.typedconfig import require
@@ -208,6 +210,23 @@ def rect_disc_overlap(rects: np.ndarray, centres: np.ndarray, radius: float) -> 
     return dx * dx + dy * dy < radius * radius
 
 
+@numba.njit(cache=True)
+def _rect_disc(x0: float, y0: float, x1: float, y1: float, cx: float, cy: float, radius: float) -> bool:
+    """``rect_disc_overlap`` of one rectangle and one disc, the same arithmetic without NumPy's per-call cost (a
+    layout's rejection sampling and reachable targets ask it thousands of times)."""
+    dx = max(max(x0 - cx, 0.0), cx - x1)
+    dy = max(max(y0 - cy, 0.0), cy - y1)
+    return dx * dx + dy * dy < radius * radius
+
+
+@numba.njit(cache=True)
+def _rect_hits_discs(rect: np.ndarray, centres: np.ndarray, radius: float) -> bool:
+    for m in range(centres.shape[0]):
+        if _rect_disc(rect[0], rect[1], rect[2], rect[3], centres[m, 0], centres[m, 1], radius):
+            return True
+    return False
+
+
 def _sample_rocks(
     rng: np.random.Generator,
     count: int,
@@ -232,12 +251,12 @@ def _sample_rocks(
                 a = rng.uniform(0, 2 * math.pi)
                 x0 = np.clip(centre[0] + r * math.cos(a) - ow / 2, 0.0, w - ow)
                 y0 = np.clip(centre[1] + r * math.sin(a) - oh / 2, 0.0, h - oh)
-            rect = np.array([[x0, y0, x0 + ow, y0 + oh]])
-            if len(keep_clear) and rect_disc_overlap(rect, keep_clear, clear_radius).any():
+            rect = np.array([x0, y0, x0 + ow, y0 + oh])
+            if len(keep_clear) and _rect_hits_discs(rect, np.asarray(keep_clear, dtype=np.float64), clear_radius):
                 continue
-            if ring_clear is not None and _rect_hits_annulus(rect[0], centre, *ring_clear):
+            if ring_clear is not None and _rect_hits_annulus(rect, centre, *ring_clear):
                 continue
-            rocks[k] = rect[0]
+            rocks[k] = rect
             break
         else:
             raise ValueError(
@@ -322,29 +341,40 @@ def reachable_targets(layout: Layout, rover_radius: float, target_radius: float)
     t = layout.targets
     if len(t) == 0:
         return np.zeros(0, dtype=bool)
+    w, h = layout.map_size
+    rocks = np.asarray(layout.obstacles, dtype=np.float64).reshape(-1, 4)
+    return _any_legal_sample(np.asarray(t, dtype=np.float64), _disc_samples(float(target_radius)), float(w),
+                             float(h), float(rover_radius), rocks)
+
+
+@functools.cache
+def _disc_samples(target_radius: float) -> np.ndarray:
+    """[S, 2] offsets of the polar grid in a target disc, the centre first (``reachable_targets``); read-only."""
     radii = np.linspace(0.0, target_radius * 0.999, 11)
     pts = [np.zeros((1, 2))]
     for r in radii[1:]:
         n = max(8, int(math.ceil(2 * math.pi * r / 0.1)))
         a = np.arange(n) * 2 * math.pi / n
         pts.append(r * np.stack([np.cos(a), np.sin(a)], -1))
-    offsets = np.concatenate(pts)  # [S, 2]; offsets[0] is the centre itself
-    legal = _legal_centres(layout, t, rover_radius)
-    todo = np.flatnonzero(~legal)  # only targets whose own centre is blocked need the samples
-    if len(todo):
-        samples = t[todo, None, :] + offsets[None, 1:]
-        ok = _legal_centres(layout, samples.reshape(-1, 2), rover_radius).reshape(samples.shape[:2])
-        legal[todo] = ok.any(axis=1)
-    return legal
+    offsets = np.concatenate(pts)
+    offsets.flags.writeable = False
+    return offsets
 
 
-def _legal_centres(layout: Layout, pts: np.ndarray, rover_radius: float) -> np.ndarray:
-    """[M] bool: a rover centred at each point lies inside the map and off every rock."""
-    w, h = layout.map_size
-    legal = (
-        (pts[:, 0] >= rover_radius) & (pts[:, 0] <= w - rover_radius)
-        & (pts[:, 1] >= rover_radius) & (pts[:, 1] <= h - rover_radius)
-    )
-    if len(layout.obstacles):
-        legal &= ~rect_disc_overlap(layout.obstacles, pts, rover_radius).any(axis=0)
-    return legal
+@numba.njit(cache=True)
+def _any_legal_sample(targets: np.ndarray, offsets: np.ndarray, w: float, h: float, rover_radius: float,
+                      rocks: np.ndarray) -> np.ndarray:
+    """[T] bool: some sample point (target + offset, the centre first) is a legal rover centre: inside the map and
+    off every rock (``rect_disc_overlap``'s test); a target stops at its first legal sample."""
+    out = np.zeros(targets.shape[0], dtype=np.bool_)
+    for j in range(targets.shape[0]):
+        for s in range(offsets.shape[0]):
+            px, py = targets[j, 0] + offsets[s, 0], targets[j, 1] + offsets[s, 1]
+            if px >= rover_radius and px <= w - rover_radius and py >= rover_radius and py <= h - rover_radius:
+                for k in range(rocks.shape[0]):
+                    if _rect_disc(rocks[k, 0], rocks[k, 1], rocks[k, 2], rocks[k, 3], px, py, rover_radius):
+                        break
+                else:
+                    out[j] = True
+                    break
+    return out

@@ -90,3 +90,27 @@ def test_bad_layout_data():
         Layout((10, 10), [[1, 1]], [], [[5, 5, 4, 6]])
     with pytest.raises(ValueError, match="lacks"):
         Layout.from_dict({"map_size": [10, 10]})
+
+
+def test_reachable_targets_is_the_sampled_definition() -> None:
+    """The compiled search (first legal sample, then the next target) answers what testing every sample of the
+    polar grid against every rock with ``rect_disc_overlap`` answers, on rich layouts with many blocked targets."""
+    from mjswarm.layout import _disc_samples
+
+    cfg = LayoutConfig(mode="rich", num_obstacles=60)
+    gen = LayoutGenerator(cfg, num_agents=7, rover_radius=1.05)
+    rng = np.random.default_rng(5)
+    blocked = 0
+    for _ in range(20):
+        lay = gen.sample(rng)
+        for rover_radius, target_radius in ((1.05, 1.0), (2.5, 0.5), (0.3, 2.0)):
+            pts = lay.targets[:, None, :] + _disc_samples(target_radius)[None]  # [T, S, 2]
+            flat = pts.reshape(-1, 2)
+            w, h = lay.map_size
+            legal = ((flat[:, 0] >= rover_radius) & (flat[:, 0] <= w - rover_radius)
+                     & (flat[:, 1] >= rover_radius) & (flat[:, 1] <= h - rover_radius))
+            legal &= ~rect_disc_overlap(lay.obstacles, flat, rover_radius).any(axis=0)
+            expected = legal.reshape(pts.shape[:2]).any(axis=1)
+            np.testing.assert_array_equal(reachable_targets(lay, rover_radius, target_radius), expected)
+            blocked += int((~expected).sum())
+    assert blocked > 100
