@@ -253,3 +253,28 @@ def test_every_run_of_the_gpu_check_is_a_valid_config() -> None:
         cfg = load_config(bench_warp.PRESETS[world], bench_warp.warp_sets(e, "cuda", capture))
         assert (cfg.env.num_envs, cfg.env.mujoco.graph_capture) == (e, capture)
     load_config(bench_warp.LEARNER_CONFIG, bench_warp.learner_sets(args.learner_samples, args.learner_envs, "cuda"))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("config", ["slide", "diffdrive", "terrain"])
+def test_the_bvh_lidar_reads_what_the_brute_force_cast_does(config: str) -> None:
+    """The LIDAR cast through MuJoCo Warp's bounding-volume hierarchy (refit before each scan) gives the distances
+    the cast over every geom gives, bit for bit: after steps that move rovers and collect targets, and after new
+    layouts (rocks resized and moved, markers parked); on terrain in the ground-relative LIDAR's flat mirror."""
+    env = make_env(load_config(f"configs/mujoco/{config}.yaml",
+                               ["env.num_envs=3", "env.backend=warp", "env.occupancy=raster"]).env)
+    assert env._bvh is not None
+    rng = np.random.default_rng(1)
+    for seed in (3, 4):
+        env.reset(seed)
+        for _ in range(2):
+            env.step(rng.uniform(-2, 2, (3, env.num_agents, 2)))
+        bvh = env._bvh
+        fast = env._scan_lidar()
+        env._bvh = None
+        brute = env._scan_lidar()
+        env._bvh = bvh
+        np.testing.assert_array_equal(fast, brute)
+        assert np.isfinite(brute).any(axis=(0, 1, 3)).all()  # every channel hit something
+    assert not env.targets_alive.all()
+    env.close()

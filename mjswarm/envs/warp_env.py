@@ -394,6 +394,16 @@ class WarpSwarmEnv(SwarmEnv):
         if self.mast_plane:
             self._ground = torch.zeros((self.num_envs, *self._ground_grid[0]), dtype=torch.float64, device=device)
         cast_in = self.index if self.mirror is None else self.mirror.index
+        self._bvh = None
+        """MuJoCo Warp's bounding-volume hierarchy of every world's cast geoms (a render context without cameras),
+        refit before each scan: the same distances as the brute-force cast over all geoms, at a fraction of its
+        cost. Not under the mast plane, whose heightfields (written per world) the hierarchy would not see."""
+        if not self.mast_plane:
+            host = self.host_model if self.mirror is None else self.mirror.host_model
+            groups = sorted({int(g) for mask in CHANNEL_GROUPS for g in np.flatnonzero(mask)})
+            self._bvh = self.mjw.create_render_context(host, nworld=self.num_envs, cam_active=[], render_rgb=False,
+                                                       render_depth=False, render_seg=False, use_textures=False,
+                                                       enabled_geom_groups=groups)
         self._exclude = [wp.array(np.repeat(cast_in.rovers.bodies, b).astype(np.int32), dtype=int),
                          wp.array(np.full(n * b, -1, dtype=np.int32), dtype=int)]
         self._dist = wp.zeros((self.num_envs, n * b), dtype=float)
@@ -416,12 +426,14 @@ class WarpSwarmEnv(SwarmEnv):
             xmat = self._views["xmat"][:, self._bodies_t]
             self.mirror.pose(xy.double(), torch.atan2(xmat[..., 1, 0], xmat[..., 0, 0]).double())  # headings
             model, data = self.mirror.model, self.mirror.data
+        if self._bvh is not None:
+            self.mjw.refit_bvh(model, data, self._bvh)
         dist = torch.empty((self.num_envs, 3, n * b), dtype=self._pnt_t.dtype, device=self._pnt_t.device)
         view = self.wp.to_torch(self._dist)
         for c, groups in enumerate(self._groups):
             exclude = self._exclude[0] if c == 0 else self._exclude[1]
             self.mjw.rays(model, data, self._pnt, self._vec, groups, True, exclude, self._dist,
-                          self._geomid, self._normal)
+                          self._geomid, self._normal, self._bvh)
             dist[:, c] = view
         hit = (dist >= 0) & (dist <= self.cfg.lidar_range)
         dist = torch.where(hit, dist, torch.inf).reshape(self.num_envs, 3, n, b).transpose(1, 2)
