@@ -8,8 +8,9 @@ computes static poses once and keeps what is written there) and the rocks' sizes
 ``geom_aabb`` / ``geom_rbound``; unused slots and collected markers are parked below the ground, out of every beam
 and every contact. Guidance steps set the slide servos' goals (or the diffdrive controller's commands) and step
 every world at once; obstacle and rover-rover contact flags come from the scene's contact sensors at every physics
-step, as on the ``mujoco`` backend; the LIDAR is three batched ``mjw.rays`` calls (one per channel, each beam
-excluding its own rover). The task rules stay in the core.
+step, as on the ``mujoco`` backend, and each chunk of physics steps replays from a recorded Warp graph
+(``warp_graphs``); the LIDAR is three batched ``mjw.rays`` calls through MuJoCo Warp's BVH of the cast geoms (one per
+channel, each beam excluding its own rover). The task rules stay in the core.
 
 Supported: both rovers (the diffdrive rover's go-to-goal controller computes its commands over every world at
 once before each control period, as ``guidance.update_controllers`` does), on flat ground and on terrain
