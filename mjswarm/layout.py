@@ -203,20 +203,27 @@ def ring_positions(center: np.ndarray, radius: float, num_agents: int, rotation:
 
 def rect_disc_overlap(rects: np.ndarray, centres: np.ndarray, radius: float) -> np.ndarray:
     """[K, M] bool: rectangle k and disc m (open discs) overlap."""
-    cx = centres[None, :, 0]
-    cy = centres[None, :, 1]
-    dx = np.maximum(np.maximum(rects[:, None, 0] - cx, 0.0), cx - rects[:, None, 2])
-    dy = np.maximum(np.maximum(rects[:, None, 1] - cy, 0.0), cy - rects[:, None, 3])
-    return dx * dx + dy * dy < radius * radius
+    return _rect_disc_pairs(np.asarray(rects, dtype=np.float64).reshape(-1, 4),
+                            np.asarray(centres, dtype=np.float64).reshape(-1, 2), float(radius))
 
 
 @numba.njit(cache=True)
 def _rect_disc(x0: float, y0: float, x1: float, y1: float, cx: float, cy: float, radius: float) -> bool:
-    """``rect_disc_overlap`` of one rectangle and one disc, the same arithmetic without NumPy's per-call cost (a
-    layout's rejection sampling and reachable targets ask it thousands of times)."""
+    """Rectangle (x0, y0, x1, y1) and open disc overlap: the one test behind ``rect_disc_overlap``, the rocks'
+    rejection sampling and reachable targets."""
     dx = max(max(x0 - cx, 0.0), cx - x1)
     dy = max(max(y0 - cy, 0.0), cy - y1)
     return dx * dx + dy * dy < radius * radius
+
+
+@numba.njit(cache=True)
+def _rect_disc_pairs(rects: np.ndarray, centres: np.ndarray, radius: float) -> np.ndarray:
+    out = np.empty((rects.shape[0], centres.shape[0]), dtype=np.bool_)
+    for k in range(rects.shape[0]):
+        for m in range(centres.shape[0]):
+            out[k, m] = _rect_disc(rects[k, 0], rects[k, 1], rects[k, 2], rects[k, 3], centres[m, 0], centres[m, 1],
+                                   radius)
+    return out
 
 
 @numba.njit(cache=True)
@@ -240,6 +247,7 @@ def _sample_rocks(
     w, h = cfg.map_size
     ow, oh = cfg.obstacle_size
     centre = np.array([w / 2, h / 2])
+    keep_clear = np.asarray(keep_clear, dtype=np.float64)
     rocks = np.zeros((count, 4))
     for k in range(count):
         for _attempt in range(10_000):
@@ -252,7 +260,7 @@ def _sample_rocks(
                 x0 = np.clip(centre[0] + r * math.cos(a) - ow / 2, 0.0, w - ow)
                 y0 = np.clip(centre[1] + r * math.sin(a) - oh / 2, 0.0, h - oh)
             rect = np.array([x0, y0, x0 + ow, y0 + oh])
-            if len(keep_clear) and _rect_hits_discs(rect, np.asarray(keep_clear, dtype=np.float64), clear_radius):
+            if len(keep_clear) and _rect_hits_discs(rect, keep_clear, clear_radius):
                 continue
             if ring_clear is not None and _rect_hits_annulus(rect, centre, *ring_clear):
                 continue

@@ -62,6 +62,27 @@ def test_other_seeds_give_other_rich_layouts_same_seed_same():
     assert not np.array_equal(first[0], env.layouts[0].targets)
 
 
+def _numpy_rect_disc(rects: np.ndarray, centres: np.ndarray, radius: float) -> np.ndarray:
+    """[K, M] rectangle-disc overlap broadcast in NumPy: the reference the compiled tests are held to."""
+    cx, cy = centres[None, :, 0], centres[None, :, 1]
+    dx = np.maximum(np.maximum(rects[:, None, 0] - cx, 0.0), cx - rects[:, None, 2])
+    dy = np.maximum(np.maximum(rects[:, None, 1] - cy, 0.0), cy - rects[:, None, 3])
+    return dx * dx + dy * dy < radius * radius
+
+
+def test_rect_disc_overlap_is_the_numpy_definition() -> None:
+    """The compiled pairwise test against the broadcast NumPy formula, on grids that put discs exactly on edges."""
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        corner = np.round(rng.uniform(0, 50, (12, 2)), 1)
+        rects = np.concatenate([corner, corner + np.round(rng.uniform(0, 8, (12, 2)), 1)], axis=1)
+        centres = np.round(rng.uniform(0, 60, (200, 2)), 1)
+        radius = float(np.round(rng.uniform(0, 3), 1))
+        np.testing.assert_array_equal(rect_disc_overlap(rects, centres, radius),
+                                      _numpy_rect_disc(rects, centres, radius))
+    assert rect_disc_overlap(np.zeros((0, 4)), centres, 1.0).shape == (0, 200)
+
+
 def test_reachability():
     lay = make_layout([[50, 50]], targets=[[22.5, 22.5], [20.5, 22.5], [19.5, 22.5], [0.2, 50], [50, 50]],
                       obstacles=[[20, 20, 25, 25]])
@@ -94,7 +115,7 @@ def test_bad_layout_data():
 
 def test_reachable_targets_is_the_sampled_definition() -> None:
     """The compiled search (first legal sample, then the next target) answers what testing every sample of the
-    polar grid against every rock with ``rect_disc_overlap`` answers, on rich layouts with many blocked targets."""
+    polar grid against every rock in NumPy answers, on rich layouts with many blocked targets."""
     from mjswarm.layout import _disc_samples
 
     cfg = LayoutConfig(mode="rich", num_obstacles=60)
@@ -109,7 +130,7 @@ def test_reachable_targets_is_the_sampled_definition() -> None:
             w, h = lay.map_size
             legal = ((flat[:, 0] >= rover_radius) & (flat[:, 0] <= w - rover_radius)
                      & (flat[:, 1] >= rover_radius) & (flat[:, 1] <= h - rover_radius))
-            legal &= ~rect_disc_overlap(lay.obstacles, flat, rover_radius).any(axis=0)
+            legal &= ~_numpy_rect_disc(lay.obstacles, flat, rover_radius).any(axis=0)
             expected = legal.reshape(pts.shape[:2]).any(axis=1)
             np.testing.assert_array_equal(reachable_targets(lay, rover_radius, target_radius), expected)
             blocked += int((~expected).sum())
