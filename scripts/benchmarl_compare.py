@@ -9,8 +9,11 @@ optimiser steps). The trained policy is then played under the task's
 protocol by ``mjswarm.learn.evaluate`` (the task's held-out evaluation seed and episodes, deterministic actions),
 the way ``mjswarm-bench`` plays mjswarm's own policies. Each (algorithm, seed) writes OUT/runs/ALGO_sSEED.json
 when it finishes (a rerun skips finished ones), with its learning curve (BenchMARL's mean return after every
-batch, ``ReturnCurve``, whole across resumes); OUT/summary.json has training samples/s and the primary metric
-(mean and 95% CI over seeds x episodes) per algorithm.
+batch, ``ReturnCurve``, whole across resumes). Every run then finished in OUT/runs, whichever command trained it, is
+summed up in OUT/summary.json and OUT/summary.md: per algorithm the primary metric over seeds x episodes (mean with
+its 95% CI, IQM) and training samples/s; per run its metric (mean, IQM, quartiles), samples/s and learning curve (mean
+return over the first tenth of the batches, its peak and where, the last tenth against the tenth before:
+``mjswarm.ablate.analyses.last_two_tenths``, the rule every grid report applies).
 
 A killed training resumes: BenchMARL checkpoints every --checkpoint-batches collected batches (its own
 ``checkpoint_interval``, the last one kept) under OUT/benchmarl/ALGO_sSEED, and a rerun restores the newest
@@ -36,6 +39,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from mjswarm.ablate.analyses import last_two_tenths, md_table
 from mjswarm.atomic import atomic_write_text
 from mjswarm.benchmarl_policy import (
     ALGORITHMS,
@@ -47,10 +51,10 @@ from mjswarm.benchmarl_policy import (
     load_trained_policy,
 )
 from mjswarm.learn.evaluate import evaluate
-from mjswarm.stats import mean_ci95
+from mjswarm.stats import iqm, mean_ci95
 from mjswarm.tasks import get_task
 
-__all__ = ["load_trained_policy", "latest_checkpoint", "main", "score", "train_and_score"]
+__all__ = ["latest_checkpoint", "load_trained_policy", "main", "score", "summarise", "train_and_score"]
 
 
 def score(policy: BenchmarlPolicy, task: str, episodes: int | None) -> list[float]:
@@ -89,6 +93,91 @@ def train_and_score(task: str, algorithm: str, seed: int, samples: int, envs: in
                       "mean_return": [value for _, value in curve.rows]}}
 
 
+def run_curve(out: Path, run: dict[str, Any]) -> list[dict[str, float]]:
+    """A run's learning curve as rows of agent-samples and mean return: its JSON's ``curve``, or for a run that
+    predates it, OUT/curves/ALGO_sSEED.csv (read from the progress line that training printed)."""
+    if "curve" in run:
+        c = run["curve"]
+        return [{"agent_samples": s, "mean_return": r} for s, r in zip(c["agent_samples"], c["mean_return"])]
+    path = out / "curves" / f"{run['algorithm']}_s{run['seed']}.csv"
+    if not path.is_file():
+        return []
+    rows = np.genfromtxt(path, delimiter=",", names=True)
+    return [{"agent_samples": float(s), "mean_return": float(r)}
+            for s, r in zip(np.atleast_1d(rows["agent_samples"]), np.atleast_1d(rows["mean_return"]))]
+
+
+def curve_summary(curve: list[dict[str, float]]) -> dict[str, float | None]:
+    """The mean return over the first tenth of the batches, the peak and the agent-samples it came at, and the
+    last tenth against the tenth before (None where the curve has under 20 batches; no peak where no batch has a
+    finite return)."""
+    values = np.array([r["mean_return"] for r in curve], dtype=float)
+    if not np.isfinite(values).any():  # no batch finished an episode (a tiny budget)
+        return {"first_tenth": None, "peak": None, "peak_at": None, "last_tenth": None, "previous_tenth": None}
+    peak = int(np.nanargmax(np.where(np.isfinite(values), values, np.nan)))
+    tenths = last_two_tenths(curve, "mean_return")
+    first = float(np.mean(values[: len(values) // 10])) if len(values) >= 20 else None
+    return {"first_tenth": first, "peak": float(values[peak]), "peak_at": float(curve[peak]["agent_samples"]),
+            "last_tenth": None if tenths is None else tenths[0],
+            "previous_tenth": None if tenths is None else tenths[1]}
+
+
+def summarise(out: Path) -> dict[str, Any]:
+    """Every finished run in OUT/runs, per algorithm (metric over seeds x episodes, samples/s) and per run
+    (metric, samples/s, ``curve_summary``)."""
+    runs = [json.loads(p.read_text()) for p in sorted((out / "runs").glob("*_s*.json"))]
+    tasks = sorted({r["task"] for r in runs})
+    if len(tasks) > 1:
+        raise ValueError(f"{out / 'runs'} holds runs of several tasks ({', '.join(tasks)}); give each task its --out")
+    summary: dict[str, Any] = {"task": tasks[0] if tasks else None, "algorithms": {}, "runs": []}
+    for algorithm in [a for a in ALGORITHMS if any(r["algorithm"] == a for r in runs)]:
+        mine = sorted((r for r in runs if r["algorithm"] == algorithm), key=lambda r: r["seed"])
+        values = [v for r in mine for v in r["episodes"]]
+        mean, half = mean_ci95(values)
+        summary["algorithms"][algorithm] = {
+            "seeds": [r["seed"] for r in mine], "agent_samples": mine[0]["agent_samples"],
+            "metric": mine[0]["metric"], "mean": round(mean, 2), "ci95_half_width": round(half, 2),
+            "iqm": round(iqm(values), 2),
+            "agent_samples_per_s": round(float(np.mean([r["agent_samples_per_s"] for r in mine])), 1)}
+        for r in mine:
+            q1, q2, q3 = np.percentile(r["episodes"], [25, 50, 75])
+            curve = {k: None if v is None else round(v, 2) for k, v in curve_summary(run_curve(out, r)).items()}
+            summary["runs"].append({
+                "algorithm": algorithm, "seed": r["seed"], "agent_samples": r["agent_samples"],
+                "agent_samples_per_s": r["agent_samples_per_s"],
+                "resumed_from_agent_samples": r.get("resumed_from_agent_samples", 0), "mean": round(r["mean"], 2),
+                "iqm": round(iqm(r["episodes"]), 2), "quartiles": [float(q1), float(q2), float(q3)], **curve})
+    return summary
+
+
+def summary_markdown(summary: dict[str, Any]) -> str:
+    """summary.json as two tables: per algorithm and per run."""
+    def num(v: float | None, digits: int = 1) -> str:
+        return "—" if v is None else f"{v:,.{digits}f}"
+
+    algorithms = summary["algorithms"]
+    metric = next(iter(algorithms.values()))["metric"] if algorithms else "metric"
+    per_algorithm = md_table(
+        ["algorithm", "seeds", "agent-samples", f"{metric}: mean [95% CI]", "IQM", "agent-samples/s"],
+        [[a, " ".join(map(str, s["seeds"])), f"{s['agent_samples']:,}",
+          f"{s['mean']:.1f} [{s['mean'] - s['ci95_half_width']:.1f}, {s['mean'] + s['ci95_half_width']:.1f}]",
+          num(s["iqm"]), num(s["agent_samples_per_s"], 0)] for a, s in algorithms.items()])
+    per_run = md_table(
+        ["algorithm", "seed", "mean", "IQM", "quartiles", "agent-samples/s", "return: first tenth", "peak (at)",
+         "last tenth", "tenth before", "change"],
+        [[r["algorithm"], str(r["seed"]), num(r["mean"]), num(r["iqm"]), " / ".join(f"{q:g}" for q in r["quartiles"]),
+          num(r["agent_samples_per_s"], 0), num(r["first_tenth"]),
+          "—" if r["peak"] is None else f"{r['peak']:.1f} ({r['peak_at'] / 1e6:.1f}M)", num(r["last_tenth"]),
+          num(r["previous_tenth"]),
+          "—" if r["last_tenth"] is None else f"{r['last_tenth'] - r['previous_tenth']:+.1f}"]
+         for r in summary["runs"]])
+    return (f"# BenchMARL on `{summary['task']}`\n\nWritten by `scripts/benchmarl_compare.py` from every run in "
+            f"`runs/`. Metric: `{metric}` under the task's protocol. Return: BenchMARL's mean episode return after "
+            "each collected batch; change = last tenth minus the tenth before (flat within +-2). Samples/s: "
+            "BenchMARL's `total_time` summed over sessions, a lower bound where the run shared its host.\n\n"
+            f"## Per algorithm\n\n{per_algorithm}\n\n## Per run\n\n{per_run}\n")
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", required=True)
@@ -117,15 +206,9 @@ def main(argv: list[str] | None = None) -> int:
             atomic_write_text(path, json.dumps(record, indent=1) + "\n")
             print(f"{algorithm} seed {seed}: {record['mean']:.1f} {record['metric']} "
                   f"({record['agent_samples_per_s']:.0f} agent-samples/s)", file=sys.stderr, flush=True)
-    summary: dict[str, Any] = {"task": args.task, "algorithms": {}}
-    for algorithm in args.algorithms:
-        runs = [json.loads((out / "runs" / f"{algorithm}_s{s}.json").read_text()) for s in args.seeds]
-        mean, half = mean_ci95([v for r in runs for v in r["episodes"]])
-        summary["algorithms"][algorithm] = {
-            "seeds": args.seeds, "agent_samples": runs[0]["agent_samples"], "metric": runs[0]["metric"],
-            "mean": round(mean, 2), "ci95_half_width": round(half, 2),
-            "agent_samples_per_s": round(float(np.mean([r["agent_samples_per_s"] for r in runs])), 1)}
+    summary = summarise(out)
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=1) + "\n")
+    atomic_write_text(out / "summary.md", summary_markdown(summary))
     print(json.dumps(summary))
     return 0
 

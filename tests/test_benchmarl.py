@@ -84,6 +84,9 @@ def test_compare_script_trains_scores_and_resumes(tmp_path, monkeypatch):
     assert run["curve"]["agent_samples"] == [560]  # one batch of 2 environments x 40 steps x 7 rovers
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["algorithms"]["ippo"]["mean"] == pytest.approx(run["mean"])
+    (row,) = summary["runs"]
+    assert (row["algorithm"], row["seed"], row["last_tenth"]) == ("ippo", 0, None)  # one batch: no tenths
+    assert "| ippo | 0 |" in (tmp_path / "summary.md").read_text()
     stamp = (tmp_path / "runs" / "ippo_s0.json").stat().st_mtime_ns
     assert benchmarl_compare.main(args) == 0  # finished runs are kept, not trained again
     assert (tmp_path / "runs" / "ippo_s0.json").stat().st_mtime_ns == stamp
@@ -104,6 +107,42 @@ def test_compare_script_trains_scores_and_resumes(tmp_path, monkeypatch):
     assert not (tmp_path / "bench" / "parts" / "scalability").exists()
     part = json.loads((tmp_path / "bench" / "parts" / "thesis_rich" / "benchmarl-ippo.json").read_text())
     assert [r["targets_explored"] for r in next(iter(part["runs"]["seed_0"]["episodes"].values()))] == run["episodes"]
+
+
+def test_the_summary_covers_every_finished_run_and_reads_their_curves(tmp_path, monkeypatch):
+    """summary.json sums up every run in OUT/runs, not only the command's: per algorithm over seeds x episodes, per
+    run its quartiles and curve (tenths of 20 batches; a run without ``curve`` reads OUT/curves/ALGO_sSEED.csv);
+    runs of two tasks in one folder are refused."""
+    import json
+    from pathlib import Path
+
+    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[1] / "scripts"))
+    import benchmarl_compare
+
+    (tmp_path / "runs").mkdir()
+    returns = [float(i) for i in range(20)]
+    base = {"task": "thesis_rich", "agent_samples": 20, "agent_samples_per_s": 5.0, "metric": "targets_explored"}
+    (tmp_path / "runs" / "masac_s1.json").write_text(json.dumps({
+        **base, "algorithm": "masac", "seed": 1, "episodes": [1.0, 2.0, 3.0, 4.0], "mean": 2.5,
+        "curve": {"agent_samples": list(range(1, 21)), "mean_return": returns}}))
+    (tmp_path / "runs" / "masac_s0.json").write_text(json.dumps({
+        **base, "algorithm": "masac", "seed": 0, "episodes": [5.0, 5.0, 5.0, 5.0], "mean": 5.0}))
+    (tmp_path / "curves").mkdir()
+    (tmp_path / "curves" / "masac_s0.csv").write_text(
+        "iteration,agent_samples,mean_return\n" + "".join(f"{i},{i},{9.0 if i == 7 else 1.0}\n" for i in range(1, 21)))
+    summary = benchmarl_compare.summarise(tmp_path)
+    masac = summary["algorithms"]["masac"]
+    assert (masac["seeds"], masac["mean"], masac["iqm"]) == ([0, 1], 3.75, 4.25)
+    s0, s1 = summary["runs"]
+    assert (s0["peak"], s0["peak_at"], s0["last_tenth"], s0["first_tenth"]) == (9.0, 7.0, 1.0, 1.0)
+    assert (s1["first_tenth"], s1["last_tenth"], s1["previous_tenth"], s1["peak_at"]) == (0.5, 18.5, 16.5, 20)
+    assert s1["quartiles"] == [1.75, 2.5, 3.25]
+    assert "| masac | 1 | 2.5 | 2.5 | 1.75 / 2.5 / 3.25 | 5 | 0.5 | 19.0 (0.0M) | 18.5 | 16.5 | +2.0 |" in \
+        benchmarl_compare.summary_markdown(summary)
+    (tmp_path / "runs" / "ippo_s0.json").write_text(json.dumps({**base, "task": "coverage", "algorithm": "ippo",
+                                                               "seed": 0, "episodes": [1.0], "mean": 1.0}))
+    with pytest.raises(ValueError, match="several tasks"):
+        benchmarl_compare.summarise(tmp_path)
 
 
 def test_compare_script_resumes_a_killed_training_and_saves_a_policy_that_reloads(tmp_path, monkeypatch):
