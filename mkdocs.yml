@@ -20,7 +20,7 @@ nav:
   - MuJoCo physics: mujoco.md
   - Workers, Ray, surviving runs: workers.md
   - Results: results.md
-  - Results pages: results/index.md
+  - Results pages: reports.md
   - Lab log: lab-log.md
   - Reference:
       - Configuration: reference/config.md

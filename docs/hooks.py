@@ -5,7 +5,11 @@
   dataclasses and their field docstrings (read from the source: the docstrings are the documentation);
 - ``reference/cli.md``: every command's ``--help``;
 - ``results/<grid>.md``: each committed ``results/<grid>/report.md`` with its plots; links into ``cells/`` and
-  other repository files become plain paths.
+  other repository files become plain paths;
+- ``reports.md``: the list of those reports;
+- the committed figures and videos under ``results/`` that a page shows (``![..](../results/...)`` or
+  ``src="../results/..."`` in ``docs/``, ``results/...`` in the README), copied to the same path in the site,
+  so each page reads right both on GitHub and on the site.
 """
 
 from __future__ import annotations
@@ -31,8 +35,9 @@ def on_files(files: Files, config: dict) -> Files:
     files.append(File.generated(config, "index.md", content=readme.replace("](docs/", "](")))
     files.append(File.generated(config, "reference/config.md", content=config_reference()))
     files.append(File.generated(config, "reference/cli.md", content=cli_reference()))
+    # the listing is reports.md, not results/index.md: that would take results.md's URL (results/) from it
     listing = ["# Results pages\n", "Each grid's report as `mjswarm-ablate` wrote it (`results/<grid>/report.md`); "
-               "the story of each is on [Results](../results.md).\n"]
+               "the story of each is on [Results](results.md).\n"]
     for report in sorted(ROOT.glob("results/*/report.md")):
         grid = report.parent.name
         text, images = _site_links(report.read_text(), report.parent)
@@ -40,9 +45,26 @@ def on_files(files: Files, config: dict) -> Files:
         for image in images:
             png = (report.parent / image).read_bytes()
             files.append(File.generated(config, f"results/{grid}/{image}", content=png))
-        listing.append(f"- [{grid}]({grid}.md)")
-    files.append(File.generated(config, "results/index.md", content="\n".join(listing) + "\n"))
+        listing.append(f"- [{grid}](results/{grid}.md)")
+    files.append(File.generated(config, "reports.md", content="\n".join(listing) + "\n"))
+    pages = [readme, *(page.read_text() for page in sorted((ROOT / "docs").glob("*.md")))]
+    for target in sorted({t for text in pages for t in MEDIA.findall(text)}):
+        if files.get_file_from_path(target) is None:
+            files.append(File.generated(config, target, content=(ROOT / target).read_bytes()))
     return files
+
+
+# a figure or video under results/ that a page shows: ![alt](results/...) or src="results/..." (from docs/: ../)
+MEDIA = re.compile(r'(?:\]\(|src=")(?:\.\./)?(results/[^)"\s]+\.(?:png|svg|gif|mp4|webm))')
+
+
+def on_page_markdown(markdown: str, page, config: dict, files: Files) -> str:
+    """docs/ pages point at ``../results/...`` (right on GitHub); on the site those files sit at ``results/``.
+    MkDocs resolves a markdown link from the page's source file, but leaves raw HTML's ``src`` to the browser,
+    which resolves it from the page's URL (``results/`` for results.md)."""
+    up = "../" * page.url.count("/")
+    markdown = re.sub(r"\]\(\.\./results/", "](results/", markdown)
+    return re.sub(r'src="(?:\.\./)?results/', f'src="{up}results/', markdown)
 
 
 def _site_links(text: str, folder: Path) -> tuple[str, list[str]]:

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-GENERATED = ["reference/config.md", "reference/cli.md", "results/index.md"]
+GENERATED = ["reference/config.md", "reference/cli.md", "reports.md"]
 """Pages docs/hooks.py writes at build time."""
 
 
@@ -36,3 +36,9 @@ def test_mkdocs_build_is_strict_clean(tmp_path):
     grids = sorted(p.parent.name for p in ROOT.glob("results/*/report.md"))
     assert grids and all((site / "results" / g / "index.html").is_file() for g in grids)
     assert (site / "results" / "fidelity_scratch" / "ladder.png").is_file()  # a report's plots come along
+    results = (site / "results" / "index.html").read_text()  # docs/results.md, not a generated page in its place
+    assert "The thesis's table with trained policies" in results
+    for video in re.findall(r'<video src="([^"]+)"', results):  # raw HTML: resolved from the page's URL
+        assert (site / "results" / video).resolve().is_file(), video
+    assert re.findall(r'<video src="([^"]+)"', results)
+    assert (site / "results" / "media" / "thesis_rich_kinematic_strip.png").is_file()  # a page's figures too

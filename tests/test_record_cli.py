@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from mjswarm.cli.render import main
+from mjswarm.cli.render import _load, build_parser, first_seed, main
 from mjswarm.record.mcap_log import read_mcap_messages
 from mjswarm.record.video import probe_video
 
@@ -29,6 +29,28 @@ def test_random_policy_video_and_mcap(tmp_path, capsys):
     assert {"/scene/static", "/rover2/lidar", "/metrics"} <= topics
     assert (tmp_path / "strip.png").stat().st_size > 1000
     assert "2 episode(s), 12 frames" in capsys.readouterr().out
+
+
+def test_a_checkpoint_plays_a_tasks_environment_from_its_evaluation_seed(tmp_path, capsys):
+    """--task: a committed kinematic policy rendered on the terrain task's MuJoCo world, from the task's
+    evaluation seed; --config beside --task and an unknown task are refused before anything is written."""
+    from mjswarm.tasks import get_task
+
+    policy = str(ROOT / "results/baselines/policies/thesis_rich_mappo_s0.pt")
+    args = build_parser().parse_args([policy, "--task", "thesis_rich_mujoco_terrain", "--out", "x.mp4"])
+    _, env = _load(args, 0)
+    assert (env.backend, env.mujoco.world, env.mujoco.rover) == ("mujoco", "terrain", "diffdrive")
+    assert first_seed(args) == get_task("thesis_rich_mujoco_terrain").protocol.seed
+    assert first_seed(build_parser().parse_args([policy, "--out", "x.mp4"])) == 0
+    out = tmp_path / "terrain.mp4"
+    assert main([policy, "--task", "thesis_rich_mujoco_terrain", "--steps", "1", "--size", "64", "--out", str(out)]) \
+        == 0
+    assert probe_video(out).frames == 2 and "1 episode(s), 2 frames" in capsys.readouterr().out
+    for bad, expect in [(["--policy", "zero", "--task", "thesis_rich", "--config", "quick"], "drop --config"),
+                        (["--policy", "zero", "--task", "thesis_rch"], "thesis_rich")]:
+        assert main([*bad, "--out", str(tmp_path / "bad.mp4")]) == 2
+        assert expect in capsys.readouterr().err
+    assert not (tmp_path / "bad.mp4").exists()
 
 
 def _run(*args: str, **env: str) -> subprocess.CompletedProcess:
@@ -101,3 +123,15 @@ def test_eval_mcap_from_checkpoint(tmp_path, capsys):
     out = tmp_path / "ckpt.mp4"
     assert main([str(run / "checkpoints" / "final.pt"), "--out", str(out), "--size", "64", "--steps", "3"]) == 0
     assert probe_video(out).frames == 4
+
+
+@pytest.mark.slow
+def test_the_documentation_media_render_from_their_script(tmp_path):
+    """scripts/render_media.sh renders the docs' two videos (a whole 100-step episode each) and their strips."""
+    proc = subprocess.run(["bash", "scripts/render_media.sh"], cwd=ROOT, capture_output=True, text=True,
+                          env={**os.environ, "MEDIA_OUT": str(tmp_path)}, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    for name in ["thesis_rich_kinematic", "thesis_rich_mujoco_terrain"]:
+        assert probe_video(tmp_path / f"{name}.mp4").frames == 101
+        assert (tmp_path / f"{name}_strip.png").stat().st_size > 10_000
+        assert (ROOT / "results" / "media" / f"{name}.mp4").is_file()  # what the docs show is committed
