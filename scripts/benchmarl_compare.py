@@ -9,11 +9,12 @@ optimiser steps). The trained policy is then played under the task's
 protocol by ``mjswarm.learn.evaluate`` (the task's held-out evaluation seed and episodes, deterministic actions),
 the way ``mjswarm-bench`` plays mjswarm's own policies. Each (algorithm, seed) writes OUT/runs/ALGO_sSEED.json
 when it finishes (a rerun skips finished ones), with its learning curve (BenchMARL's mean return after every
-batch, ``ReturnCurve``, whole across resumes). Every run then finished in OUT/runs, whichever command trained it, is
-summed up in OUT/summary.json and OUT/summary.md: per algorithm the primary metric over seeds x episodes (mean with
-its 95% CI, IQM) and training samples/s; per run its metric (mean, IQM, quartiles), samples/s and learning curve (mean
-return over the first tenth of the batches, its peak and where, the last tenth against the tenth before:
-``mjswarm.ablate.analyses.last_two_tenths``, the rule every grid report applies).
+batch, ``ReturnCurve``, whole across resumes). Every run then finished in OUT/runs, whichever command trained
+it, is summed up in OUT/summary.json and OUT/summary.md (with OUT/curves.png, every run's return curve): per
+algorithm the primary metric over seeds x episodes (mean with its 95% CI, IQM) and training samples/s; per run its
+metric (mean, IQM, quartiles), samples/s and learning curve (mean return over the first tenth of the batches, its
+peak and where, the last tenth against the tenth before: ``mjswarm.ablate.analyses.last_two_tenths``, the rule
+every grid report applies).
 
 A killed training resumes: BenchMARL checkpoints every --checkpoint-batches collected batches (its own
 ``checkpoint_interval``, the last one kept) under OUT/benchmarl/ALGO_sSEED, and a rerun restores the newest
@@ -98,7 +99,8 @@ def run_curve(out: Path, run: dict[str, Any]) -> list[dict[str, float]]:
     predates it, OUT/curves/ALGO_sSEED.csv (read from the progress line that training printed)."""
     if "curve" in run:
         c = run["curve"]
-        return [{"agent_samples": s, "mean_return": r} for s, r in zip(c["agent_samples"], c["mean_return"])]
+        return [{"agent_samples": s, "mean_return": np.nan if r is None else r}  # None: no episode finished
+                for s, r in zip(c["agent_samples"], c["mean_return"], strict=True)]
     path = out / "curves" / f"{run['algorithm']}_s{run['seed']}.csv"
     if not path.is_file():
         return []
@@ -116,7 +118,8 @@ def curve_summary(curve: list[dict[str, float]]) -> dict[str, float | None]:
         return {"first_tenth": None, "peak": None, "peak_at": None, "last_tenth": None, "previous_tenth": None}
     peak = int(np.nanargmax(np.where(np.isfinite(values), values, np.nan)))
     tenths = last_two_tenths(curve, "mean_return")
-    first = float(np.mean(values[: len(values) // 10])) if len(values) >= 20 else None
+    head = values[: len(values) // 10]
+    first = float(np.mean(head[np.isfinite(head)])) if len(values) >= 20 and np.isfinite(head).any() else None
     return {"first_tenth": first, "peak": float(values[peak]), "peak_at": float(curve[peak]["agent_samples"]),
             "last_tenth": None if tenths is None else tenths[0],
             "previous_tenth": None if tenths is None else tenths[1]}
@@ -141,7 +144,8 @@ def summarise(out: Path) -> dict[str, Any]:
             "agent_samples_per_s": round(float(np.mean([r["agent_samples_per_s"] for r in mine])), 1)}
         for r in mine:
             q1, q2, q3 = np.percentile(r["episodes"], [25, 50, 75])
-            curve = {k: None if v is None else round(v, 2) for k, v in curve_summary(run_curve(out, r)).items()}
+            curve = {k: None if v is None or not np.isfinite(v) else round(v, 2)
+                     for k, v in curve_summary(run_curve(out, r)).items()}
             summary["runs"].append({
                 "algorithm": algorithm, "seed": r["seed"], "agent_samples": r["agent_samples"],
                 "agent_samples_per_s": r["agent_samples_per_s"],
@@ -150,8 +154,35 @@ def summarise(out: Path) -> dict[str, Any]:
     return summary
 
 
-def summary_markdown(summary: dict[str, Any]) -> str:
-    """summary.json as two tables: per algorithm and per run."""
+def plot_return_curves(out: Path, path: Path) -> bool:
+    """Every finished run's return curve against agent-samples, a colour per algorithm (False: no curve)."""
+    from mjswarm.record.plots import plt
+
+    runs = [json.loads(p.read_text()) for p in sorted((out / "runs").glob("*_s*.json"))]
+    fig, ax = plt.subplots(figsize=(7, 3.8))
+    drawn = False
+    for colour, algorithm in zip(["tab:blue", "tab:orange", "tab:green", "tab:red"], ALGORITHMS):
+        mine = [r for r in runs if r["algorithm"] == algorithm]
+        for k, r in enumerate(mine):
+            curve = [c for c in run_curve(out, r) if np.isfinite(c["mean_return"])]
+            if curve:
+                ax.plot([c["agent_samples"] for c in curve], [c["mean_return"] for c in curve], color=colour, lw=1,
+                        alpha=0.8, label=f"{algorithm} (seeds {', '.join(str(r['seed']) for r in mine)})"
+                        if k == 0 else None)
+                drawn = True
+    if drawn:
+        ax.set_xlabel("agent-samples")
+        ax.set_ylabel("BenchMARL mean episode return")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return drawn
+
+
+def summary_markdown(summary: dict[str, Any], curves: str | None = None) -> str:
+    """summary.json as two tables, per algorithm and per run, and the figure ``curves`` (a path beside it)."""
     def num(v: float | None, digits: int = 1) -> str:
         return "—" if v is None else f"{v:,.{digits}f}"
 
@@ -175,7 +206,8 @@ def summary_markdown(summary: dict[str, Any]) -> str:
             f"`runs/`. Metric: `{metric}` under the task's protocol. Return: BenchMARL's mean episode return after "
             "each collected batch; change = last tenth minus the tenth before (flat within +-2). Samples/s: "
             "BenchMARL's `total_time` summed over sessions, a lower bound where the run shared its host.\n\n"
-            f"## Per algorithm\n\n{per_algorithm}\n\n## Per run\n\n{per_run}\n")
+            f"## Per algorithm\n\n{per_algorithm}\n\n## Per run\n\n{per_run}\n"
+            + (f"\n![Each run's return against agent-samples]({curves})\n" if curves else ""))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -208,7 +240,8 @@ def main(argv: list[str] | None = None) -> int:
                   f"({record['agent_samples_per_s']:.0f} agent-samples/s)", file=sys.stderr, flush=True)
     summary = summarise(out)
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=1) + "\n")
-    atomic_write_text(out / "summary.md", summary_markdown(summary))
+    curves = plot_return_curves(out, out / "curves.png")
+    atomic_write_text(out / "summary.md", summary_markdown(summary, "curves.png" if curves else None))
     print(json.dumps(summary))
     return 0
 

@@ -87,6 +87,7 @@ def test_compare_script_trains_scores_and_resumes(tmp_path, monkeypatch):
     (row,) = summary["runs"]
     assert (row["algorithm"], row["seed"], row["last_tenth"]) == ("ippo", 0, None)  # one batch: no tenths
     assert "| ippo | 0 |" in (tmp_path / "summary.md").read_text()
+    assert not (tmp_path / "curves.png").exists()  # its one batch finished no episode: no curve to draw
     stamp = (tmp_path / "runs" / "ippo_s0.json").stat().st_mtime_ns
     assert benchmarl_compare.main(args) == 0  # finished runs are kept, not trained again
     assert (tmp_path / "runs" / "ippo_s0.json").stat().st_mtime_ns == stamp
@@ -139,6 +140,8 @@ def test_the_summary_covers_every_finished_run_and_reads_their_curves(tmp_path, 
     assert s1["quartiles"] == [1.75, 2.5, 3.25]
     assert "| masac | 1 | 2.5 | 2.5 | 1.75 / 2.5 / 3.25 | 5 | 0.5 | 19.0 (0.0M) | 18.5 | 16.5 | +2.0 |" in \
         benchmarl_compare.summary_markdown(summary)
+    assert benchmarl_compare.plot_return_curves(tmp_path, tmp_path / "curves.png")
+    assert (tmp_path / "curves.png").stat().st_size > 5000
     (tmp_path / "runs" / "ippo_s0.json").write_text(json.dumps({**base, "task": "coverage", "algorithm": "ippo",
                                                                "seed": 0, "episodes": [1.0], "mean": 1.0}))
     with pytest.raises(ValueError, match="several tasks"):
