@@ -42,3 +42,31 @@ def test_mkdocs_build_is_strict_clean(tmp_path):
         assert (site / "results" / video).resolve().is_file(), video
     assert re.findall(r'<video src="([^"]+)"', results)
     assert (site / "results" / "media" / "thesis_rich_kinematic_strip.png").is_file()  # a page's figures too
+
+
+def test_the_readme_score_table_is_the_committed_bench():
+    """Every cell of the README's score table is the IQM that results/benchmark/scores.md holds for that task and
+    policy, and every normalised interval the README quotes is one of its over-task rows: a re-run bench that
+    changes a number fails here until the README follows."""
+    readme = (ROOT / "README.md").read_text()
+    scores = (ROOT / "results" / "benchmark" / "scores.md").read_text()
+    header, *rows = [line for line in readme.splitlines() if line.startswith("| ")]
+    names = [c.strip() for c in header.strip("|").split("|")][1:]
+    policy = {n: n.lower().replace("benchmarl ", "benchmarl-") for n in names}
+    sections = {m.group(1): m.group(2) for m in re.finditer(r"^## (\S+)\n(.*?)(?=^## |\Z)", scores, re.S | re.M)}
+    checked = 0
+    for row in rows[1:]:
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        task = cells[0].strip("`")
+        if task not in sections:
+            continue
+        for name, value in zip(names, cells[1:], strict=True):
+            found = re.search(rf"^\| {re.escape(policy[name])} \| [^|]+ \| ([-\d.]+) \[", sections[task], re.M)
+            assert found, (task, name)
+            assert value == found.group(1), (task, name, value, found.group(1))
+            checked += 1
+    assert checked >= 6 * len(names)
+    over = scores.split("## Over tasks", 1)[1].split("\n## ", 1)[0]
+    score_section = readme.split("| task |", 1)[1].split("\n## ", 1)[0]
+    quoted = re.findall(r"\d\.\d\d \[-?\d\.\d\d, \d\.\d\d\]", score_section)
+    assert quoted and all(q in over for q in quoted), [q for q in quoted if q not in over]
