@@ -70,3 +70,13 @@ def test_the_readme_score_table_is_the_committed_bench():
     score_section = readme.split("| task |", 1)[1].split("\n## ", 1)[0]
     quoted = re.findall(r"\d\.\d\d \[-?\d\.\d\d, \d\.\d\d\]", score_section)
     assert quoted and all(q in over for q in quoted), [q for q in quoted if q not in over]
+
+
+@pytest.mark.parametrize("page", ["README.md", "docs/howto.md"])
+def test_the_python_snippets_run(page):
+    """Every ```python block of the entry page and the how-to runs as written (each in a fresh namespace)."""
+    blocks = re.findall(r"^```python\n(.*?)^```", (ROOT / page).read_text(), re.S | re.M)
+    assert blocks
+    for block in blocks:
+        namespace: dict = {}
+        exec(compile(block, f"{page} snippet", "exec"), namespace)  # noqa: S102 - the docs' own code
