@@ -351,16 +351,17 @@ class WarpSwarmEnv(SwarmEnv):
         ctl = self.controller
         if ctrl is None:
             v = self._views
-            xpos, xmat = v["xpos"][:, self._bodies_t], v["xmat"][:, self._bodies_t]
+            xpos, xmat = v["xpos"][:, self._bodies_t], v["xmat"][:, self._bodies_t].double()
             yaw = namespace(xmat).atan2(xmat[..., 1, 0], xmat[..., 0, 0])  # RoverJoints.headings
             act = v["act"][:, self._act_t].double() if ctl.ramped else None
-            command = ctl.commands(xpos[..., :2].double(), yaw.double(), self.goals, act)
+            command = ctl.commands(xpos[..., :2].double(), yaw, self.goals, act)
             v["ctrl"][:, self._actuators_t] = command.reshape(self.num_envs, -1).to(v["ctrl"].dtype)
             return
         xpos, xmat = self.data.xpos.numpy()[:, self.rover_bodies], self.data.xmat.numpy()[:, self.rover_bodies]
+        xmat = xmat.astype(np.float64)  # float64 math: float32 atan2 differs by an ulp between numpy and torch
         yaw = np.arctan2(xmat[..., 1, 0], xmat[..., 0, 0])  # RoverJoints.headings
         act = self.data.act.numpy()[:, ctl.act] if ctl.ramped else None
-        ctrl[:, ctl.actuators] = ctl.commands(xpos[..., :2].astype(np.float64), yaw.astype(np.float64), self.goals,
+        ctrl[:, ctl.actuators] = ctl.commands(xpos[..., :2].astype(np.float64), yaw, self.goals,
                                               None if act is None else act.astype(np.float64))
         self._assign("ctrl", ctrl)
 
