@@ -139,18 +139,19 @@ def summarise(out: Path) -> dict[str, Any]:
         mean, half = mean_ci95(values)
         summary["algorithms"][algorithm] = {
             "seeds": [r["seed"] for r in mine], "agent_samples": mine[0]["agent_samples"],
-            "metric": mine[0]["metric"], "mean": round(mean, 2), "ci95_half_width": round(half, 2),
-            "iqm": round(iqm(values), 2),
+            "metric": mine[0]["metric"], "mean": mean, "ci95_half_width": half,
+            "iqm": iqm(values),
             "agent_samples_per_s": round(float(np.mean([r["agent_samples_per_s"] for r in mine])), 1)}
         for r in mine:
             q1, q2, q3 = np.percentile(r["episodes"], [25, 50, 75])
-            curve = {k: None if v is None or not np.isfinite(v) else round(v, 2)
+            # unrounded: summary.md rounds once (a value rounded here first could round again the other way)
+            curve = {k: None if v is None or not np.isfinite(v) else v
                      for k, v in curve_summary(run_curve(out, r)).items()}
             summary["runs"].append({
                 "algorithm": algorithm, "seed": r["seed"], "agent_samples": r["agent_samples"],
                 "agent_samples_per_s": r["agent_samples_per_s"],
-                "resumed_from_agent_samples": r.get("resumed_from_agent_samples", 0), "mean": round(r["mean"], 2),
-                "iqm": round(iqm(r["episodes"]), 2), "quartiles": [float(q1), float(q2), float(q3)], **curve})
+                "resumed_from_agent_samples": r.get("resumed_from_agent_samples", 0), "mean": r["mean"],
+                "iqm": iqm(r["episodes"]), "quartiles": [float(q1), float(q2), float(q3)], **curve})
     return summary
 
 
