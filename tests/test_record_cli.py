@@ -28,7 +28,11 @@ def test_random_policy_video_and_mcap(tmp_path, capsys):
     topics = {topic for topic, *_ in read_mcap_messages(log)}
     assert {"/scene/static", "/rover2/lidar", "/metrics"} <= topics
     assert (tmp_path / "strip.png").stat().st_size > 1000
-    assert "2 episode(s), 12 frames" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "2 episode(s), 12 frames" in out and out.count("/30 targets explored") == 2  # the scenario's headline
+    assert main(["--policy", "zero", *SMALL, "--set", "env.scenario=coverage", "--out", str(tmp_path / "c.mp4"),
+                 "--size", "64"]) == 0
+    assert "% of the free area covered" in capsys.readouterr().out
 
 
 def test_a_checkpoint_plays_a_tasks_environment_from_its_evaluation_seed(tmp_path, capsys):
@@ -45,7 +49,8 @@ def test_a_checkpoint_plays_a_tasks_environment_from_its_evaluation_seed(tmp_pat
     out = tmp_path / "terrain.mp4"
     assert main([policy, "--task", "thesis_rich_mujoco_terrain", "--steps", "1", "--size", "64", "--out", str(out)]) \
         == 0
-    assert probe_video(out).frames == 2 and "1 episode(s), 2 frames" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert probe_video(out).frames == 2 and "1 episode(s), 2 frames" in printed and "targets by step 1" in printed
     for bad, expect in [(["--policy", "zero", "--task", "thesis_rich", "--config", "quick"], "drop --config"),
                         (["--policy", "zero", "--task", "thesis_rch"], "thesis_rich")]:
         assert main([*bad, "--out", str(tmp_path / "bad.mp4")]) == 2

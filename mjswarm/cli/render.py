@@ -118,9 +118,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"mjswarm-render: error: {exc}", file=sys.stderr)
         return 2
     frames = sum(r.steps + 1 for r in records)
-    found = ", ".join(f"{r.found_by(r.steps)}/{r.total_targets}" for r in records)
-    print(f"{len(records)} episode(s), {frames} frames in {time.perf_counter() - t0:.1f} s ({backend}); "
-          f"targets found {found}; wrote {', '.join(str(p) for p in (args.out, args.mcap, args.strip) if p)}")
+    # the scenario's own headline where the episode ended (coverage: area, not targets); targets if cut short
+    results = "; ".join(r.headline or f"{r.found_by(r.steps)}/{r.total_targets} targets by step {r.steps}"
+                        for r in records)
+    print(f"{len(records)} episode(s), {frames} frames in {time.perf_counter() - t0:.1f} s ({backend}): "
+          f"{results}; wrote {', '.join(str(p) for p in (args.out, args.mcap, args.strip) if p)}")
     return 0
 
 
