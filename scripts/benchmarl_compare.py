@@ -116,7 +116,7 @@ def curve_summary(curve: list[dict[str, float]]) -> dict[str, float | None]:
     values = np.array([r["mean_return"] for r in curve], dtype=float)
     if not np.isfinite(values).any():  # no batch finished an episode (a tiny budget)
         return {"first_tenth": None, "peak": None, "peak_at": None, "last_tenth": None, "previous_tenth": None}
-    peak = int(np.nanargmax(np.where(np.isfinite(values), values, np.nan)))
+    peak = int(np.nanargmax(values))
     tenths = last_two_tenths(curve, "mean_return")
     head = values[: len(values) // 10]
     first = float(np.mean(head[np.isfinite(head)])) if len(values) >= 20 and np.isfinite(head).any() else None
@@ -125,10 +125,15 @@ def curve_summary(curve: list[dict[str, float]]) -> dict[str, float | None]:
             "previous_tenth": None if tenths is None else tenths[1]}
 
 
-def summarise(out: Path) -> dict[str, Any]:
-    """Every finished run in OUT/runs, per algorithm (metric over seeds x episodes, samples/s) and per run
-    (metric, samples/s, ``curve_summary``)."""
-    runs = [json.loads(p.read_text()) for p in sorted((out / "runs").glob("*_s*.json"))]
+def finished_runs(out: Path) -> list[dict[str, Any]]:
+    """Every run's JSON in OUT/runs."""
+    return [json.loads(p.read_text()) for p in sorted((out / "runs").glob("*_s*.json"))]
+
+
+def summarise(out: Path, runs: list[dict[str, Any]] | None = None) -> dict[str, Any]:
+    """Every finished run in OUT/runs (or ``runs``, read from there), per algorithm (metric over seeds x
+    episodes, samples/s) and per run (metric, samples/s, ``curve_summary``)."""
+    runs = finished_runs(out) if runs is None else runs
     tasks = sorted({r["task"] for r in runs})
     if len(tasks) > 1:
         raise ValueError(f"{out / 'runs'} holds runs of several tasks ({', '.join(tasks)}); give each task its --out")
@@ -145,8 +150,7 @@ def summarise(out: Path) -> dict[str, Any]:
         for r in mine:
             q1, q2, q3 = np.percentile(r["episodes"], [25, 50, 75])
             # unrounded: summary.md rounds once (a value rounded here first could round again the other way)
-            curve = {k: None if v is None or not np.isfinite(v) else v
-                     for k, v in curve_summary(run_curve(out, r)).items()}
+            curve = curve_summary(run_curve(out, r))
             summary["runs"].append({
                 "algorithm": algorithm, "seed": r["seed"], "agent_samples": r["agent_samples"],
                 "agent_samples_per_s": r["agent_samples_per_s"],
@@ -155,11 +159,12 @@ def summarise(out: Path) -> dict[str, Any]:
     return summary
 
 
-def plot_return_curves(out: Path, path: Path) -> bool:
-    """Every finished run's return curve against agent-samples, a colour per algorithm (False: no curve)."""
+def plot_return_curves(out: Path, path: Path, runs: list[dict[str, Any]] | None = None) -> bool:
+    """Every finished run's return curve (OUT/runs, or ``runs`` read from there) against agent-samples, a
+    colour per algorithm (False: no curve)."""
     from mjswarm.record.plots import plt
 
-    runs = [json.loads(p.read_text()) for p in sorted((out / "runs").glob("*_s*.json"))]
+    runs = finished_runs(out) if runs is None else runs
     fig, ax = plt.subplots(figsize=(7, 3.8))
     drawn = False
     for colour, algorithm in zip(["tab:blue", "tab:orange", "tab:green", "tab:red"], ALGORITHMS):
@@ -239,9 +244,10 @@ def main(argv: list[str] | None = None) -> int:
             atomic_write_text(path, json.dumps(record, indent=1) + "\n")
             print(f"{algorithm} seed {seed}: {record['mean']:.1f} {record['metric']} "
                   f"({record['agent_samples_per_s']:.0f} agent-samples/s)", file=sys.stderr, flush=True)
-    summary = summarise(out)
+    runs = finished_runs(out)
+    summary = summarise(out, runs)
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=1) + "\n")
-    curves = plot_return_curves(out, out / "curves.png")
+    curves = plot_return_curves(out, out / "curves.png", runs)
     atomic_write_text(out / "summary.md", summary_markdown(summary, "curves.png" if curves else None))
     print(json.dumps(summary))
     return 0
